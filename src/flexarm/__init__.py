@@ -1,0 +1,47 @@
+"""flexarm: dynamics of an elastic beam on prismatic and revolute joints.
+
+Implements the model of Al-Bedoor & Khulief, "Vibrational motion of an elastic beam with
+prismatic and revolute joints", J. Sound Vib. 190(2), 195-206 (1996), with SI units
+throughout. The public API:
+
+>>> import flexarm
+>>> model = flexarm.Model(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)
+>>> res = flexarm.simulate(model, flexarm.drives.ConstantRate(1.8, 0.5), 0.0, t_end=3.6,
+...                        tip_deflection=-0.005)
+>>> res.success
+True
+"""
+
+from . import drives
+from .drives import Constant, ConstantRate, Free, Sinusoid, Smooth, SpinUp, UserProfile
+from .model import Model
+from .results import SimulationResult
+from .simulate import simulate
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Model",
+    "simulate",
+    "SimulationResult",
+    "drives",
+    "Constant",
+    "ConstantRate",
+    "Smooth",
+    "Sinusoid",
+    "SpinUp",
+    "UserProfile",
+    "Free",
+    "load_scenario",
+    "run_scenario",
+    "__version__",
+]
+
+
+def __getattr__(name):
+    # scenario loading pulls in tomllib only when used
+    if name in ("load_scenario", "run_scenario", "Scenario"):
+        from . import scenario
+
+        return getattr(scenario, name)
+    raise AttributeError(f"module 'flexarm' has no attribute {name!r}")

@@ -1,0 +1,140 @@
+"""The immutable model: SI parameters plus every precomputed modal integral.
+
+Following the MuJoCo / Pinocchio split, a :class:`Model` is built once, validated once and
+never modified by the algorithms; per-call state lives in plain arrays (see
+:mod:`flexarm.dynamics` for the state layout).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .integrals import ModalIntegrals, modal_integrals
+
+__all__ = ["Model", "TIP_STIFFENING_OPTIONS"]
+
+TIP_STIFFENING_OPTIONS = ("paper", "consistent")
+
+
+def _check_real(name: str, value, *, positive: bool = False, nonnegative: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    if positive and value <= 0.0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+    if nonnegative and value < 0.0:
+        raise ValueError(f"{name} must be >= 0, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class Model:
+    """Elastic beam on a prismatic and a revolute joint (Al-Bedoor & Khulief 1996).
+
+    Parameters
+    ----------
+    total_length : float
+        Total beam length Lt [m] (free part L plus the rigid part Lt - L behind the hub).
+    mass_per_length : float
+        Mass per unit length rho [kg/m].
+    flexural_rigidity : float
+        Bending stiffness EI [N m^2].
+    hub_inertia : float, default 0
+        Hub mass moment of inertia Jh about the revolute axis [kg m^2].
+    tip_mass : float, default 0
+        Point mass m_e at the free end, no rotary inertia [kg].
+    gravity : float, default 0
+        Gravitational acceleration g [m/s^2]. 0 means motion in a horizontal plane; otherwise
+        the plane is vertical and theta is measured from the horizontal (eqs 23-24).
+    n_modes : int, default 3
+        Number of assumed modes k (eq 3).
+    tip_stiffening : {"paper", "consistent"}, default "paper"
+        Centrifugal stiffening of the tip mass. ``"paper"`` is the paper's term exactly
+        (eqs 28, 41: V = m_e theta_dot^2 L^2 u'(L)^2, i.e. F_e L u'(L)^2 with coefficient 1);
+        ``"consistent"`` is the standard V = 1/2 m_e theta_dot^2 L int_0^L u'^2 dx.
+
+    Attributes
+    ----------
+    integrals : ModalIntegrals
+        The dimensionless integrals of eqs (30)-(39) for ``n_modes`` modes.
+    beam_mass : float
+        m_b = rho Lt [kg].
+    """
+
+    total_length: float
+    mass_per_length: float
+    flexural_rigidity: float
+    hub_inertia: float = 0.0
+    tip_mass: float = 0.0
+    gravity: float = 0.0
+    n_modes: int = 3
+    tip_stiffening: str = "paper"
+    integrals: ModalIntegrals = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "total_length", _check_real("total_length", self.total_length, positive=True))
+        set_(self, "mass_per_length", _check_real("mass_per_length", self.mass_per_length, positive=True))
+        set_(self, "flexural_rigidity", _check_real("flexural_rigidity", self.flexural_rigidity, positive=True))
+        set_(self, "hub_inertia", _check_real("hub_inertia", self.hub_inertia, nonnegative=True))
+        set_(self, "tip_mass", _check_real("tip_mass", self.tip_mass, nonnegative=True))
+        set_(self, "gravity", _check_real("gravity", self.gravity))
+        k = self.n_modes
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
+            raise ValueError(f"n_modes must be an integer >= 1, got {k!r}")
+        if k > 60:
+            raise ValueError(f"n_modes must be <= 60 (shapes are validated to 60 modes), got {k!r}")
+        set_(self, "n_modes", int(k))
+        if self.tip_stiffening not in TIP_STIFFENING_OPTIONS:
+            raise ValueError(
+                f"tip_stiffening must be one of {TIP_STIFFENING_OPTIONS}, got {self.tip_stiffening!r}"
+            )
+        set_(self, "integrals", modal_integrals(self.n_modes))
+
+    # ------------------------------------------------------------------ derived numbers
+    @property
+    def beam_mass(self) -> float:
+        """m_b = rho Lt [kg]."""
+        return self.mass_per_length * self.total_length
+
+    @property
+    def n_dof(self) -> int:
+        """k + 2 generalized coordinates (L, theta, q_1..q_k)."""
+        return self.n_modes + 2
+
+    def natural_frequencies(self, length: float) -> np.ndarray:
+        """Clamped-free frequencies omega_i = eps_i^2 sqrt(EI/(rho L^4)) [rad/s] (eq 43)."""
+        length = self.check_length(length)
+        return self.integrals.eps**2 * np.sqrt(self.flexural_rigidity / (self.mass_per_length * length**4))
+
+    def check_length(self, length: float, name: str = "length") -> float:
+        """Validate a free length 0 < L < Lt [m] and return it as float."""
+        length = _check_real(name, length)
+        if not (0.0 < length < self.total_length):
+            raise ValueError(f"{name} must lie in (0, total_length={self.total_length:g}) m, got {length!r}")
+        return length
+
+    def static_modal_coordinates(self, length: float, tip_deflection: float) -> np.ndarray:
+        """Modal coordinates of the static tip-load shape, eqs (47)-(48).
+
+        v(x) = x^2 (3L - x) D / (2 L^3) projected on the mass-normalized modes:
+        q_r = rho int_0^L v Y_r dx = D sqrt(rho L)/2 int_0^1 xi^2 (3 - xi) phi_r dxi
+        [m kg^1/2]. The paper's beam at L = 1.8 m, D = -5 mm gives q = (-6.524e-3,
+        1.661e-4, -2.12e-5); the paper prints q3 = -3e-5 (see docs/theory.md).
+        """
+        length = self.check_length(length)
+        D = _check_real("tip_deflection", tip_deflection)
+        return 0.5 * D * math.sqrt(self.mass_per_length * length) * np.array(self.integrals.static)
+
+    def replace(self, **changes) -> "Model":
+        """A new model with some parameters changed (the model itself is immutable)."""
+        params = {name: getattr(self, name) for name in (
+            "total_length", "mass_per_length", "flexural_rigidity", "hub_inertia",
+            "tip_mass", "gravity", "n_modes", "tip_stiffening")}
+        params.update(changes)
+        return Model(**params)

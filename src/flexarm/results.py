@@ -1,0 +1,231 @@
+"""The result of :func:`flexarm.simulate`: arrays with labels, status, energies, export.
+
+In the spirit of SciPy's ``OdeResult``: attribute access to ``t``, the trajectories,
+``status``, ``message``, ``success``, ``nfev`` and the tolerances used. Derived quantities
+(tip deflection, energies, deflection field) are computed from the stored state on
+request, never stored twice.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from . import dynamics
+from .model import Model
+
+__all__ = ["SimulationResult", "STATUS_MESSAGES"]
+
+STATUS_MESSAGES = {
+    0: "The solver successfully reached the end of the integration interval.",
+    1: "The simulation left its valid domain and was stopped (see message).",
+    -1: "Integration step failed.",
+    2: "Interrupted by the user; the result holds everything computed so far.",
+}
+
+
+class SimulationResult:
+    """Time histories of one simulation (all SI).
+
+    Attributes
+    ----------
+    t : ndarray (n,)
+        Output times [s].
+    length, length_rate : ndarray (n,)
+        Free length L [m] and its rate [m/s].
+    angle, angle_rate : ndarray (n,)
+        Hub angle theta [rad] and rate [rad/s].
+    q, q_rate : ndarray (n, k)
+        Modal coordinates [m kg^1/2] and rates.
+    force, torque : ndarray (n,)
+        Load on the prismatic joint F [N] and the revolute joint T [N m]: the drive output
+        for a prescribed joint, the applied input for a free joint.
+    work : ndarray (n,)
+        Work done by F and T since the start, integrated with the state [J].
+    status : int
+        0 reached t_end; 1 left the valid domain (terminal event); -1 step failure;
+        2 interrupted (KeyboardInterrupt).
+    message : str
+        Human-readable reason for termination.
+    success : bool
+        ``status == 0``.
+    nfev, njev, nlu : int
+        Right-hand-side and Jacobian evaluations, LU decompositions (as in SciPy).
+    method, rtol, atol : the integrator settings used.
+    model : Model
+        The model simulated.
+    """
+
+    def __init__(self, *, model: Model, t, s, sdot, work, force, torque, status, message,
+                 nfev, njev, nlu, method, rtol, atol, wall_time=None, t_event=None):
+        self.model = model
+        self.t = np.asarray(t, dtype=float)
+        s = np.asarray(s, dtype=float).reshape(len(self.t), model.n_dof)
+        sdot = np.asarray(sdot, dtype=float).reshape(len(self.t), model.n_dof)
+        self.s, self.sdot = s, sdot
+        self.work = np.asarray(work, dtype=float)
+        self.force = np.asarray(force, dtype=float)
+        self.torque = np.asarray(torque, dtype=float)
+        self.status = int(status)
+        self.message = str(message)
+        self.nfev, self.njev, self.nlu = int(nfev), int(njev), int(nlu)
+        self.method, self.rtol, self.atol = method, rtol, atol
+        self.wall_time = wall_time
+        self.t_event = t_event
+
+    # --------------------------------------------------------------- state views
+    @property
+    def success(self) -> bool:
+        return self.status == 0
+
+    @property
+    def length(self):
+        return self.s[:, 0]
+
+    @property
+    def angle(self):
+        return self.s[:, 1]
+
+    @property
+    def q(self):
+        return self.s[:, 2:]
+
+    @property
+    def length_rate(self):
+        return self.sdot[:, 0]
+
+    @property
+    def angle_rate(self):
+        return self.sdot[:, 1]
+
+    @property
+    def q_rate(self):
+        return self.sdot[:, 2:]
+
+    # --------------------------------------------------------------- derived
+    @property
+    def tip_deflection(self):
+        """Transverse tip deflection u(L, t) in the hub frame [m] (eq 3 at x = L)."""
+        return dynamics.tip_deflection(self.model, self.s) if len(self.t) else np.empty(0)
+
+    def deflection(self, x, index=None):
+        """Deflection u(x, t) on the free part [m] (eq 3), ``x`` in m from the hub.
+
+        ``x`` may be an array; points outside [0, L(t)] give NaN. Returns (n_t, n_x)
+        or, with ``index``, the (n_x,) profile at output ``index``.
+        """
+        from .modes import mode_shapes
+
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        rows = range(len(self.t)) if index is None else [index]
+        out = np.full((len(rows), x.size), np.nan)
+        rho = self.model.mass_per_length
+        for j, i in enumerate(rows):
+            L = self.length[i]
+            inside = (x >= 0) & (x <= L)
+            phi = mode_shapes(self.model.integrals.eps, x[inside] / L, 0)
+            out[j, inside] = (self.q[i] @ phi) / np.sqrt(rho * L)
+        return out[0] if index is not None else out
+
+    def _empty_guard(self, f):
+        return f() if len(self.t) else np.empty(0)
+
+    @property
+    def kinetic_energy(self):
+        """Kinetic energy U [J] (eqs 13-21)."""
+        return self._empty_guard(lambda: dynamics.kinetic_energy(self.model, self.s, self.sdot))
+
+    @property
+    def strain_energy(self):
+        """Bending strain energy V_s [J] (eq 22)."""
+        return self._empty_guard(lambda: dynamics.strain_energy(self.model, self.s))
+
+    @property
+    def gravity_energy(self):
+        """Rigid-body gravity energy V_g [J] (eq 24)."""
+        return self._empty_guard(lambda: dynamics.gravity_energy(self.model, self.s))
+
+    @property
+    def centrifugal_energy(self):
+        """Centrifugal energy V_r [J] (eq 28)."""
+        return self._empty_guard(lambda: dynamics.centrifugal_energy(self.model, self.s, self.sdot))
+
+    @property
+    def jacobi_integral(self):
+        """Jacobi integral h = U + V_s + V_g - V_r [J] (validation-cases V5)."""
+        return self._empty_guard(lambda: dynamics.jacobi_integral(self.model, self.s, self.sdot))
+
+    @property
+    def energy_balance_error(self):
+        """(h(t) - h(0)) - work(t) [J]: zero to the integration tolerance."""
+        h = self.jacobi_integral
+        return h - h[0] - self.work if len(h) else h
+
+    # --------------------------------------------------------------- export
+    def columns(self) -> dict:
+        """Named columns in SI units (the CSV layout)."""
+        cols = {
+            "t": self.t,
+            "length": self.length,
+            "angle": self.angle,
+            "tip_deflection": self.tip_deflection,
+            "force": self.force,
+            "torque": self.torque,
+        }
+        for i in range(self.model.n_modes):
+            cols[f"q{i + 1}"] = self.q[:, i]
+        return cols
+
+    def to_csv(self, path) -> Path:
+        """Write columns ``t, length, angle, tip_deflection, force, torque, q1 .. qk`` (SI)."""
+        path = Path(path)
+        cols = self.columns()
+        names = list(cols)
+        data = np.column_stack([cols[n] for n in names]) if len(self.t) else np.empty((0, len(names)))
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(names)
+            for row in data:
+                w.writerow([repr(float(v)) for v in row])
+        return path
+
+    def to_pandas(self):
+        """The columns as a ``pandas.DataFrame`` (pandas must be installed)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.columns())
+
+    def summary(self) -> str:
+        """A few lines: status, extremes, final state, energy balance."""
+        lines = [f"status {self.status}: {self.message}"]
+        if len(self.t):
+            tip = self.tip_deflection
+            bal = self.energy_balance_error
+            scale = max(np.max(np.abs(self.jacobi_integral - self.jacobi_integral[0])), np.max(np.abs(self.work)), 1e-300)
+            lines += [
+                f"t = {self.t[0]:g} .. {self.t[-1]:g} s, {len(self.t)} output points, nfev = {self.nfev}",
+                f"max |tip deflection| = {np.max(np.abs(tip)) * 1e3:.4g} mm",
+                f"final L = {self.length[-1]:.6g} m, theta = {self.angle[-1]:.6g} rad, "
+                f"tip = {tip[-1] * 1e3:.4g} mm",
+                f"energy balance: max |dh - W| = {np.max(np.abs(bal)):.3g} J "
+                f"(scale {scale:.3g} J)",
+            ]
+        return "\n".join(lines)
+
+    def __repr__(self):
+        return (f"SimulationResult(status={self.status}, success={self.success}, n={len(self.t)}, "
+                f"t_end={self.t[-1] if len(self.t) else None!r}, nfev={self.nfev}, message={self.message!r})")
+
+    # dict-like access, as OdeResult
+    def __getitem__(self, key):
+        try:
+            return getattr(self, key)
+        except AttributeError as exc:
+            raise KeyError(key) from exc
+
+    def keys(self):
+        return ["t", "length", "length_rate", "angle", "angle_rate", "q", "q_rate", "tip_deflection",
+                "force", "torque", "work", "status", "message", "success", "nfev", "njev", "nlu",
+                "method", "rtol", "atol"]

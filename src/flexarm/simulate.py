@@ -1,0 +1,342 @@
+"""``simulate()``: integrate the k+2 equations of motion with either drive type per joint.
+
+Feels like :func:`scipy.integrate.solve_ivp` (whose solver classes it steps), with two
+differences that matter for this problem:
+
+* the defaults are tight (``rtol = 1e-9``, ``atol = 1e-12``): SciPy's ``rtol = 1e-3`` is far
+  too loose for millimetre vibrations riding on metres of rigid motion;
+* leaving the valid domain (L below ``min_length`` or above Lt, a tip deflection beyond the
+  small-deflection range) is a terminal event with a message, and the result keeps every
+  output computed up to that point, as it does on a step failure or Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
+from scipy.optimize import brentq
+
+from . import drives as _drives
+from .dynamics import _bias, _mass
+from .model import Model
+from .results import SimulationResult
+
+__all__ = ["simulate", "METHODS", "initial_state"]
+
+METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
+
+
+def _as_drive(value, name):
+    if isinstance(value, _drives.Drive):
+        return value
+    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
+        return _drives.Constant(float(value))
+    if callable(value):
+        return _drives.UserProfile(value)
+    raise ValueError(f"{name} must be a drive (flexarm.drives), a number or a callable, got {value!r}")
+
+
+class _System:
+    """Per-call data: the model, the two drives and index sets, the ODE right-hand side.
+
+    ODE state y = [s (k+2), sdot (k+2), W]; s = [L, theta, q_1..q_k], W = work of F and T.
+    For a prescribed joint the profile's exact position/rate/acceleration replace the
+    integrated components wherever the equations are evaluated.
+    """
+
+    def __init__(self, model: Model, length, angle):
+        self.model = model
+        self.drives = (length, angle)
+        n = model.n_dof
+        self.n = n
+        self.known = np.array([j for j in (0, 1) if self.drives[j].prescribed], dtype=int)
+        self.free_joints = [j for j in (0, 1) if not self.drives[j].prescribed]
+        self.unknown = np.array(self.free_joints + list(range(2, n)), dtype=int)
+        self.ix_uu = np.ix_(self.unknown, self.unknown)
+        self.ix_uk = np.ix_(self.unknown, self.known)
+
+    def joint_state(self, t, y):
+        s = y[: self.n].copy()
+        sdot = y[self.n: 2 * self.n].copy()
+        acc = np.zeros(2)
+        for j in self.known:
+            s[j], sdot[j], acc[j] = self.drives[j].evaluate(t)
+        return s, sdot, acc
+
+    def accelerations(self, t, s, sdot, acc):
+        """sddot and joint loads Q = (F, T) at one state."""
+        Mt = _mass(self.model, s, True)
+        b = _bias(self.model, s, sdot)
+        Q = np.zeros(2)
+        for j in self.free_joints:
+            Q[j] = self.drives[j].value(t, s, sdot)
+        rhs = -b
+        rhs[:2] += Q
+        sddot = np.empty(self.n)
+        K = self.known
+        sddot[K] = acc[K]
+        r = rhs[self.unknown]
+        if K.size:
+            r = r - Mt[self.ix_uk] @ acc[K]
+        sddot[self.unknown] = np.linalg.solve(Mt[self.ix_uu], r)
+        if K.size:
+            Q[K] = Mt[K] @ sddot + b[K]
+        return sddot, Q
+
+    def rhs(self, t, y):
+        s, sdot, acc = self.joint_state(t, y)
+        sddot, Q = self.accelerations(t, s, sdot, acc)
+        out = np.empty_like(y)
+        out[: self.n] = sdot
+        out[self.n: 2 * self.n] = sddot
+        out[-1] = Q[0] * sdot[0] + Q[1] * sdot[1]
+        return out
+
+
+def initial_state(model: Model, length, angle, *, q0=None, q_rate0=None, tip_deflection=None,
+                  t0: float = 0.0) -> np.ndarray:
+    """ODE state y0 = [s0, sdot0, 0] consistent with the drives at t0.
+
+    Modal coordinates come from a static tip deflection D (eqs 47-48) or from ``q0``
+    (default zero). ``q_rate0`` defaults to zero: the modal rates vanish, which is *not* a
+    deflection at rest when L_dot != 0, since du/dt = sum(Y_i qdot_i + (L_dot/L) g_i q_i /
+    sqrt(rho L)) (eq 12) and the shape itself stretches with the length.
+    """
+    length = _as_drive(length, "length")
+    angle = _as_drive(angle, "angle")
+    k = model.n_modes
+    vals = []
+    for d in (length, angle):
+        if d.prescribed:
+            p, v, _ = d.evaluate(t0)
+        else:
+            p, v = d.initial, d.rate
+        vals.append((p, v))
+    (L0, Ld0), (th0, thd0) = vals
+    model.check_length(L0, "initial length")
+    if tip_deflection is not None and q0 is not None:
+        raise ValueError("give either tip_deflection or q0, not both")
+    if tip_deflection is not None:
+        q = model.static_modal_coordinates(L0, tip_deflection)
+    elif q0 is not None:
+        q = _vector("q0", q0, k)
+    else:
+        q = np.zeros(k)
+    qd = np.zeros(k) if q_rate0 is None else _vector("q_rate0", q_rate0, k)
+    return np.concatenate([[L0, th0], q, [Ld0, thd0], qd, [0.0]])
+
+
+def _vector(name, value, k):
+    arr = np.asarray(value, dtype=float).ravel()
+    if arr.size != k:
+        raise ValueError(f"{name} must have n_modes = {k} entries, got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr!r}")
+    return arr
+
+
+def _positive(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    return float(value)
+
+
+def _text_progress(t, t0, t_end, state={}):
+    frac = (t - t0) / (t_end - t0) if t_end > t0 else 1.0
+    bar = int(30 * frac)
+    sys.stderr.write(f"\r[{'#' * bar}{'.' * (30 - bar)}] {100 * frac:5.1f}%  t = {t:.4g} s")
+    if frac >= 1.0:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
+             q0=None, q_rate0=None, tip_deflection=None, output_step=None, t_eval=None,
+             method: str = "DOP853", rtol: float = 1e-9, atol=1e-12, max_step: float = np.inf,
+             min_length: float | None = None, max_deflection_ratio: float = 0.25,
+             progress=None) -> SimulationResult:
+    """Simulate the beam on its prismatic (L) and revolute (theta) joints.
+
+    Parameters
+    ----------
+    model : Model
+        The immutable model.
+    length, angle : Drive, float or callable
+        Drive of the prismatic joint (L [m]) and of the revolute joint (theta [rad]):
+        a prescribed profile from :mod:`flexarm.drives`, a number (joint locked there), a
+        callable ``f(t) -> (pos, vel, acc)``, or :class:`flexarm.drives.Free` for a
+        force-driven joint.
+    t_end : float
+        Final time [s].
+    t_start : float, default 0
+        Initial time [s].
+    q0, q_rate0 : array_like (k,), optional
+        Initial modal coordinates [m kg^1/2] and rates; default zero.
+    tip_deflection : float, optional
+        Initial static tip deflection D [m]; q0 from eqs (47)-(48). Excludes ``q0``.
+    output_step : float, optional
+        Spacing of the output grid [s]; default (t_end - t_start)/1000.
+    t_eval : array_like, optional
+        Explicit output times (overrides ``output_step``).
+    method : str, default "DOP853"
+        One of ``METHODS`` (SciPy's solver classes).
+    rtol, atol : float
+        Relative and absolute tolerances (defaults 1e-9 and 1e-12; measured convergence of
+        the tip deflection in ``tests/test_simulate.py``).
+    max_step : float
+        Largest step [s].
+    min_length : float, optional
+        Smallest admissible free length [m]; default 0.05 Lt. L reaching it, or reaching Lt,
+        stops the run (status 1).
+    max_deflection_ratio : float, default 0.25
+        Stop (status 1) when |u(L)| exceeds this fraction of L: beyond it the
+        small-deflection assumption (the paper's assumption 3) no longer holds.
+    progress : bool or callable, optional
+        True draws a text bar on stderr; a callable is called as ``progress(t, t_end)``
+        after every step.
+
+    Returns
+    -------
+    SimulationResult
+        With ``status``/``message``/``success`` as in SciPy; partial data is kept on early
+        termination.
+    """
+    if not isinstance(model, Model):
+        raise ValueError(f"model must be a flexarm.Model, got {type(model).__name__}")
+    length = _as_drive(length, "length")
+    angle = _as_drive(angle, "angle")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+    rtol = _positive("rtol", rtol)
+    if np.ndim(atol) == 0:
+        atol = _positive("atol", atol)
+    t0 = float(t_start)
+    t_end = float(t_end)
+    if not (math.isfinite(t0) and math.isfinite(t_end) and t_end > t0):
+        raise ValueError(f"t_end must be finite and > t_start = {t0}, got {t_end!r}")
+    Lt = model.total_length
+    min_length = 0.05 * Lt if min_length is None else _positive("min_length", min_length)
+    if min_length >= Lt:
+        raise ValueError(f"min_length must be < total_length = {Lt}, got {min_length}")
+    max_deflection_ratio = _positive("max_deflection_ratio", max_deflection_ratio)
+
+    y0 = initial_state(model, length, angle, q0=q0, q_rate0=q_rate0, tip_deflection=tip_deflection, t0=t0)
+    if not (min_length <= y0[0] <= Lt):
+        raise ValueError(f"initial length {y0[0]:g} m is outside [min_length={min_length:g}, total_length={Lt:g}] m")
+    if t_eval is None:
+        step = (t_end - t0) / 1000.0 if output_step is None else _positive("output_step", output_step)
+        n_out = int(math.floor((t_end - t0) / step + 1e-9))
+        t_eval = t0 + step * np.arange(n_out + 1)
+        if t_eval[-1] < t_end - 1e-12 * max(1.0, abs(t_end)):
+            t_eval = np.append(t_eval, t_end)
+    else:
+        t_eval = np.asarray(t_eval, dtype=float)
+        if t_eval.ndim != 1 or t_eval.size == 0 or np.any(np.diff(t_eval) <= 0) or t_eval[0] < t0 or t_eval[-1] > t_end:
+            raise ValueError("t_eval must be increasing and lie within [t_start, t_end]")
+
+    system = _System(model, length, angle)
+    n = system.n
+    rho = model.mass_per_length
+    tip = model.integrals.tip
+
+    def event_values(t, y):
+        L = length.evaluate(t)[0] if length.prescribed else y[0]
+        u_tip = (tip @ y[2:n]) / math.sqrt(rho * max(L, 1e-300))
+        return np.array([L - min_length, Lt - L, max_deflection_ratio * L - abs(u_tip)])
+
+    event_text = (
+        "free length reached min_length = {:.6g} m at t = {:.6g} s",
+        "free length reached total_length = {:.6g} m at t = {:.6g} s (beam fully deployed)",
+        "tip deflection exceeded max_deflection_ratio = {:.6g} of L at t = {:.6g} s (small-deflection limit)",
+    )
+    event_param = (min_length, Lt, max_deflection_ratio)
+
+    solver = METHODS[method](system.rhs, t0, y0, t_end, rtol=rtol, atol=atol, max_step=max_step)
+    ts, ys = [], []
+    i_out = 0
+    if t_eval[0] == t0:
+        ts.append(t0)
+        ys.append(y0.copy())
+        i_out = 1
+    g_prev = event_values(t0, y0)
+    status, message, t_event = None, "", None
+    if progress is True:
+        progress_fn = lambda t, te: _text_progress(t, t0, te)  # noqa: E731
+    else:
+        progress_fn = progress if callable(progress) else None
+    wall0 = time.perf_counter()
+    while status is None:
+        try:
+            msg = solver.step()
+        except KeyboardInterrupt:
+            status, message = 2, STATUS_INTERRUPTED.format(solver.t)
+            break
+        except (np.linalg.LinAlgError, FloatingPointError) as exc:
+            status, message = -1, f"integration failed at t = {solver.t:.6g} s: {exc}"
+            break
+        if solver.status == "failed":
+            status, message = -1, f"integration failed at t = {solver.t:.6g} s: {msg}"
+            break
+        t_new = solver.t
+        if not np.all(np.isfinite(solver.y)):
+            status, message = -1, f"non-finite state at t = {t_new:.6g} s"
+            break
+        sol = solver.dense_output()
+        g_new = event_values(t_new, solver.y)
+        crossed = np.nonzero((g_prev > 0) & (g_new <= 0))[0]
+        if crossed.size:
+            roots = []
+            for e in crossed:
+                fe = lambda tt, e=e: event_values(tt, sol(tt))[e]  # noqa: E731
+                roots.append(brentq(fe, solver.t_old, t_new, xtol=1e-12) if fe(solver.t_old) > 0 else solver.t_old)
+            e_first = int(crossed[int(np.argmin(roots))])
+            t_event = float(min(roots))
+            status = 1
+            message = event_text[e_first].format(event_param[e_first], t_event)
+            t_stop = t_event
+        else:
+            t_stop = t_new
+        g_prev = g_new
+        j = i_out
+        while j < t_eval.size and t_eval[j] <= t_stop:
+            j += 1
+        if j > i_out:
+            block = sol(t_eval[i_out:j])
+            ts.extend(t_eval[i_out:j])
+            ys.extend(block.T)
+            i_out = j
+        if status == 1 and (not ts or ts[-1] < t_event):
+            ts.append(t_event)
+            ys.append(sol(t_event))
+        if progress_fn is not None:
+            progress_fn(t_stop, t_end)
+        if status is None and solver.status == "finished":
+            status, message = 0, "The solver successfully reached the end of the integration interval."
+    wall = time.perf_counter() - wall0
+
+    # exact prescribed values, and the joint loads at the outputs (inverse dynamics)
+    Y = np.array(ys).reshape(len(ts), 2 * n + 1)
+    S = np.empty((len(ts), n))
+    SD = np.empty((len(ts), n))
+    F = np.empty(len(ts))
+    T = np.empty(len(ts))
+    for i, (t, y) in enumerate(zip(ts, Y)):
+        s, sdot, acc = system.joint_state(t, y)
+        _, Q = system.accelerations(t, s, sdot, acc)
+        S[i], SD[i] = s, sdot
+        F[i], T[i] = Q
+    return SimulationResult(
+        model=model, t=np.array(ts), s=S, sdot=SD, work=Y[:, -1], force=F, torque=T,
+        status=status, message=message, nfev=solver.nfev, njev=getattr(solver, "njev", 0),
+        nlu=getattr(solver, "nlu", 0), method=method, rtol=rtol, atol=atol, wall_time=wall,
+        t_event=t_event,
+    )
+
+
+STATUS_INTERRUPTED = "interrupted at t = {:.6g} s; the result holds everything computed so far"
