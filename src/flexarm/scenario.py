@@ -1,0 +1,852 @@
+"""Scenario files: one simulation of the sliding, rotating beam described in TOML (SI units).
+
+A scenario names the beam, the hub, the tip mass, gravity, the discretization, the motion
+(or load) of both joints, the initial deflection and the integrator settings; nothing in it
+is ever evaluated as code. Load it with :func:`load_scenario` (a path or an already-parsed
+dict) and run it with :func:`run_scenario` or :meth:`Scenario.run`::
+
+    >>> import flexarm
+    >>> sc = flexarm.load_scenario("deploy.toml")                  # doctest: +SKIP
+    >>> res = sc.run(t_end=1.0)                                    # doctest: +SKIP
+    >>> fast = sc.replace(**{"motion.length.rate": 1.0})           # doctest: +SKIP
+
+File format (every key in SI units; "Al-Bedoor & Khulief 1996" equation numbers)::
+
+    title = "optional free text"
+    description = "optional free text"
+
+    [beam]                       # required
+    total_length = 3.657         # Lt [m], > 0: free part L plus the part behind the hub
+    mass_per_length = 4.015      # rho [kg/m], > 0
+    flexural_rigidity = 756.65   # EI [N m^2], > 0 (strain energy, eq 22)
+
+    [hub]                        # optional
+    inertia = 0.0                # Jh [kg m^2], >= 0, default 0 (kinetic energy, eqs 13-21)
+
+    [tip]                        # optional
+    mass = 0.0                   # m_e [kg], >= 0, default 0 (point mass at x = L)
+
+    [environment]                # optional
+    gravity = 0.0                # g [m/s^2], default 0 = horizontal plane (eqs 23-24)
+
+    [model]                      # optional
+    n_modes = 3                  # k [-], integer 1..60, default 3 (assumed modes, eq 3)
+    tip_stiffening = "paper"     # "paper" (eqs 28, 41) or "consistent", default "paper"
+
+    [motion.length]              # required: the prismatic joint, coordinate L [m]
+    profile = "constant_rate"
+    initial = 1.8                # [m], must lie in (0, total_length)
+    rate = 0.5                   # [m/s]
+
+    [motion.angle]               # required: the revolute joint, coordinate theta [rad]
+    profile = "constant"
+    initial = 0.0                # [rad]
+
+    [initial]                    # optional; default: undeflected beam at rest (q = 0)
+    tip_deflection = -0.005      # D [m]: static tip-load shape of eq 47, projected by eq 48
+    # q = [...]                  # or modal coordinates q_i [m kg^1/2] (n_modes entries)
+    # q_rate = [...]             # modal rates [m kg^1/2 / s] (with either of the above)
+
+    [simulation]                 # required
+    t_end = 3.6                  # [s], > 0
+    output_step = 0.005          # [s], > 0         (default: flexarm.simulate's)
+    rtol = 1e-9                  # [-], > 0          (default: flexarm.simulate's)
+    atol = 1e-12                 # [-], > 0          (default: flexarm.simulate's)
+    method = "DOP853"            # one of flexarm.simulate.METHODS
+    min_length = 0.2             # [m], in (0, total_length) (default 0.05 total_length)
+    max_deflection_ratio = 0.25  # [-], > 0          (default 0.25)
+
+Profiles of ``[motion.length]`` / ``[motion.angle]`` (positions in m or rad, rates in m/s
+or rad/s; see :mod:`flexarm.drives`):
+
+=================  ==========================================  ==========================
+profile            keys (optional ones with their default)      drive
+=================  ==========================================  ==========================
+``constant``       initial                                      :class:`~flexarm.drives.Constant`
+``constant_rate``  initial, rate                                :class:`~flexarm.drives.ConstantRate`
+``smooth``         initial, final, duration [s], start [s] = 0  :class:`~flexarm.drives.Smooth`
+``sinusoid``       initial, amplitude, frequency [Hz], phase    :class:`~flexarm.drives.Sinusoid`
+                   [rad] = 0
+``spin_up``        final_rate, duration [s], initial = 0        :class:`~flexarm.drives.SpinUp`
+``free``           initial, rate = 0, and ``force`` [N] on      :class:`~flexarm.drives.Free`
+                   motion.length or ``torque`` [N m] on         (constant applied load)
+                   motion.angle, = 0
+=================  ==========================================  ==========================
+
+Every problem raises :class:`ScenarioError` (a ``ValueError``) whose message starts with the
+full dotted key (``beam.flexural_rigidity: must be > 0, got -1.0``) and names the file when
+the scenario was read from one.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import inspect
+import math
+import os
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from . import drives as _drives
+from .model import TIP_STIFFENING_OPTIONS, Model
+from .results import SimulationResult
+from .simulate import METHODS, simulate
+
+__all__ = [
+    "Scenario",
+    "ScenarioError",
+    "load_scenario",
+    "run_scenario",
+    "default_scenario",
+    "PROFILES",
+]
+
+
+class ScenarioError(ValueError):
+    """An invalid scenario. ``key`` is the dotted key at fault (None for a file that is not
+    valid TOML), ``reason`` the explanation and ``source`` the file name (or None)."""
+
+    def __init__(self, key, reason=None, source=None):
+        self.key, self.reason, self.source = key, reason, source
+        if reason is None:  # plain message
+            msg = str(key)
+        elif key is None:
+            msg = f"{source}: {reason}" if source else reason
+        else:
+            msg = f"{key}: {reason}" + (f" (in {source})" if source else "")
+        super().__init__(msg)
+
+    def __reduce__(self):
+        return (type(self), (self.key, self.reason, self.source))
+
+
+# ----------------------------------------------------------------------------- schema
+@dataclass(frozen=True)
+class _Field:
+    kind: str                 # "number" | "integer" | "string" | "choice" | "vector"
+    unit: str = ""
+    doc: str = ""
+    required: bool = False
+    default: object = None    # None: no default, the key stays absent
+    check: str = ""           # "" | "positive" | "nonnegative"
+    choices: tuple = ()
+
+
+_F = _Field
+
+# Top-level tables; the order here is the order of Scenario.data and of to_toml().
+_TABLES: dict[str, dict[str, _Field]] = {
+    "beam": {
+        "total_length": _F("number", "m", "total beam length Lt", required=True, check="positive"),
+        "mass_per_length": _F("number", "kg/m", "mass per unit length rho", required=True, check="positive"),
+        "flexural_rigidity": _F("number", "N m^2", "flexural rigidity EI (eq 22)", required=True,
+                                check="positive"),
+    },
+    "hub": {
+        "inertia": _F("number", "kg m^2", "hub moment of inertia Jh", default=0.0, check="nonnegative"),
+    },
+    "tip": {
+        "mass": _F("number", "kg", "tip point mass m_e", default=0.0, check="nonnegative"),
+    },
+    "environment": {
+        "gravity": _F("number", "m/s^2", "gravitational acceleration g (eqs 23-24)", default=0.0),
+    },
+    "model": {
+        "n_modes": _F("integer", "-", "number of assumed modes k (eq 3)", default=3),
+        "tip_stiffening": _F("choice", "", "tip-mass centrifugal stiffening (eqs 28, 41)", default="paper",
+                             choices=tuple(TIP_STIFFENING_OPTIONS)),
+    },
+    "motion": {},  # the two joint tables, handled by _Validator._joint
+    "initial": {
+        "tip_deflection": _F("number", "m", "static tip deflection D of eq 47 (projected by eq 48)"),
+        "q": _F("vector", "m kg^1/2", "initial modal coordinates q_i"),
+        "q_rate": _F("vector", "m kg^1/2 / s", "initial modal rates"),
+    },
+    "simulation": {
+        "t_end": _F("number", "s", "final time", required=True, check="positive"),
+        "output_step": _F("number", "s", "spacing of the output grid", check="positive"),
+        "rtol": _F("number", "-", "relative tolerance", check="positive"),
+        "atol": _F("number", "-", "absolute tolerance", check="positive"),
+        "method": _F("choice", "", "integration method", choices=tuple(sorted(METHODS))),
+        "min_length": _F("number", "m", "smallest admissible free length", check="positive"),
+        "max_deflection_ratio": _F("number", "-", "largest |u(L)|/L (small-deflection limit)",
+                                   check="positive"),
+    },
+}
+_TOP_SCALARS = {
+    "title": _F("string", "", "free text"),
+    "description": _F("string", "", "free text"),
+}
+_REQUIRED_TABLES = ("beam", "motion", "simulation")
+_JOINTS = ("length", "angle")
+
+# Units of the profile keys: "pos" and "rate" stand for m, m/s (length) or rad, rad/s (angle).
+PROFILES: dict[str, dict[str, _Field]] = {
+    "constant": {
+        "initial": _F("number", "pos", "locked position", required=True),
+    },
+    "constant_rate": {
+        "initial": _F("number", "pos", "position at t = 0", required=True),
+        "rate": _F("number", "rate", "constant rate", required=True),
+    },
+    "smooth": {
+        "initial": _F("number", "pos", "start position", required=True),
+        "final": _F("number", "pos", "end position", required=True),
+        "duration": _F("number", "s", "duration of the move", required=True, check="positive"),
+        "start": _F("number", "s", "start time of the move", default=0.0, check="nonnegative"),
+    },
+    "sinusoid": {
+        "initial": _F("number", "pos", "position at t = 0", required=True),
+        "amplitude": _F("number", "pos", "amplitude", required=True),
+        "frequency": _F("number", "Hz", "frequency", required=True, check="positive"),
+        "phase": _F("number", "rad", "phase", default=0.0),
+    },
+    "spin_up": {
+        "final_rate": _F("number", "rate", "final rate Ws", required=True),
+        "duration": _F("number", "s", "spin-up time Ts", required=True, check="positive"),
+        "initial": _F("number", "pos", "position at t = 0", default=0.0),
+    },
+    "free": {
+        "initial": _F("number", "pos", "initial position", required=True),
+        "rate": _F("number", "rate", "initial rate", default=0.0),
+    },
+}
+_JOINT_INFO = {
+    # joint: (description, position unit, rate unit, load key, load unit, load doc)
+    "length": ("prismatic joint, coordinate L", "m", "m/s", "force", "N", "applied force F"),
+    "angle": ("revolute joint, coordinate theta", "rad", "rad/s", "torque", "N m", "applied torque T"),
+}
+_DRIVE_CLASSES = {
+    "constant": _drives.Constant,
+    "constant_rate": _drives.ConstantRate,
+    "smooth": _drives.Smooth,
+    "sinusoid": _drives.Sinusoid,
+    "spin_up": _drives.SpinUp,
+}
+_MODEL_KEYS = {
+    "total_length": "beam.total_length",
+    "mass_per_length": "beam.mass_per_length",
+    "flexural_rigidity": "beam.flexural_rigidity",
+    "hub_inertia": "hub.inertia",
+    "tip_mass": "tip.mass",
+    "gravity": "environment.gravity",
+    "n_modes": "model.n_modes",
+    "tip_stiffening": "model.tip_stiffening",
+}
+# flexarm.simulate's defaults that the validation of the initial state needs. min_length
+# defaults to None in simulate's signature and means 0.05 total_length there.
+_DEFAULT_MIN_LENGTH_RATIO = 0.05
+_DEFAULT_MAX_DEFLECTION_RATIO = inspect.signature(simulate).parameters["max_deflection_ratio"].default
+
+# run(**overrides): plain keywords that are scenario keys
+_RUN_ALIASES = {name: f"simulation.{name}" for name in _TABLES["simulation"]}
+_RUN_ALIASES.update({"tip_deflection": "initial.tip_deflection", "q0": "initial.q", "q_rate0": "initial.q_rate"})
+
+
+def _unit(field: _Field, joint: str | None) -> str:
+    if joint is None:
+        return field.unit
+    _, pos, rate, *_ = _JOINT_INFO[joint]
+    return {"pos": pos, "rate": rate}.get(field.unit, field.unit)
+
+
+def _is_real(value) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
+def _describe(value) -> str:
+    text = repr(value)
+    if len(text) > 60:
+        text = text[:57] + "..."
+    return f"{text} ({type(value).__name__})"
+
+
+# ----------------------------------------------------------------------------- validation
+class _Validator:
+    """Checks one raw scenario dict and builds the normalized dict, the Model and the drives."""
+
+    def __init__(self, context: str | None):
+        self.context = context
+
+    def error(self, key, reason) -> ScenarioError:
+        return ScenarioError(key, reason, self.context)
+
+    # ---- generic checks
+    def table(self, key, value) -> Mapping:
+        if not isinstance(value, Mapping):
+            raise self.error(key, f"expected a table, got {_describe(value)}")
+        for k in value:
+            if not isinstance(k, str):
+                raise self.error(key, f"keys must be strings, got {k!r}")
+        return value
+
+    def unknown(self, prefix, table: Mapping, allowed) -> None:
+        allowed = list(allowed)
+        for k in table:
+            if k in allowed:
+                continue
+            kind = "table" if isinstance(table[k], Mapping) else "key"
+            close = difflib.get_close_matches(k, allowed, n=1)
+            hint = f"did you mean {close[0]!r}?" if close else f"expected one of: {', '.join(allowed)}"
+            raise self.error(_join(prefix, k), f"unknown {kind} ({hint})")
+
+    def value(self, key, field: _Field, value, unit=None):
+        unit = field.unit if unit is None else unit
+        kind = field.kind
+        if kind == "number":
+            return self.number(key, value, field.check, unit)
+        if kind == "integer":
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+                raise self.error(key, f"expected an integer, got {_describe(value)}")
+            value = int(value)
+            if key == "model.n_modes" and value < 1:
+                raise self.error(key, f"must be >= 1, got {value!r}")
+            return value
+        if kind == "string":
+            if not isinstance(value, str):
+                raise self.error(key, f"expected a string, got {_describe(value)}")
+            return value
+        if kind == "choice":
+            if not isinstance(value, str):
+                raise self.error(key, f"expected a string (one of {', '.join(map(repr, field.choices))}), "
+                                      f"got {_describe(value)}")
+            if value not in field.choices:
+                close = difflib.get_close_matches(value, field.choices, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                what = key.rsplit(".", 1)[-1]
+                raise self.error(key, f"unknown {what} {value!r} (expected one of "
+                                      f"{', '.join(map(repr, field.choices))}{hint})")
+            return value
+        if kind == "vector":
+            if not isinstance(value, (list, tuple, np.ndarray)) or np.ndim(value) != 1:
+                raise self.error(key, f"expected an array of numbers [{unit}], got {_describe(value)}")
+            return [self.number(f"{key}[{i}]", v, "", unit) for i, v in enumerate(value)]
+        raise AssertionError(kind)  # pragma: no cover
+
+    def number(self, key, value, check="", unit=""):
+        if not _is_real(value):
+            hint = ""
+            if isinstance(value, str):
+                try:
+                    float(value)
+                    hint = "; write numbers without quotes"
+                except ValueError:
+                    pass
+            u = f" [{unit}]" if unit and unit != "-" else ""
+            raise self.error(key, f"expected a number{u}, got {_describe(value)}{hint}")
+        try:
+            x = float(value)
+        except OverflowError:
+            x = math.inf
+        if not math.isfinite(x):
+            raise self.error(key, f"must be finite, got {x!r}")
+        if check == "positive" and x <= 0.0:
+            raise self.error(key, f"must be > 0, got {x!r}")
+        if check == "nonnegative" and x < 0.0:
+            raise self.error(key, f"must be >= 0, got {x!r}")
+        return x
+
+    def fields(self, prefix, raw: Mapping, spec: dict[str, _Field], joint=None) -> dict:
+        out = {}
+        for name, field in spec.items():
+            key = _join(prefix, name)
+            if name in raw:
+                out[name] = self.value(key, field, raw[name], _unit(field, joint))
+            elif field.required:
+                unit = _unit(field, joint)
+                u = f" [{unit}]" if unit and unit != "-" else ""
+                raise self.error(key, f"missing required key ({field.doc}{u})")
+            elif field.default is not None:
+                out[name] = field.default
+        return out
+
+    def from_value_error(self, exc: ValueError, mapping: dict, fallback: str) -> ScenarioError:
+        """Re-key a ValueError of a Model or drive constructor ("name must be ...")."""
+        msg = str(exc)
+        name = msg.split(" ", 1)[0]
+        if name in mapping:
+            return self.error(mapping[name], msg[len(name):].strip())
+        return self.error(fallback, msg)
+
+    # ---- the scenario
+    def run(self, raw) -> tuple[dict, Model, tuple]:
+        raw = self.table("scenario", raw) if not isinstance(raw, Mapping) else raw
+        for k in raw:
+            if not isinstance(k, str):
+                raise self.error("scenario", f"keys must be strings, got {k!r}")
+        self.unknown("", raw, [*_TOP_SCALARS, *_TABLES])
+        data: dict = {}
+        for name, field in _TOP_SCALARS.items():
+            if name in raw:
+                data[name] = self.value(name, field, raw[name])
+        for name in _REQUIRED_TABLES:
+            if name not in raw:
+                if name == "motion":
+                    raise self.error("motion", "missing required tables [motion.length] (the prismatic "
+                                               "joint) and [motion.angle] (the revolute joint)")
+                keys = [k for k, f in _TABLES[name].items() if f.required]
+                raise self.error(name, f"missing required table [{name}] (keys {', '.join(keys)})")
+        for name, spec in _TABLES.items():
+            if name == "motion":
+                data["motion"] = self.motion(raw["motion"])
+                continue
+            table = self.table(name, raw.get(name, {}))
+            self.unknown(name, table, spec)
+            data[name] = self.fields(name, table, spec)
+
+        # cross-checks
+        Lt = data["beam"]["total_length"]
+        sim = data["simulation"]
+        if "min_length" in sim and sim["min_length"] >= Lt:
+            raise self.error("simulation.min_length",
+                             f"must be < beam.total_length = {Lt:g} m, got {sim['min_length']!r}")
+        L0 = data["motion"]["length"]["initial"]
+        if not 0.0 < L0 < Lt:
+            raise self.error("motion.length.initial",
+                             f"initial free length must lie in (0, beam.total_length = {Lt:g}) m, got {L0!r}")
+        if "min_length" in sim:
+            if L0 < sim["min_length"]:
+                raise self.error("motion.length.initial", f"initial free length {L0:g} m is below "
+                                                          f"simulation.min_length = {sim['min_length']:g} m")
+        elif L0 < _DEFAULT_MIN_LENGTH_RATIO * Lt:
+            raise self.error("motion.length.initial",
+                             f"initial free length {L0:g} m is below the default simulation.min_length = "
+                             f"{_DEFAULT_MIN_LENGTH_RATIO:g} beam.total_length = {_DEFAULT_MIN_LENGTH_RATIO * Lt:g}"
+                             f" m (set simulation.min_length to allow it)")
+        init = data["initial"]
+        if "tip_deflection" in init and "q" in init:
+            raise self.error("initial.tip_deflection",
+                             "give either initial.tip_deflection or initial.q, not both")
+
+        beam, m = data["beam"], data["model"]
+        try:
+            model = Model(
+                total_length=beam["total_length"], mass_per_length=beam["mass_per_length"],
+                flexural_rigidity=beam["flexural_rigidity"], hub_inertia=data["hub"]["inertia"],
+                tip_mass=data["tip"]["mass"], gravity=data["environment"]["gravity"],
+                n_modes=m["n_modes"], tip_stiffening=m["tip_stiffening"],
+            )
+        except ValueError as exc:
+            raise self.from_value_error(exc, _MODEL_KEYS, "model") from exc
+        k = model.n_modes
+        for name in ("q", "q_rate"):
+            if name in init and len(init[name]) != k:
+                raise self.error(f"initial.{name}",
+                                 f"must have model.n_modes = {k} entries, got {len(init[name])}")
+        # an initial state beyond the small-deflection limit would never trigger simulate's event
+        ratio = sim.get("max_deflection_ratio", _DEFAULT_MAX_DEFLECTION_RATIO)
+        if "tip_deflection" in init or "q" in init:
+            key = "initial.tip_deflection" if "tip_deflection" in init else "initial.q"
+            u = (abs(init["tip_deflection"]) if "tip_deflection" in init else
+                 abs(float(np.dot(model.integrals.tip, init["q"]))) / math.sqrt(model.mass_per_length * L0))
+            if u > ratio * L0:
+                raise self.error(key, f"initial tip deflection {u:g} m exceeds simulation.max_deflection_ratio"
+                                      f" = {ratio:g} of the initial length {L0:g} m (small-deflection limit)")
+        drives = tuple(self.drive(j, data["motion"][j]) for j in _JOINTS)
+        return data, model, drives
+
+    def motion(self, raw) -> dict:
+        motion = self.table("motion", raw)
+        self.unknown("motion", motion, _JOINTS)
+        out = {}
+        for joint in _JOINTS:
+            if joint not in motion:
+                other = "angle" if joint == "length" else "length"
+                given = f"; only [motion.{other}] is given" if other in motion else ""
+                raise self.error(f"motion.{joint}", f"missing required table [motion.{joint}] (the "
+                                                    f"{_JOINT_INFO[joint][0]}{given})")
+            out[joint] = self.joint(joint, motion[joint])
+        return out
+
+    def joint(self, joint, raw) -> dict:
+        prefix = f"motion.{joint}"
+        table = self.table(prefix, raw)
+        names = tuple(PROFILES)
+        if "profile" not in table:
+            raise self.error(f"{prefix}.profile", f"missing required key (one of {', '.join(map(repr, names))})")
+        profile = self.value(f"{prefix}.profile", _F("choice", choices=names), table["profile"])
+        spec = PROFILES[profile]
+        desc, _, _, load_key, load_unit, load_doc = _JOINT_INFO[joint]
+        other_joint = "angle" if joint == "length" else "length"
+        other_load = _JOINT_INFO[other_joint][3]
+        allowed = ["profile", *spec] + ([load_key] if profile == "free" else [])
+        all_profile_keys = {k for s in PROFILES.values() for k in s}
+        for k in table:
+            if k in allowed:
+                continue
+            key = f"{prefix}.{k}"
+            if k == other_load:
+                raise self.error(key, f"{k!r} belongs to motion.{other_joint}; the {desc} takes "
+                                      f"{load_key!r} [{load_unit}] (with profile = 'free')")
+            if k == load_key:
+                raise self.error(key, f"only profile 'free' takes an applied {load_key}, "
+                                      f"profile is {profile!r}")
+            if k in all_profile_keys:
+                raise self.error(key, f"not a key of profile {profile!r} (its keys: {', '.join(allowed)})")
+        self.unknown(prefix, table, allowed)
+        out = {"profile": profile}
+        out.update(self.fields(prefix, table, spec, joint))
+        if profile == "free":
+            out[load_key] = (self.number(f"{prefix}.{load_key}", table[load_key], "", load_unit)
+                             if load_key in table else 0.0)
+        return out
+
+    def drive(self, joint, spec: dict):
+        prefix = f"motion.{joint}"
+        params = {k: v for k, v in spec.items() if k != "profile"}
+        mapping = {name: f"{prefix}.{name}" for name in params}
+        try:
+            if spec["profile"] == "free":
+                load_key = _JOINT_INFO[joint][3]
+                mapping["load"] = f"{prefix}.{load_key}"
+                return _drives.Free(initial=params["initial"], rate=params["rate"], load=params[load_key])
+            return _DRIVE_CLASSES[spec["profile"]](**params)
+        except ValueError as exc:
+            raise self.from_value_error(exc, mapping, prefix) from exc
+
+
+def _join(prefix, key):
+    return f"{prefix}.{key}" if prefix else key
+
+
+# ----------------------------------------------------------------------------- TOML writer
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+
+
+def _toml_key(key: str) -> str:
+    return key if _BARE_KEY.fullmatch(key) else _toml_string(key)
+
+
+def _toml_string(text: str) -> str:
+    out = []
+    for ch in text:
+        if ch in _ESCAPES:
+            out.append(_ESCAPES[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        x = float(value)
+        if math.isnan(x):
+            return "nan"
+        if math.isinf(x):
+            return "inf" if x > 0 else "-inf"
+        return repr(x)  # shortest round-trip form, always with '.' or 'e'
+    if isinstance(value, str):
+        return _toml_string(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {type(value).__name__} to TOML")
+
+
+def _dump_toml(data: dict, comments: dict[str, str], header: str = "") -> str:
+    lines = [header] if header else []
+
+    def pair(path, key, value):
+        line = f"{_toml_key(key)} = {_toml_value(value)}"
+        note = comments.get(".".join([*path, key]))
+        return f"{line}  # {note}" if note else line
+
+    for k, v in data.items():
+        if not isinstance(v, dict):
+            lines.append(pair([], k, v))
+
+    def table(path, d):
+        scalars = [(k, v) for k, v in d.items() if not isinstance(v, dict)]
+        subs = [(k, v) for k, v in d.items() if isinstance(v, dict)]
+        if scalars or not subs:
+            lines.append("")
+            lines.append("[" + ".".join(_toml_key(p) for p in path) + "]")
+            lines.extend(pair(path, k, v) for k, v in scalars)
+        for k, v in subs:
+            table([*path, k], v)
+
+    for k, v in data.items():
+        if isinstance(v, dict):
+            table([k], v)
+    return "\n".join(lines) + "\n"
+
+
+def _comments(data: dict) -> dict[str, str]:
+    """'[unit] doc' for every key of a normalized scenario."""
+    out = {}
+
+    def note(field, unit):
+        return f"[{unit}] {field.doc}" if unit else field.doc
+
+    for table, spec in _TABLES.items():
+        for name, field in spec.items():
+            out[f"{table}.{name}"] = note(field, field.unit)
+    for joint in _JOINTS:
+        spec = data.get("motion", {}).get(joint, {})
+        fields = PROFILES.get(spec.get("profile"), {})
+        for name, field in fields.items():
+            out[f"motion.{joint}.{name}"] = note(field, _unit(field, joint))
+        desc, _, _, load_key, load_unit, load_doc = _JOINT_INFO[joint]
+        out[f"motion.{joint}.{load_key}"] = f"[{load_unit}] {load_doc} (constant)"
+        out[f"motion.{joint}.profile"] = desc
+    return out
+
+
+# ----------------------------------------------------------------------------- Scenario
+class Scenario:
+    """A validated scenario (see the module docstring for the file format).
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed TOML content (as from :func:`tomllib.load`).
+    source : str or Path, optional
+        The file it came from (used in error messages and kept as ``source``).
+
+    Raises
+    ------
+    ScenarioError
+        For any unknown key, wrong type, missing or out-of-range value.
+
+    Attributes
+    ----------
+    data : dict
+        The normalized content (a copy): numbers as float, defaults filled in for
+        ``hub``, ``tip``, ``environment``, ``model`` and the optional profile keys;
+        ``simulation`` and ``initial`` hold only the keys given.
+    source : Path or None
+        The file the scenario was loaded from (kept by :meth:`replace`).
+    title, description : str or None
+    """
+
+    __hash__ = None
+
+    def __init__(self, data: Mapping, source=None, *, _context: str | None = None):
+        self._source = Path(source) if source is not None else None
+        context = _context if _context is not None else (str(self._source) if self._source else None)
+        self._data, self._model, self._drives = _Validator(context).run(data)
+
+    # ---- construction
+    @classmethod
+    def from_toml(cls, text: str, source=None) -> "Scenario":
+        """Parse and validate TOML text (``source`` names it in error messages)."""
+        return cls(_parse_toml(text, source), source)
+
+    # ---- views
+    @property
+    def data(self) -> dict:
+        return copy.deepcopy(self._data)
+
+    @property
+    def source(self) -> Path | None:
+        return self._source
+
+    @property
+    def title(self) -> str | None:
+        return self._data.get("title")
+
+    @property
+    def description(self) -> str | None:
+        return self._data.get("description")
+
+    def model(self) -> Model:
+        """The :class:`flexarm.Model` of ``[beam]``, ``[hub]``, ``[tip]``, ``[environment]``
+        and ``[model]``."""
+        return self._model
+
+    def drives(self) -> tuple:
+        """``(length_drive, angle_drive)``: the :mod:`flexarm.drives` objects of
+        ``[motion.length]`` (L [m]) and ``[motion.angle]`` (theta [rad])."""
+        return self._drives
+
+    def simulate_kwargs(self) -> dict:
+        """Keyword arguments for :func:`flexarm.simulate` (after model, length, angle):
+        ``t_end`` and whichever of ``output_step``, ``rtol``, ``atol``, ``method``,
+        ``min_length``, ``max_deflection_ratio`` the file gives, plus ``tip_deflection``
+        (D [m], eq 47) or ``q0`` and ``q_rate0`` [m kg^1/2 (/s)] from ``[initial]``."""
+        kwargs = dict(self._data["simulation"])
+        init = self._data["initial"]
+        if "tip_deflection" in init:
+            kwargs["tip_deflection"] = init["tip_deflection"]
+        if "q" in init:
+            kwargs["q0"] = list(init["q"])
+        if "q_rate" in init:
+            kwargs["q_rate0"] = list(init["q_rate"])
+        return kwargs
+
+    # ---- running and changing
+    def run(self, **overrides) -> SimulationResult:
+        """Simulate the scenario.
+
+        ``overrides`` are either scenario keys (dotted, passed as ``**{"motion.length.rate":
+        0.1}``; the plain names ``t_end``, ``output_step``, ``rtol``, ``atol``, ``method``,
+        ``min_length``, ``max_deflection_ratio`` mean ``simulation.<name>``, and
+        ``tip_deflection``, ``q0``, ``q_rate0`` mean ``initial.tip_deflection``, ``initial.q``,
+        ``initial.q_rate``), applied with :meth:`replace` and validated; or any other
+        keyword of :func:`flexarm.simulate` (``progress``, ``t_eval``, ``max_step``, ...),
+        passed through.
+        """
+        changes, passthrough = {}, {}
+        for key, value in overrides.items():
+            if "." in key:
+                changes[key] = value
+            elif key in _RUN_ALIASES:
+                changes[_RUN_ALIASES[key]] = value
+            else:
+                passthrough[key] = value
+        scenario = self.replace(changes) if changes else self
+        length, angle = scenario.drives()
+        kwargs = scenario.simulate_kwargs()
+        kwargs.update(passthrough)
+        return simulate(scenario.model(), length, angle, **kwargs)
+
+    def replace(self, overrides: Mapping | None = None, /, **dotted) -> "Scenario":
+        """A new, re-validated scenario with dotted keys changed.
+
+        ``sc.replace(**{"motion.length.rate": 0.1, "simulation.t_end": 1.0})`` or
+        ``sc.replace({"motion.length.rate": 0.1})``. A value ``None`` removes the key (its
+        default applies again); a dict replaces a whole table. Changing a joint's
+        ``profile`` drops that table's keys the new profile does not take, and setting
+        ``initial.tip_deflection`` drops ``initial.q`` (and vice versa), unless those keys
+        are set in the same call.
+        """
+        changes = dict(overrides or {})
+        changes.update(dotted)
+        data = copy.deepcopy(self._data)
+        context = f"{self._source} with overrides" if self._source else "overrides"
+        for key, value in changes.items():
+            parts = key.split(".") if isinstance(key, str) else [""]
+            if not all(parts):
+                raise ScenarioError(repr(key), "not a dotted scenario key", context)
+            node = data
+            for i, part in enumerate(parts[:-1]):
+                sub = node.get(part)
+                if sub is None:
+                    sub = node[part] = {}
+                elif not isinstance(sub, dict):
+                    raise ScenarioError(".".join(parts[: i + 1]), f"is a value, not a table (setting {key})",
+                                        context)
+                node = sub
+            if value is None:
+                node.pop(parts[-1], None)
+            else:
+                node[parts[-1]] = _plain(value)
+        # consequences of a profile change or of switching the initial-deflection form
+        for joint in _JOINTS:
+            key = f"motion.{joint}.profile"
+            table = data.get("motion", {}).get(joint)
+            if key in changes and isinstance(table, dict) and table.get("profile") in PROFILES:
+                profile = table["profile"]
+                keep = {"profile", *PROFILES[profile]}
+                if profile == "free":
+                    keep.add(_JOINT_INFO[joint][3])
+                for k in list(table):
+                    if k not in keep and f"motion.{joint}.{k}" not in changes:
+                        del table[k]
+        init = data.get("initial")
+        if isinstance(init, dict):
+            for given, other in (("tip_deflection", "q"), ("q", "tip_deflection")):
+                if changes.get(f"initial.{given}") is not None and f"initial.{other}" not in changes:
+                    init.pop(other, None)
+        return Scenario(data, self._source, _context=context)
+
+    # ---- output
+    def to_toml(self) -> str:
+        """The normalized scenario as TOML text (with unit comments);
+        ``load_scenario(tomllib.loads(sc.to_toml()))`` equals ``sc``."""
+        header = "# flexarm scenario (SI units; Al-Bedoor & Khulief 1996)"
+        return _dump_toml(self._data, _comments(self._data), header)
+
+    def __eq__(self, other):
+        if not isinstance(other, Scenario):
+            return NotImplemented
+        return self._data == other._data
+
+    def __repr__(self):
+        src = f", source={str(self._source)!r}" if self._source else ""
+        return f"Scenario(title={self.title!r}{src})"
+
+
+def _plain(value):
+    """Overrides as plain TOML-like values (dicts, lists, scalars)."""
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _parse_toml(text: str, source=None) -> dict:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(None, f"invalid TOML: {exc}", source) from exc
+
+
+# ----------------------------------------------------------------------------- functions
+def load_scenario(path_or_dict) -> Scenario:
+    """Load and validate one scenario.
+
+    Parameters
+    ----------
+    path_or_dict : str, os.PathLike, mapping or Scenario
+        A path to a ``.toml`` file, an already-parsed dict (as from :func:`tomllib.load`),
+        or a :class:`Scenario` (returned as is).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        Invalid TOML or an invalid scenario; the message starts with the dotted key (or the
+        file name for a TOML syntax error) and names the file.
+    OSError
+        The file cannot be read.
+    """
+    if isinstance(path_or_dict, Scenario):
+        return path_or_dict
+    if isinstance(path_or_dict, Mapping):
+        return Scenario(path_or_dict)
+    if isinstance(path_or_dict, (str, os.PathLike)):
+        path = Path(path_or_dict)
+        raw = path.read_bytes()
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ScenarioError(None, f"not UTF-8 text: {exc}", str(path)) from exc
+        return Scenario(_parse_toml(text, str(path)), path)
+    raise TypeError(f"load_scenario expects a path, a dict or a Scenario, got {type(path_or_dict).__name__}")
+
+
+def run_scenario(scenario_or_path_or_dict, **overrides) -> SimulationResult:
+    """Load (if needed) and simulate a scenario; ``overrides`` as in :meth:`Scenario.run`."""
+    return load_scenario(scenario_or_path_or_dict).run(**overrides)
+
+
+def default_scenario() -> Scenario:
+    """The built-in scenario ``flexarm/data/default.toml``: the paper's Fig. 2 fast deployment.
+
+    Paper beam (Lt = 3.657 m, rho = 4.015 kg/m, EI = 756.65 N m^2), Jh = 0, m_e = 0, g = 0,
+    k = 3 modes, tip stiffening "paper"; L = 1.8 + 0.5 t [m], theta = 0 fixed; initial static
+    tip deflection D = -0.005 m (eq 47); t_end = 3.6 s, output every 0.005 s.
+    """
+    resource = resources.files("flexarm").joinpath("data").joinpath("default.toml")
+    source = Path(resource) if isinstance(resource, os.PathLike) else None
+    name = str(source) if source else "flexarm/data/default.toml"
+    data = _parse_toml(resource.read_text(encoding="utf-8"), name)
+    return Scenario(data, source)
