@@ -34,13 +34,16 @@ __all__ = [
     "Free",
     "load_scenario",
     "run_scenario",
+    "Scenario",
+    "ScenarioError",
+    "default_scenario",
     "__version__",
 ]
 
 
 def __getattr__(name):
     # scenario loading pulls in tomllib only when used
-    if name in ("load_scenario", "run_scenario", "Scenario"):
+    if name in ("load_scenario", "run_scenario", "Scenario", "ScenarioError", "default_scenario"):
         from . import scenario
 
         return getattr(scenario, name)

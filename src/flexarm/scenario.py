@@ -82,7 +82,6 @@ from __future__ import annotations
 
 import copy
 import difflib
-import inspect
 import math
 import os
 import re
@@ -242,8 +241,8 @@ _MODEL_KEYS = {
 }
 # flexarm.simulate's defaults that the validation of the initial state needs. min_length
 # defaults to None in simulate's signature and means 0.05 total_length there.
-_DEFAULT_MIN_LENGTH_RATIO = 0.05
-_DEFAULT_MAX_DEFLECTION_RATIO = inspect.signature(simulate).parameters["max_deflection_ratio"].default
+from .simulate import DEFAULT_MAX_DEFLECTION_RATIO as _DEFAULT_MAX_DEFLECTION_RATIO  # noqa: E402
+from .simulate import DEFAULT_MIN_LENGTH_RATIO as _DEFAULT_MIN_LENGTH_RATIO  # noqa: E402
 
 # run(**overrides): plain keywords that are scenario keys
 _RUN_ALIASES = {name: f"simulation.{name}" for name in _TABLES["simulation"]}
@@ -377,10 +376,7 @@ class _Validator:
 
     # ---- the scenario
     def run(self, raw) -> tuple[dict, Model, tuple]:
-        raw = self.table("scenario", raw) if not isinstance(raw, Mapping) else raw
-        for k in raw:
-            if not isinstance(k, str):
-                raise self.error("scenario", f"keys must be strings, got {k!r}")
+        raw = self.table("scenario", raw)
         self.unknown("", raw, [*_TOP_SCALARS, *_TABLES])
         data: dict = {}
         for name, field in _TOP_SCALARS.items():
@@ -483,8 +479,8 @@ class _Validator:
                 continue
             key = f"{prefix}.{k}"
             if k == other_load:
-                raise self.error(key, f"{k!r} belongs to motion.{other_joint}; the {desc} takes "
-                                      f"{load_key!r} [{load_unit}] (with profile = 'free')")
+                raise self.error(key, f"{k!r} belongs to motion.{other_joint}; motion.{joint} (the {desc}) "
+                                      f"takes {load_key!r} [{load_unit}] (with profile = 'free')")
             if k == load_key:
                 raise self.error(key, f"only profile 'free' takes an applied {load_key}, "
                                       f"profile is {profile!r}")

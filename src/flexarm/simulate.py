@@ -25,7 +25,12 @@ from .dynamics import _bias, _mass
 from .model import Model
 from .results import SimulationResult
 
-__all__ = ["simulate", "METHODS", "initial_state"]
+__all__ = ["simulate", "METHODS", "initial_state", "DEFAULT_MIN_LENGTH_RATIO", "DEFAULT_MAX_DEFLECTION_RATIO"]
+
+#: default smallest free length as a fraction of Lt (the modal frequencies grow as L^-2)
+DEFAULT_MIN_LENGTH_RATIO = 0.05
+#: default largest |u(L)| / L before the small-deflection assumption is declared violated
+DEFAULT_MAX_DEFLECTION_RATIO = 0.25
 
 METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
 
@@ -58,6 +63,7 @@ class _System:
         self.unknown = np.array(self.free_joints + list(range(2, n)), dtype=int)
         self.ix_uu = np.ix_(self.unknown, self.unknown)
         self.ix_uk = np.ix_(self.unknown, self.known)
+        self.L_floor = 1e-6 * model.total_length
 
     def joint_state(self, t, y):
         s = y[: self.n].copy()
@@ -65,6 +71,9 @@ class _System:
         acc = np.zeros(2)
         for j in self.known:
             s[j], sdot[j], acc[j] = self.drives[j].evaluate(t)
+        # a step may probe a little past a terminal event (L -> 0); keep the equations finite
+        if s[0] < self.L_floor:
+            s[0] = self.L_floor
         return s, sdot, acc
 
     def accelerations(self, t, s, sdot, acc):
@@ -159,7 +168,7 @@ def _text_progress(t, t0, t_end, state={}):
 def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
              q0=None, q_rate0=None, tip_deflection=None, output_step=None, t_eval=None,
              method: str = "DOP853", rtol: float = 1e-9, atol=1e-12, max_step: float = np.inf,
-             min_length: float | None = None, max_deflection_ratio: float = 0.25,
+             min_length: float | None = None, max_deflection_ratio: float = DEFAULT_MAX_DEFLECTION_RATIO,
              progress=None) -> SimulationResult:
     """Simulate the beam on its prismatic (L) and revolute (theta) joints.
 
@@ -221,7 +230,7 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
     if not (math.isfinite(t0) and math.isfinite(t_end) and t_end > t0):
         raise ValueError(f"t_end must be finite and > t_start = {t0}, got {t_end!r}")
     Lt = model.total_length
-    min_length = 0.05 * Lt if min_length is None else _positive("min_length", min_length)
+    min_length = DEFAULT_MIN_LENGTH_RATIO * Lt if min_length is None else _positive("min_length", min_length)
     if min_length >= Lt:
         raise ValueError(f"min_length must be < total_length = {Lt}, got {min_length}")
     max_deflection_ratio = _positive("max_deflection_ratio", max_deflection_ratio)
@@ -265,59 +274,22 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
         ys.append(y0.copy())
         i_out = 1
     g_prev = event_values(t0, y0)
+    if g_prev[2] <= 0:
+        raise ValueError(
+            f"initial tip deflection exceeds max_deflection_ratio = {max_deflection_ratio:g} of the initial length"
+        )
     status, message, t_event = None, "", None
     if progress is True:
         progress_fn = lambda t, te: _text_progress(t, t0, te)  # noqa: E731
     else:
         progress_fn = progress if callable(progress) else None
     wall0 = time.perf_counter()
-    while status is None:
-        try:
-            msg = solver.step()
-        except KeyboardInterrupt:
-            status, message = 2, STATUS_INTERRUPTED.format(solver.t)
-            break
-        except (np.linalg.LinAlgError, FloatingPointError) as exc:
-            status, message = -1, f"integration failed at t = {solver.t:.6g} s: {exc}"
-            break
-        if solver.status == "failed":
-            status, message = -1, f"integration failed at t = {solver.t:.6g} s: {msg}"
-            break
-        t_new = solver.t
-        if not np.all(np.isfinite(solver.y)):
-            status, message = -1, f"non-finite state at t = {t_new:.6g} s"
-            break
-        sol = solver.dense_output()
-        g_new = event_values(t_new, solver.y)
-        crossed = np.nonzero((g_prev > 0) & (g_new <= 0))[0]
-        if crossed.size:
-            roots = []
-            for e in crossed:
-                fe = lambda tt, e=e: event_values(tt, sol(tt))[e]  # noqa: E731
-                roots.append(brentq(fe, solver.t_old, t_new, xtol=1e-12) if fe(solver.t_old) > 0 else solver.t_old)
-            e_first = int(crossed[int(np.argmin(roots))])
-            t_event = float(min(roots))
-            status = 1
-            message = event_text[e_first].format(event_param[e_first], t_event)
-            t_stop = t_event
-        else:
-            t_stop = t_new
-        g_prev = g_new
-        j = i_out
-        while j < t_eval.size and t_eval[j] <= t_stop:
-            j += 1
-        if j > i_out:
-            block = sol(t_eval[i_out:j])
-            ts.extend(t_eval[i_out:j])
-            ys.extend(block.T)
-            i_out = j
-        if status == 1 and (not ts or ts[-1] < t_event):
-            ts.append(t_event)
-            ys.append(sol(t_event))
-        if progress_fn is not None:
-            progress_fn(t_stop, t_end)
-        if status is None and solver.status == "finished":
-            status, message = 0, "The solver successfully reached the end of the integration interval."
+    try:
+        while status is None:
+            status, message, t_event, g_prev, i_out = _advance(
+                solver, event_values, event_text, event_param, g_prev, t_eval, i_out, ts, ys, progress_fn, t_end)
+    except KeyboardInterrupt:
+        status, message = 2, STATUS_INTERRUPTED.format(ts[-1] if ts else t0)
     wall = time.perf_counter() - wall0
 
     # exact prescribed values, and the joint loads at the outputs (inverse dynamics)
@@ -337,6 +309,51 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
         nlu=getattr(solver, "nlu", 0), method=method, rtol=rtol, atol=atol, wall_time=wall,
         t_event=t_event,
     )
+
+
+def _advance(solver, event_values, event_text, event_param, g_prev, t_eval, i_out, ts, ys, progress_fn, t_end):
+    """One solver step: events, dense output onto the output grid, progress.
+
+    Returns (status or None, message, t_event, g_prev, i_out); appends to ts / ys.
+    """
+    status, message, t_event = None, "", None
+    try:
+        msg = solver.step()
+    except (np.linalg.LinAlgError, FloatingPointError) as exc:
+        return -1, f"integration failed at t = {solver.t:.6g} s: {exc}", None, g_prev, i_out
+    if solver.status == "failed":
+        return -1, f"integration failed at t = {solver.t:.6g} s: {msg}", None, g_prev, i_out
+    t_new = solver.t
+    if not np.all(np.isfinite(solver.y)):
+        return -1, f"non-finite state at t = {t_new:.6g} s", None, g_prev, i_out
+    sol = solver.dense_output()
+    g_new = event_values(t_new, solver.y)
+    crossed = np.nonzero((g_prev > 0) & (g_new <= 0))[0]
+    t_stop = t_new
+    if crossed.size:
+        roots = []
+        for e in crossed:
+            fe = lambda tt, e=e: event_values(tt, sol(tt))[e]  # noqa: E731
+            roots.append(brentq(fe, solver.t_old, t_new, xtol=1e-12) if fe(solver.t_old) > 0 else solver.t_old)
+        e_first = int(crossed[int(np.argmin(roots))])
+        t_event = t_stop = float(min(roots))
+        status = 1
+        message = event_text[e_first].format(event_param[e_first], t_event)
+    j = i_out
+    while j < t_eval.size and t_eval[j] <= t_stop:
+        j += 1
+    if j > i_out:
+        ts.extend(t_eval[i_out:j])
+        ys.extend(sol(t_eval[i_out:j]).T)
+        i_out = j
+    if status == 1 and (not ts or ts[-1] < t_event):
+        ts.append(t_event)
+        ys.append(sol(t_event))
+    if progress_fn is not None:
+        progress_fn(t_stop, t_end)
+    if status is None and solver.status == "finished":
+        status, message = 0, "The solver successfully reached the end of the integration interval."
+    return status, message, t_event, g_new, i_out
 
 
 STATUS_INTERRUPTED = "interrupted at t = {:.6g} s; the result holds everything computed so far"
