@@ -146,3 +146,17 @@ def test_mass_matrix_spd(L_frac, k, me, hub_frac, slope, seed, tip):
         Mt = D.mass_matrix(model, s)
         np.testing.assert_allclose(Mt, Mt.T, rtol=0, atol=1e-12 * np.abs(Mt).max())
         assert np.linalg.eigvalsh(Mt).min() > 0
+
+
+@pytest.mark.parametrize("tip", ["paper", "consistent"])
+def test_fused_assembler_equals_reference(tip, rng):
+    model = flexarm.Model(3.657, 4.015, 756.65, hub_inertia=0.3, tip_mass=2.0, gravity=9.81, n_modes=6,
+                          tip_stiffening=tip)
+    asm = D.Assembler(model)
+    for _ in range(5):
+        s = np.r_[rng.uniform(0.5, 3.4), rng.uniform(-3, 3), 1e-2 * rng.normal(size=6)]
+        sd = rng.normal(size=8)
+        M, b = asm(s, sd)
+        M_ref, b_ref = D.equations(model, s, sd)
+        np.testing.assert_allclose(M, M_ref, rtol=1e-13, atol=1e-13 * np.abs(M_ref).max())
+        np.testing.assert_allclose(b, b_ref, rtol=1e-12, atol=1e-12 * np.abs(b_ref).max())

@@ -20,7 +20,7 @@ import numpy as np
 from .dynamics import _bias, _mass
 from .model import Model
 
-__all__ = ["frozen_frequencies", "linearized_modal_matrices"]
+__all__ = ["frozen_frequencies", "linearized_modal_matrices", "exact_cantilever_frequencies"]
 
 
 def linearized_modal_matrices(model: Model, length: float, angle_rate: float = 0.0, angle: float = 0.0):
@@ -75,3 +75,29 @@ def frozen_frequencies(model: Model, length: float, angle_rate: float = 0.0, ang
         w2.sort()
         return np.where(w2 > 0, np.sqrt(np.abs(w2)), np.nan)
     return im
+
+
+def exact_cantilever_frequencies(model: Model, length: float) -> np.ndarray:
+    """Exact clamped-free frequencies [rad/s] at rest, with the model's tip mass.
+
+    Roots beta_i of 1 + cos b cosh b + mu b (cos b sinh b - sin b cosh b) = 0,
+    mu = m_e/(rho L) (Laura, Pombo & Susemihl, JSV 37(2), 1974; mu = 0 gives eq 5), and
+    omega_i = beta_i^2 sqrt(EI/(rho L^4)). Root i lies in ((i - 5/4) pi, eps_i].
+    """
+    from scipy.optimize import brentq
+
+    L = model.check_length(length)
+    eps = model.integrals.eps
+    mu = model.tip_mass / (model.mass_per_length * L)
+    scale = np.sqrt(model.flexural_rigidity / (model.mass_per_length * L**4))
+    if mu == 0.0:
+        return eps**2 * scale
+
+    def f(b):  # the frequency equation divided by cosh b (bounded)
+        return 1.0 / np.cosh(b) + np.cos(b) + mu * b * (np.cos(b) * np.tanh(b) - np.sin(b))
+
+    roots = []
+    for i, e in enumerate(eps, start=1):
+        lo = max(1e-9, (i - 1.25) * np.pi + 1e-9)
+        roots.append(brentq(f, lo, e + 1e-12, xtol=1e-14))
+    return np.array(roots) ** 2 * scale

@@ -1,4 +1,15 @@
-"""Command line front end: thin over the library (each subcommand is one library call)."""
+"""``flexarm`` command line: thin over the library, each subcommand one library call.
+
+    flexarm reproduce [fig2 ... fig7 | all] [--out DIR]   the paper's Figures 2-7 (default: all)
+    flexarm run SCENARIO.toml [--out DIR]                 one scenario: CSV, PNG, summary
+    flexarm modes SCENARIO.toml [--length L] [--rate W]   frozen-time natural frequencies
+    flexarm animate SCENARIO.toml [--out FILE.gif] [--scale S]
+
+Exit codes: 0 success; 1 the simulation stopped early (left its valid domain, failed or was
+interrupted: the data computed so far are still written); 2 invalid input (scenario file,
+arguments). User errors print one line, never a traceback. Heavy imports (SciPy's
+integrators, matplotlib) happen inside the subcommands, so ``flexarm --help`` stays fast.
+"""
 
 from __future__ import annotations
 
@@ -8,46 +19,247 @@ from pathlib import Path
 
 from . import __version__
 
+EXIT_OK, EXIT_EARLY_STOP, EXIT_INPUT = 0, 1, 2
 
-def _run(args) -> int:
-    from .scenario import ScenarioError, default_scenario, load_scenario
+
+class _UserError(Exception):
+    pass
+
+
+def _say(args, *text):
+    if not getattr(args, "quiet", False):
+        print(*text)
+
+
+def _load(path):
+    from .scenario import ScenarioError, load_scenario
 
     try:
-        sc = load_scenario(args.scenario) if args.scenario else default_scenario()
-    except (ScenarioError, OSError) as exc:
-        print(f"flexarm: error: {exc}", file=sys.stderr)
-        return 2
-    res = sc.run(progress=None)
+        return load_scenario(path)
+    except ScenarioError as exc:
+        raise _UserError(str(exc)) from None
+    except OSError as exc:
+        raise _UserError(f"{path}: cannot read scenario file ({exc.strerror or exc})") from None
+
+
+class _Progress:
+    """tqdm bar over simulated time; off when stderr is not a terminal or with --quiet."""
+
+    def __init__(self, args, total, desc):
+        self.bar = None
+        if getattr(args, "quiet", False) or not sys.stderr.isatty():
+            return
+        try:
+            from tqdm import tqdm
+        except ImportError:  # pragma: no cover - tqdm is a dependency
+            return
+        self.bar = tqdm(total=total, desc=desc, unit="s", leave=False,
+                        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]")
+
+    def __call__(self, t, t_end):
+        if self.bar is not None:
+            self.bar.n = min(t, self.bar.total)
+            self.bar.refresh()
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _simulate(args, scenario, desc):
+    t_end = scenario.data["simulation"]["t_end"]
+    prog = _Progress(args, t_end, desc)
+    try:
+        return scenario.run(progress=prog if prog.bar is not None else None)
+    finally:
+        prog.close()
+
+
+def cmd_run(args) -> int:
+    from .plots import plot_result
+
+    sc = _load(args.scenario)
+    stem = Path(args.scenario).stem
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    stem = Path(args.scenario).stem if args.scenario else "default"
+    res = _simulate(args, sc, stem)
     csv = res.to_csv(out / f"{stem}.csv")
-    if not args.quiet:
-        print(sc.title or stem)
-        print(res.summary())
-        print(f"wrote {csv}")
+    png = out / f"{stem}.png"
+    plot_result(res, png, title=sc.title or stem)
+    _say(args, sc.title or stem)
+    _say(args, res.summary())
+    _say(args, f"wrote {csv} and {png}")
     if not res.success:
         print(f"flexarm: run stopped early: {res.message}", file=sys.stderr)
-        return 1
-    return 0
+        return EXIT_EARLY_STOP
+    return EXIT_OK
+
+
+def cmd_reproduce(args) -> int:
+    import time
+
+    from .paper import FIGURES
+    from .reproduce import reproduce
+
+    figs = args.figures or ["all"]
+    bad = [f for f in figs if f != "all" and f not in FIGURES]
+    if bad:
+        raise _UserError(f"unknown figure {bad[0]!r}; choose from {', '.join(FIGURES)} or all")
+    names = list(FIGURES) if "all" in figs else figs
+    n_runs = sum(len(FIGURES[n].curves) + len(FIGURES[n].baselines) for n in names)
+    bar = None
+    if not args.quiet and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=n_runs, desc="reproduce", unit="run", leave=False)
+    t0 = time.perf_counter()
+    try:
+        outcomes = reproduce(names, args.out, progress=(lambda key: bar.update(1)) if bar else None)
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - t0
+    for name, oc in outcomes.items():
+        verdicts = ", ".join({True: "supported", False: "NOT supported", None: "n/a"}[f.supported]
+                             for f in oc["findings"])
+        _say(args, f"{name}: {oc['png']}  paper's statement: {verdicts}")
+    _say(args, f"wrote {Path(args.out) / 'report.md'} ({wall:.1f} s)")
+    failed = [k for oc in outcomes.values() for k, r in oc["runs"].items() if r["status"] != 0]
+    if failed:
+        print(f"flexarm: runs stopped early: {', '.join(failed)}", file=sys.stderr)
+        return EXIT_EARLY_STOP
+    return EXIT_OK
+
+
+def cmd_modes(args) -> int:
+    import numpy as np
+
+    from .analysis import exact_cantilever_frequencies, frozen_frequencies
+
+    sc = _load(args.scenario)
+    model = sc.model()
+    L = args.length if args.length is not None else sc.data["motion"]["length"]["initial"]
+    ang = sc.data["motion"]["angle"]
+    rate = args.rate if args.rate is not None else float(ang.get("rate", 0.0) or 0.0)
+    try:
+        model.check_length(L, "--length")
+        w = frozen_frequencies(model, L, rate)
+    except ValueError as exc:
+        raise _UserError(str(exc)) from None
+    ref = exact_cantilever_frequencies(model, L)
+    ref_name = "exact cantilever" + (" + tip mass" if model.tip_mass > 0 else "")
+    _say(args, f"{sc.title or Path(args.scenario).stem}")
+    _say(args, f"frozen-time frequencies at L = {L:g} m, hub rate = {rate:g} rad/s, k = {model.n_modes} "
+               f"(both joints locked on their motion)")
+    _say(args, f"{'mode':>4}  {'omega [rad/s]':>14}  {'f [Hz]':>10}  {ref_name + ' [rad/s]':>30}  {'ratio':>8}")
+    for i, (wi, ri) in enumerate(zip(w, ref), start=1):
+        _say(args, f"{i:>4}  {wi:14.6g}  {wi / (2 * np.pi):10.5g}  {ri:30.6g}  {wi / ri:8.5f}")
+    if rate:
+        _say(args, "(the reference is at rest: the ratio shows centrifugal stiffening and in-plane softening)")
+    return EXIT_OK
+
+
+def cmd_animate(args) -> int:
+    from .plots import animate
+
+    sc = _load(args.scenario)
+    stem = Path(args.scenario).stem
+    out = Path(args.out) if args.out else Path(f"{stem}.gif")
+    if out.suffix.lower() == ".mp4":
+        import shutil
+
+        if shutil.which("ffmpeg") is None:
+            out = out.with_suffix(".gif")
+            _say(args, "ffmpeg not found: writing a GIF instead")
+    if out.parent and not out.parent.exists():
+        out.parent.mkdir(parents=True, exist_ok=True)
+    res = _simulate(args, sc, stem)
+    n = animate(res, out, scale=args.scale, fps=args.fps)
+    _say(args, f"wrote {out} ({n} frames, deflection x {args.scale:g})")
+    if not res.success:
+        print(f"flexarm: run stopped early: {res.message}", file=sys.stderr)
+        return EXIT_EARLY_STOP
+    return EXIT_OK
+
+
+def _positive(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return v
+
+
+def _finite(text):
+    import math
+
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text}")
+    return v
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="flexarm", description="Elastic beam on prismatic and revolute joints "
-                                "(Al-Bedoor & Khulief 1996).")
+    p = argparse.ArgumentParser(
+        prog="flexarm",
+        description="Elastic beam on prismatic and revolute joints (Al-Bedoor & Khulief, JSV 190(2), 1996). "
+                    "Without a subcommand: `flexarm reproduce` (all six figures into ./flexarm-out).",
+        epilog="Exit codes: 0 success, 1 simulation stopped early, 2 invalid input.")
     p.add_argument("--version", action="version", version=f"flexarm {__version__}")
-    sub = p.add_subparsers(dest="command")
-    r = sub.add_parser("run", help="run one scenario file (default: the built-in Fig. 2 fast deployment)")
-    r.add_argument("scenario", nargs="?", help="scenario TOML file")
+    quiet = argparse.ArgumentParser(add_help=False)
+    quiet.add_argument("-q", "--quiet", action="store_true", help="print nothing on success, no progress bar")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    r = sub.add_parser("reproduce", parents=[quiet], help="reproduce the paper's Figures 2-7",
+                       description="Run the paper's cases; write per figure a PNG, the CSV of every curve, "
+                                   "and report.md with each statement of the paper and the measured numbers.")
+    r.add_argument("figures", nargs="*", metavar="FIG", help="fig2 ... fig7 or all (default: all)")
     r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
-    r.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
-    r.set_defaults(func=_run)
+    r.set_defaults(func=cmd_reproduce)
+
+    r = sub.add_parser("run", parents=[quiet], help="run one scenario file",
+                       description="Run a scenario TOML file; write <name>.csv and <name>.png (tip deflection, "
+                                   "joint motion, drive force/torque) and print a summary.")
+    r.add_argument("scenario", help="scenario TOML file")
+    r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
+    r.set_defaults(func=cmd_run)
+
+    r = sub.add_parser("modes", parents=[quiet], help="frozen-time natural frequencies",
+                       description="Natural frequencies of the modal equations at a frozen free length and "
+                                   "constant hub rate (joints locked), against the exact cantilever values.")
+    r.add_argument("scenario", help="scenario TOML file")
+    r.add_argument("--length", type=_positive, help="free length L [m] (default: the scenario's initial length)")
+    r.add_argument("--rate", type=_finite, help="hub rate [rad/s] (default: the scenario's angle rate, else 0)")
+    r.set_defaults(func=cmd_modes)
+
+    r = sub.add_parser("animate", parents=[quiet], help="animate a scenario (GIF, or MP4 with ffmpeg)",
+                       description="Animate the arm in the inertial frame: hub, the part behind the hub, the "
+                                   "flexible part with its deflection magnified, the tip mass, a time stamp.")
+    r.add_argument("scenario", help="scenario TOML file")
+    r.add_argument("--out", help="output file .gif or .mp4 (default <scenario>.gif)")
+    r.add_argument("--scale", type=_positive, default=20.0, help="deflection magnification (default 20)")
+    r.add_argument("--fps", type=_positive, default=20.0, help="frames per second of simulated time (default 20)")
+    r.set_defaults(func=cmd_animate)
     return p
 
 
 def main(argv=None) -> int:
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] not in parser._subparsers._group_actions[0].choices and argv[0] not in (
+            "-h", "--help", "--version"):
+        argv = ["reproduce"] + argv
     args = parser.parse_args(argv)
-    if args.command is None:
-        args = parser.parse_args(["run"] + ([] if argv is None else list(argv)))
-    return args.func(args)
+    try:
+        return args.func(args)
+    except _UserError as exc:
+        print(f"flexarm: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("flexarm: interrupted", file=sys.stderr)
+        return EXIT_EARLY_STOP

@@ -169,6 +169,96 @@ def equations(model: Model, s, sdot):
     return _mass(model, s, True), _bias(model, s, sdot)
 
 
+class Assembler:
+    """Fused, allocation-light assembly of (Mt, bias) for the ODE right-hand side.
+
+    The same equations as :func:`_mass` and :func:`_bias` (tested equal), with the modal
+    matrices stacked so that one matrix-vector product per state gives every vector that the
+    equations need, and the scalar factors of L precomputed per call. Per-call data only: the
+    model is not modified.
+    """
+
+    def __init__(self, model: Model):
+        I = model.integrals
+        k = model.n_modes
+        self.k = k
+        self.model = model
+        paper = model.tip_stiffening == "paper"
+        self.paper = paper
+        # stacked: rows [M; S; N; P] (4k x k) and vectors [d; p; s'] (3 x k)
+        self.mats = np.vstack([I.M, I.S, I.N, I.P])
+        self.vecs = np.vstack([I.d, I.tip, I.tip_slope])
+        self.a, self.p, self.sl = I.a, I.tip, I.tip_slope
+        self.N = I.N
+        self.eps4 = I.eps**4
+        self.pp = np.outer(I.tip, I.tip)
+        self.eye = np.eye(k)
+        self.rho = model.mass_per_length
+        self.Lt = model.total_length
+        self.me = model.tip_mass
+        self.Jh = model.hub_inertia
+        self.mb = model.beam_mass
+        self.EI = model.flexural_rigidity
+        self.g = model.gravity
+        self.M = np.empty((k + 2, k + 2))
+        self.b = np.empty(k + 2)
+
+    def __call__(self, s, sdot):
+        """Return (Mt, bias) in preallocated arrays (overwritten by the next call)."""
+        k = self.k
+        rho, Lt, me = self.rho, self.Lt, self.me
+        L, th = s[0], s[1]
+        q = s[2:]
+        l, w, v = sdot[0], sdot[1], sdot[2:]
+        beta = me / (rho * L)
+        r = np.sqrt(rho * L)
+        mq = self.mats @ q
+        Mq, Sq, Nq, Pq = mq[:k], mq[k:2 * k], mq[2 * k:3 * k], mq[3 * k:]
+        dq, pq, sq = self.vecs @ q
+        qMq, qq, qSq = q @ Mq, q @ q, q @ Sq
+        p = self.p
+        if self.paper:
+            ctip = 2.0 * beta * sq * sq
+            grad_ctip = (4.0 * beta * sq) * self.sl
+        else:
+            ctip = beta * (q @ Pq)
+            grad_ctip = (2.0 * beta) * Pq
+        L2 = L * L
+        M = self.M
+        M[0, 0] = self.mb + me + (qMq + 0.25 * beta * pq * pq) / L2
+        M[0, 1] = M[1, 0] = r * (dq - 1.5 * beta * pq)
+        row = (Nq - (0.5 * beta * pq) * p) / L
+        M[0, 2:] = row
+        M[2:, 0] = row
+        tail = Lt - L
+        M[1, 1] = (self.Jh + rho * (L2 * L + tail**3) / 3.0 + me * L2 + qq + beta * pq * pq
+                   - 0.5 * qSq - ctip)
+        E = (r * L) * (self.a + beta * p)
+        M[1, 2:] = E
+        M[2:, 1] = E
+        M[2:, 2:] = self.eye + beta * self.pp
+
+        A_L = -(2.0 * qMq + 0.75 * beta * pq * pq) / (L2 * L)
+        gA = (2.0 * Mq + (0.5 * beta * pq) * p) / L2
+        B_L = r / (2.0 * L) * (dq + 1.5 * beta * pq)
+        gB = r * (self.vecs[0] - (1.5 * beta) * p)
+        C_L = ((beta * pq) * p - Nq) / L2
+        D_L = rho * (L2 - tail * tail) + 2.0 * me * L - (beta * pq * pq - ctip) / L
+        gD = 2.0 * q + (2.0 * beta * pq) * p - Sq - grad_ctip
+        E_L = r * (1.5 * self.a + (0.5 * beta) * p)
+        pv = p @ v
+        gAv, gBv, ELv, gDv = gA @ v, gB @ v, E_L @ v, gD @ v
+        om2 = self.eps4 * (self.EI / (rho * L2 * L2))
+        b = self.b
+        b[0] = (0.5 * A_L * l * l + l * gAv + w * gBv - 0.5 * D_L * w * w - w * ELv
+                - 2.0 * (om2 @ (q * q)) / L + self.g * np.sin(th) * (self.mb + me))
+        b[1] = (l * (B_L * l + gBv) + w * (D_L * l + gDv) + l * ELv
+                + self.g * np.cos(th) * (rho * (L * Lt - 0.5 * Lt * Lt) + me * L))
+        b[2:] = ((l * l) * (C_L - 0.5 * gA) + (l * w) * (E_L - gB) + (2.0 * l / L) * (self.N @ v)
+                 - ((beta / L) * l * pv) * p - (0.5 * w * w) * gD + om2 * q)
+        return M, b
+
+
 # ---------------------------------------------------------------------------- energies
 def _state_arrays(s, sdot):
     s = np.atleast_2d(np.asarray(s, dtype=float))

@@ -28,7 +28,6 @@ keeps every exponential decaying, so the shapes are accurate to round-off for an
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import brentq
 
 __all__ = ["cantilever_roots", "mode_shapes", "paper_eq4_scale"]
 
@@ -52,6 +51,8 @@ def cantilever_roots(n: int) -> np.ndarray:
         1.8751040687, 4.6940911330, 7.8547574382, ... ; for large i,
         eps_i -> (i - 1/2) pi.
     """
+    from scipy.optimize import brentq  # lazy: keeps `import flexarm` light
+
     n = int(n)
     if n < 1:
         raise ValueError(f"n_modes must be >= 1, got {n}")

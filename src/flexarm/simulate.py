@@ -17,11 +17,9 @@ import sys
 import time
 
 import numpy as np
-from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
-from scipy.optimize import brentq
 
 from . import drives as _drives
-from .dynamics import _bias, _mass
+from .dynamics import Assembler
 from .model import Model
 from .results import SimulationResult
 
@@ -32,7 +30,14 @@ DEFAULT_MIN_LENGTH_RATIO = 0.05
 #: default largest |u(L)| / L before the small-deflection assumption is declared violated
 DEFAULT_MAX_DEFLECTION_RATIO = 0.25
 
-METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
+#: integration methods: SciPy's OdeSolver classes of the same names (imported on first use)
+METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
+
+
+def _solver_class(name):
+    import scipy.integrate
+
+    return getattr(scipy.integrate, name)
 
 
 def _as_drive(value, name):
@@ -64,6 +69,9 @@ class _System:
         self.ix_uu = np.ix_(self.unknown, self.unknown)
         self.ix_uk = np.ix_(self.unknown, self.known)
         self.L_floor = 1e-6 * model.total_length
+        self.assemble = Assembler(model)
+        self.free_drives = [(j, self.drives[j]) for j in self.free_joints]
+        self.has_known = self.known.size > 0
 
     def joint_state(self, t, y):
         s = y[: self.n].copy()
@@ -78,22 +86,21 @@ class _System:
 
     def accelerations(self, t, s, sdot, acc):
         """sddot and joint loads Q = (F, T) at one state."""
-        Mt = _mass(self.model, s, True)
-        b = _bias(self.model, s, sdot)
+        Mt, b = self.assemble(s, sdot)
         Q = np.zeros(2)
-        for j in self.free_joints:
-            Q[j] = self.drives[j].value(t, s, sdot)
+        for j, d in self.free_drives:
+            Q[j] = d.value(t, s, sdot)
         rhs = -b
         rhs[:2] += Q
         sddot = np.empty(self.n)
-        K = self.known
-        sddot[K] = acc[K]
-        r = rhs[self.unknown]
-        if K.size:
-            r = r - Mt[self.ix_uk] @ acc[K]
-        sddot[self.unknown] = np.linalg.solve(Mt[self.ix_uu], r)
-        if K.size:
+        U = self.unknown
+        if self.has_known:
+            K = self.known
+            sddot[K] = acc[K]
+            sddot[U] = np.linalg.solve(Mt[self.ix_uu], rhs[U] - Mt[self.ix_uk] @ acc[K])
             Q[K] = Mt[K] @ sddot + b[K]
+        else:
+            sddot[U] = np.linalg.solve(Mt, rhs)
         return sddot, Q
 
     def rhs(self, t, y):
@@ -266,7 +273,7 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
     )
     event_param = (min_length, Lt, max_deflection_ratio)
 
-    solver = METHODS[method](system.rhs, t0, y0, t_end, rtol=rtol, atol=atol, max_step=max_step)
+    solver = _solver_class(method)(system.rhs, t0, y0, t_end, rtol=rtol, atol=atol, max_step=max_step)
     ts, ys = [], []
     i_out = 0
     if t_eval[0] == t0:
@@ -316,6 +323,8 @@ def _advance(solver, event_values, event_text, event_param, g_prev, t_eval, i_ou
 
     Returns (status or None, message, t_event, g_prev, i_out); appends to ts / ys.
     """
+    from scipy.optimize import brentq
+
     status, message, t_event = None, "", None
     try:
         msg = solver.step()
