@@ -165,6 +165,10 @@ def cmd_animate(args) -> int:
     sc = _load(args.scenario)
     stem = Path(args.scenario).stem
     out = Path(args.out) if args.out else Path(f"{stem}.gif")
+    if out.parent.exists() and not out.parent.is_dir():
+        raise _UserError(f"--out {out}: {out.parent} is not a directory")
+    if out.is_dir():
+        raise _UserError(f"--out {out}: is a directory; give a .gif or .mp4 file name")
     if out.suffix.lower() == ".mp4":
         import shutil
 
@@ -251,9 +255,14 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
-    if not argv or argv[0] not in parser._subparsers._group_actions[0].choices and argv[0] not in (
-            "-h", "--help", "--version"):
-        argv = ["reproduce"] + argv
+    commands = parser._subparsers._group_actions[0].choices
+    if not any(a in ("-h", "--help", "--version") for a in argv[:1]):
+        # a leading -q/--quiet belongs to the subcommand; no subcommand means `reproduce`
+        lead = [a for a in argv if a in ("-q", "--quiet")]
+        rest = [a for a in argv if a not in ("-q", "--quiet")]
+        if not rest or rest[0] not in commands:
+            rest = ["reproduce"] + rest
+        argv = rest[:1] + lead + rest[1:]
     args = parser.parse_args(argv)
     try:
         return args.func(args)
@@ -263,3 +272,7 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("flexarm: interrupted", file=sys.stderr)
         return EXIT_EARLY_STOP
+    except OSError as exc:  # output directory not writable, --out names a file, ...
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"flexarm: error:{where}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_INPUT

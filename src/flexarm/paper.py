@@ -80,14 +80,15 @@ def _compare_two(res, a, b, labels, windows, statement, expect_period, expect_am
     da, db = m[a][decisive], m[b][decisive]
     ok_p = (da.period > db.period) == expect_period
     ok_a = (da.amplitude > db.amplitude) == expect_amp
+    undecided = not np.all(np.isfinite([da.period, db.period, da.amplitude, db.amplitude]))
     f = Finding(
         statement=statement,
-        measure=(f"local period (mean spacing of upward crossings of the window's mid-level) and amplitude "
+        measure=(f"local period (twice the mean spacing of crossings of the window's mid-level) and amplitude "
                  f"(half peak-to-peak) of the tip deflection; columns: period {labels[0]} [s], period "
                  f"{labels[1]} [s], amplitude {labels[0]} [mm], amplitude {labels[1]} [mm]; decisive window "
                  f"{table[decisive][0]}"),
         table=table,
-        supported=bool(ok_p and ok_a),
+        supported=None if undecided else bool(ok_p and ok_a),
         detail=(f"period ratio {labels[0]}/{labels[1]} = {da.period / db.period:.3f}, amplitude ratio = "
                 f"{da.amplitude / db.amplitude:.3f} in {table[decisive][0]}"),
     )
@@ -95,14 +96,15 @@ def _compare_two(res, a, b, labels, windows, statement, expect_period, expect_am
 
 
 def _check_fig2(res):
-    return _compare_two(res, "fig2_fast", "fig2_slow", ("fast", "slow"), [(0.5, 1.5), (1.5, 2.5), (2.5, 3.5)],
+    # windows span >= 1 period of the slowest curve (about 1.4 s at L = 3.3 m)
+    return _compare_two(res, "fig2_fast", "fig2_slow", ("fast", "slow"), [(0.0, 1.8), (1.2, 3.6)],
                         "As the deployment rate is increased, the frequency of oscillation decreases and the "
                         "amplitude increases.", True, True)
 
 
 def _check_fig3(res):
     return _compare_two(res, "fig3_end_mass", "fig3_no_mass", ("with mass", "without"),
-                        [(0.5, 1.5), (1.5, 2.5), (2.5, 3.5)],
+                        [(0.0, 1.8), (1.2, 3.6)],
                         "A 2 kg end mass is shown to increase both the period and the amplitude of oscillation.",
                         True, True)
 

@@ -191,6 +191,13 @@ class SimulationResult:
                 w.writerow([repr(float(v)) for v in row])
         return path
 
+    def plot(self, path=None, title=None):
+        """Quick look: tip deflection, joint motion and drive loads against time
+        (:func:`flexarm.plots.plot_result`). Returns the matplotlib figure."""
+        from .plots import plot_result
+
+        return plot_result(self, path, title=title)
+
     def to_pandas(self):
         """The columns as a ``pandas.DataFrame`` (pandas must be installed)."""
         import pandas as pd

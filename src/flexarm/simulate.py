@@ -248,9 +248,11 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
     if t_eval is None:
         step = (t_end - t0) / 1000.0 if output_step is None else _positive("output_step", output_step)
         n_out = int(math.floor((t_end - t0) / step + 1e-9))
-        t_eval = t0 + step * np.arange(n_out + 1)
+        t_eval = np.minimum(t0 + step * np.arange(n_out + 1), t_end)  # round-off may overshoot t_end
         if t_eval[-1] < t_end - 1e-12 * max(1.0, abs(t_end)):
             t_eval = np.append(t_eval, t_end)
+        else:
+            t_eval[-1] = t_end
     else:
         t_eval = np.asarray(t_eval, dtype=float)
         if t_eval.ndim != 1 or t_eval.size == 0 or np.any(np.diff(t_eval) <= 0) or t_eval[0] < t0 or t_eval[-1] > t_end:

@@ -26,7 +26,7 @@ DATA_DIR = REPO / "tests" / "data" / "exudyn"
 
 
 def implicit_settings(t_end: float, h: float, *, rho_inf: float = 0.95, tol: float = 1e-10,
-                      output_period: float | None = None, max_iter: int = 12):
+                      output_period: float | None = None, max_iter: int = 25):
     """Generalized-alpha (index-3 constraints), full Newton, increment-based stopping.
 
     ``newtonResidualMode = 1`` stops Newton on the size of the ODE2 increment (relative and
@@ -44,15 +44,15 @@ def implicit_settings(t_end: float, h: float, *, rho_inf: float = 0.95, tol: flo
     ti.generalizedAlpha.useNewmark = False
     ti.generalizedAlpha.computeInitialAccelerations = True
     ti.newton.useModifiedNewton = False
-    ti.newton.newtonResidualMode = 1
+    ti.newton.residualMode = 1
     ti.newton.relativeTolerance = tol
     ti.newton.absoluteTolerance = tol
     ti.newton.maxIterations = max_iter
     ti.adaptiveStep = True
-    s.linearSolverType = exu.LinearSolverType.EigenSparse
+    s.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     s.parallel.numberOfThreads = 1
-    s.solutionSettings.writeSolutionToFile = False
-    s.solutionSettings.sensorsWritePeriod = h if output_period is None else output_period
+    s.solution.file.write = False
+    s.solution.sensors.writePeriod = h if output_period is None else output_period
     s.displayStatistics = False
     s.displayComputationTime = False
     return s
@@ -150,12 +150,45 @@ def zero_crossings(t: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def local_period(t: np.ndarray, y: np.ndarray, t0: float, t1: float):
-    """Mean period in [t0, t1] from zero crossings (2 x mean spacing); None if < 3 crossings."""
+    """Local period in [t0, t1] from zero crossings z_i of y: the mean of the full periods
+    z_{i+2} - z_i whose midpoints lie in the window (None if there is none).  Using
+    same-direction crossings keeps this right for a signal with an offset."""
     z = zero_crossings(t, y)
-    z = z[(z >= t0) & (z <= t1)]
     if len(z) < 3:
         return None
-    return float(2.0 * (z[-1] - z[0]) / (len(z) - 1))
+    p = z[2:] - z[:-2]
+    mid = 0.5 * (z[2:] + z[:-2])
+    m = (mid >= t0) & (mid <= t1)
+    if not np.any(m):
+        return None
+    return float(np.mean(p[m]))
+
+
+def local_half_period(t: np.ndarray, y: np.ndarray, t0: float, t1: float):
+    """2 x the mean spacing z_{i+1} - z_i of consecutive zero crossings whose midpoints lie in
+    [t0, t1] (None if none): the local period of a signal oscillating about zero."""
+    z = zero_crossings(t, y)
+    if len(z) < 2:
+        return None
+    mid = 0.5 * (z[1:] + z[:-1])
+    m = (mid >= t0) & (mid <= t1)
+    if not np.any(m):
+        return None
+    return float(2.0 * np.mean(np.diff(z)[m]))
+
+
+def local_maxima(t: np.ndarray, y: np.ndarray, t0: float, t1: float) -> np.ndarray:
+    """Times of the interior local maxima of y in [t0, t1] (parabolic refinement)."""
+    i = np.flatnonzero((y[1:-1] > y[:-2]) & (y[1:-1] >= y[2:])) + 1
+    out = []
+    for k in i:
+        y0, y1, y2 = y[k - 1], y[k], y[k + 1]
+        den = y0 - 2 * y1 + y2
+        d = 0.5 * (y0 - y2) / den if den < 0 else 0.0
+        tk = t[k] + d * (t[k + 1] - t[k])
+        if t0 <= tk <= t1:
+            out.append(tk)
+    return np.asarray(out)
 
 
 def richardson(h: list[float], f: list[float], order: float = 1.0):

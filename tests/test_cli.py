@@ -1,0 +1,479 @@
+"""The ``flexarm`` command line, every subcommand through ``flexarm.cli.main([...])``.
+
+Short simulations only (t_end 0.3 s); ``reproduce fig2`` (~5 s) runs once per module.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import math
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import flexarm
+from flexarm.cli import EXIT_EARLY_STOP, EXIT_INPUT, EXIT_OK, main
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+CSV_HEADER = ["t", "length", "angle", "tip_deflection", "force", "torque", "q1", "q2", "q3"]
+
+# The paper's beam
+LT, RHO, EI = 3.657, 4.015, 756.65
+
+
+def scenario_text(*, title="short test", total_length=LT, initial=1.8, rate=0.5, angle_profile="constant",
+                  angle_rate=None, tip_mass=0.0, n_modes=3, tip_deflection=-0.005, t_end=0.3, output_step=0.005,
+                  beam_extra=""):
+    angle = f'profile = "{angle_profile}"\ninitial = 0.0\n'
+    if angle_rate is not None:
+        angle += f"rate = {angle_rate!r}\n"
+    init = f"[initial]\ntip_deflection = {tip_deflection!r}\n" if tip_deflection is not None else ""
+    return f"""title = "{title}"
+
+[beam]
+total_length = {total_length!r}
+mass_per_length = {RHO!r}
+flexural_rigidity = {EI!r}
+{beam_extra}
+[tip]
+mass = {tip_mass!r}
+
+[model]
+n_modes = {n_modes}
+
+[motion.length]
+profile = "constant_rate"
+initial = {initial!r}
+rate = {rate!r}
+
+[motion.angle]
+{angle}
+{init}
+[simulation]
+t_end = {t_end!r}
+output_step = {output_step!r}
+"""
+
+
+def write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+@pytest.fixture
+def short(tmp_path):
+    """A valid 0.3 s deployment of the paper's beam (61 output points)."""
+    return write(tmp_path, "short.toml", scenario_text())
+
+
+def read_csv(path):
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    return rows[0], [[float(v) for v in r] for r in rows[1:]]
+
+
+def assert_one_line_error(err, *needles):
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("flexarm: ")
+    for n in needles:
+        assert n in lines[0], (n, lines[0])
+
+
+# ----------------------------------------------------------------------------- run
+def test_run_writes_csv_png_and_summary(short, tmp_path, capsys):
+    out = tmp_path / "out" / "nested"
+    assert main(["run", str(short), "--out", str(out)]) == EXIT_OK
+    o, e = capsys.readouterr()
+    assert e == ""
+    csv_path, png_path = out / "short.csv", out / "short.png"
+    assert csv_path.is_file() and png_path.is_file()
+    header, rows = read_csv(csv_path)
+    assert header == CSV_HEADER
+    assert len(rows) == 61
+    assert rows[0][0] == 0.0 and rows[-1][0] == pytest.approx(0.3, abs=1e-12)
+    assert all(len(r) == len(CSV_HEADER) for r in rows)
+    # L = 1.8 + 0.5 t, theta = 0, initial tip deflection -5 mm
+    for r in rows[::10]:
+        assert r[1] == pytest.approx(1.8 + 0.5 * r[0], abs=1e-9)
+        assert r[2] == 0.0
+    assert rows[0][3] == pytest.approx(-0.005, rel=2e-3)
+    assert png_path.read_bytes()[:8] == PNG_SIGNATURE
+    # summary: title, status line, extremes, files written
+    assert "short test" in o
+    assert re.search(r"^status 0: ", o, re.M)
+    m = re.search(r"max \|tip deflection\| = ([0-9.eE+-]+) mm", o)
+    assert m
+    assert float(m.group(1)) == pytest.approx(max(abs(r[3]) for r in rows) * 1e3, rel=1e-3)
+    assert str(csv_path) in o and str(png_path) in o
+
+
+def test_run_quiet_prints_nothing(short, tmp_path, capsys):
+    out = tmp_path / "q"
+    assert main(["run", str(short), "--out", str(out), "-q"]) == EXIT_OK
+    o, e = capsys.readouterr()
+    assert o == "" and e == ""
+    assert (out / "short.csv").is_file() and (out / "short.png").is_file()
+
+
+def test_run_stops_early_when_length_leaves_range(tmp_path, capsys):
+    # L = 3.5 + 1.0 t reaches Lt = 3.657 m at t = 0.157 s < t_end = 0.4 s
+    p = write(tmp_path, "deploy_out.toml", scenario_text(initial=3.5, rate=1.0, t_end=0.4))
+    out = tmp_path / "out"
+    assert main(["run", str(p), "--out", str(out)]) == EXIT_EARLY_STOP
+    o, e = capsys.readouterr()
+    assert_one_line_error(e, "stopped early", "total_length")
+    assert re.search(r"^status 1: ", o, re.M)
+    header, rows = read_csv(out / "deploy_out.csv")
+    assert header == CSV_HEADER
+    assert len(rows) > 10
+    t_stop = (LT - 3.5) / 1.0
+    assert rows[-1][0] == pytest.approx(t_stop, abs=1e-6)
+    assert rows[-1][0] < 0.4
+    assert rows[-1][1] == pytest.approx(LT, abs=1e-9)
+    assert all(r[1] <= LT + 1e-12 for r in rows)
+    assert all(math.isfinite(v) for r in rows for v in r)
+    assert (out / "deploy_out.png").read_bytes()[:8] == PNG_SIGNATURE
+
+
+def test_run_stops_early_quiet_still_reports_on_stderr(tmp_path, capsys):
+    p = write(tmp_path, "deploy_out.toml", scenario_text(initial=3.5, rate=1.0, t_end=0.4))
+    assert main(["run", str(p), "--out", str(tmp_path / "o"), "-q"]) == EXIT_EARLY_STOP
+    o, e = capsys.readouterr()
+    assert o == ""
+    assert_one_line_error(e, "stopped early")
+
+
+# ----------------------------------------------------------------------------- input errors
+def _bad_key(tmp_path):
+    text = scenario_text().replace("flexural_rigidity", "flexural_rigidty")
+    return ["run", str(write(tmp_path, "bad_key.toml", text)), "--out", str(tmp_path / "o")]
+
+
+def _bad_length(tmp_path):
+    return ["run", str(write(tmp_path, "long.toml", scenario_text(initial=5.0))), "--out", str(tmp_path / "o")]
+
+
+def _bad_toml(tmp_path):
+    text = scenario_text().replace("total_length = 3.657", "total_length 3.657")
+    return ["run", str(write(tmp_path, "broken.toml", text)), "--out", str(tmp_path / "o")]
+
+
+def _missing(tmp_path):
+    return ["run", str(tmp_path / "does_not_exist.toml"), "--out", str(tmp_path / "o")]
+
+
+def _modes_length(tmp_path):
+    return ["modes", str(write(tmp_path, "m.toml", scenario_text())), "--length", "5"]
+
+
+def _animate_bad_key(tmp_path):
+    text = scenario_text().replace("flexural_rigidity", "flexural_rigidty")
+    return ["animate", str(write(tmp_path, "bad_key.toml", text)), "--out", str(tmp_path / "a.gif")]
+
+
+def _modes_missing(tmp_path):
+    return ["modes", str(tmp_path / "nope.toml")]
+
+
+ERRORS = {
+    "missing file": (_missing, ["does_not_exist.toml", "cannot read"]),
+    "misspelled key": (_bad_key, ["beam.flexural_rigidty", "flexural_rigidity"]),
+    "length outside (0, Lt)": (_bad_length, ["motion.length.initial", "3.657"]),
+    "malformed TOML": (_bad_toml, ["broken.toml", "invalid TOML"]),
+    "modes --length 5": (_modes_length, ["--length", "3.657"]),
+    "modes missing file": (_modes_missing, ["nope.toml"]),
+    "animate misspelled key": (_animate_bad_key, ["beam.flexural_rigidty"]),
+    "reproduce fig9": (lambda tmp_path: ["reproduce", "fig9", "--out", str(tmp_path / "r")], ["'fig9'", "fig2"]),
+    "fig9 without subcommand": (lambda tmp_path: ["fig9", "--out", str(tmp_path / "r")], ["'fig9'"]),
+}
+
+
+@pytest.mark.parametrize("case", list(ERRORS))
+def test_input_errors_exit_2_with_one_line(case, tmp_path, capsys):
+    make, needles = ERRORS[case]
+    argv = make(tmp_path)
+    assert main(argv) == EXIT_INPUT
+    o, e = capsys.readouterr()
+    assert o == ""
+    assert_one_line_error(e, "error", *needles)
+    # nothing half-written
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
+    assert not (tmp_path / "a.gif").exists()
+    assert not (tmp_path / "r" / "report.md").exists()
+
+
+# regression: an --out that is an existing file is a user error (exit 2), not a traceback
+@pytest.mark.parametrize("sub", ["run", "animate"])
+def test_out_is_a_file_exit_2(sub, short, tmp_path, capsys):
+    blocker = tmp_path / "blocker"
+    blocker.write_text("not a directory")
+    out = blocker if sub == "run" else blocker / "a.gif"
+    assert main([sub, str(short), "--out", str(out), "-q"]) == EXIT_INPUT
+    _, e = capsys.readouterr()
+    assert_one_line_error(e, "blocker")
+
+
+@pytest.mark.parametrize("argv", [["modes", "x.toml", "--length", "-1"], ["modes", "x.toml", "--rate", "nan"],
+                                  ["animate", "x.toml", "--fps", "0"], ["run"], ["run", "x.toml", "--bogus"]])
+def test_bad_arguments_exit_2(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == EXIT_INPUT
+    o, e = capsys.readouterr()
+    assert "Traceback" not in e
+    assert "error" in e
+
+
+# ----------------------------------------------------------------------------- modes
+def _table_rows(text):
+    return [(int(m.group(1)), float(m.group(2)), float(m.group(3)), float(m.group(4)), float(m.group(5)))
+            for m in re.finditer(r"^\s*(\d+)\s+(\S+)\s+(\S+)\s+(\S+)\s+(\S+)\s*$", text, re.M)]
+
+
+@pytest.mark.parametrize("length", [None, 2.5])
+def test_modes_plain_cantilever_first_frequency(length, tmp_path, capsys):
+    p = write(tmp_path, "cantilever.toml", scenario_text(rate=0.0, tip_deflection=None))
+    argv = ["modes", str(p)] + ([] if length is None else ["--length", str(length)])
+    assert main(argv) == EXIT_OK
+    o, e = capsys.readouterr()
+    assert e == ""
+    rows = _table_rows(o)
+    assert [r[0] for r in rows] == [1, 2, 3]
+    L = 1.8 if length is None else length
+    assert f"L = {L:g} m" in o
+    expected = 1.875104 ** 2 * math.sqrt(EI / (RHO * L ** 4))
+    w1 = rows[0][1]
+    assert f"{w1:.5g}" == f"{expected:.5g}"
+    assert w1 == pytest.approx(expected, rel=1e-5)
+    assert rows[0][2] == pytest.approx(expected / (2 * math.pi), rel=1e-4)  # f [Hz]
+    assert rows[0][3] == pytest.approx(expected, rel=1e-5)  # exact cantilever column
+    # assumed modes are the exact cantilever modes: every ratio 1
+    assert all(r[4] == pytest.approx(1.0, abs=1e-5) for r in rows)
+    assert [r[1] for r in rows] == sorted(r[1] for r in rows)
+
+
+def test_modes_prints_k_rows(tmp_path, capsys):
+    p = write(tmp_path, "k5.toml", scenario_text(n_modes=5, tip_deflection=None))
+    assert main(["modes", str(p)]) == EXIT_OK
+    o, _ = capsys.readouterr()
+    assert "k = 5" in o
+    assert [r[0] for r in _table_rows(o)] == [1, 2, 3, 4, 5]
+
+
+def test_modes_rotation_and_tip_mass(tmp_path, capsys):
+    p = write(tmp_path, "rot.toml", scenario_text(tip_mass=2.0, angle_profile="constant_rate", angle_rate=2.0,
+                                                   tip_deflection=None))
+    assert main(["modes", str(p)]) == EXIT_OK
+    o, _ = capsys.readouterr()
+    assert "hub rate = 2 rad/s" in o
+    assert "tip mass" in o
+    assert "centrifugal stiffening" in o  # the note printed for a rotating hub
+    rows = _table_rows(o)
+    assert len(rows) == 3
+    # centrifugal stiffening raises the first frequency above the resting one
+    assert rows[0][4] > 1.0
+    # --rate 0 overrides the scenario's rate: back to the exact cantilever + tip mass value
+    assert main(["modes", str(p), "--rate", "0"]) == EXIT_OK
+    o, _ = capsys.readouterr()
+    assert "hub rate = 0 rad/s" in o
+    assert _table_rows(o)[0][4] == pytest.approx(1.0, abs=2e-3)
+
+
+def test_modes_quiet(tmp_path, capsys):
+    p = write(tmp_path, "m.toml", scenario_text())
+    assert main(["modes", str(p), "-q"]) == EXIT_OK
+    assert capsys.readouterr() == ("", "")
+
+
+# ----------------------------------------------------------------------------- animate
+def expected_frames(t_span, fps, n_points):
+    return int(min(400, max(2, round(t_span * fps) + 1), n_points))
+
+
+def test_animate_gif_frame_count(short, tmp_path, capsys):
+    from PIL import Image
+
+    gif = tmp_path / "anim" / "tmp.gif"
+    assert main(["animate", str(short), "--out", str(gif), "--fps", "10", "--scale", "50"]) == EXIT_OK
+    o, e = capsys.readouterr()
+    assert e == ""
+    assert gif.is_file()
+    n_expected = expected_frames(0.3, 10, 61)
+    assert n_expected == 4
+    m = re.search(r"\((\d+) frames, deflection x 50\)", o)
+    assert m and int(m.group(1)) == n_expected
+    with Image.open(gif) as im:
+        assert im.format == "GIF"
+        assert im.n_frames == n_expected
+
+
+def test_animate_frames_capped_by_output_points(tmp_path, capsys):
+    from PIL import Image
+
+    # 7 output points (binary-exact grid 0.0625 s up to 0.375 s); fps 100 would ask for 39 frames
+    p = write(tmp_path, "coarse.toml", scenario_text(output_step=0.0625, t_end=0.375))
+    gif = tmp_path / "coarse.gif"
+    assert main(["animate", str(p), "--out", str(gif), "--fps", "100", "-q"]) == EXIT_OK
+    assert capsys.readouterr() == ("", "")
+    with Image.open(gif) as im:
+        assert im.n_frames == expected_frames(0.375, 100, 7) == 7
+
+
+# regression: 0.05*6 = 0.30000000000000004 > 0.3 must not drop the last output point
+def test_run_csv_ends_at_t_end_for_inexact_step(tmp_path, capsys):
+    p = write(tmp_path, "step.toml", scenario_text(output_step=0.05, t_end=0.3))
+    out = tmp_path / "out"
+    assert main(["run", str(p), "--out", str(out), "-q"]) == EXIT_OK
+    _, rows = read_csv(out / "step.csv")
+    assert len(rows) == 7
+    assert rows[-1][0] == pytest.approx(0.3, abs=1e-12)
+
+
+def test_animate_mp4_without_ffmpeg_writes_gif(short, tmp_path, capsys, monkeypatch):
+    import shutil
+
+    monkeypatch.setattr(shutil, "which", lambda name, *a, **k: None)
+    mp4 = tmp_path / "movie.mp4"
+    assert main(["animate", str(short), "--out", str(mp4), "--fps", "5"]) == EXIT_OK
+    o, _ = capsys.readouterr()
+    assert "ffmpeg not found" in o
+    assert not mp4.exists()
+    assert (tmp_path / "movie.gif").read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+
+
+def test_animate_early_stop_exit_1(tmp_path, capsys):
+    from PIL import Image
+
+    p = write(tmp_path, "deploy_out.toml", scenario_text(initial=3.5, rate=1.0, t_end=0.4))
+    gif = tmp_path / "stop.gif"
+    assert main(["animate", str(p), "--out", str(gif), "--fps", "20"]) == EXIT_EARLY_STOP
+    _, e = capsys.readouterr()
+    assert_one_line_error(e, "stopped early")
+    with Image.open(gif) as im:  # the frames up to the stop (t = 0.157 s)
+        assert im.n_frames == expected_frames(0.157, 20, 33)
+
+
+# ----------------------------------------------------------------------------- reproduce
+@pytest.fixture(scope="module")
+def fig2_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    o, e = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(o), contextlib.redirect_stderr(e):
+        rc = main(["reproduce", "fig2", "--out", str(out)])
+    return rc, o.getvalue(), e.getvalue(), out
+
+
+def test_reproduce_fig2(fig2_run):
+    rc, o, e, out = fig2_run
+    assert rc == EXIT_OK, e
+    assert "Traceback" not in e
+    for name in ("fig2.png", "fig2_fast.csv", "fig2_slow.csv", "report.md"):
+        assert (out / name).is_file(), name
+    assert (out / "fig2.png").read_bytes()[:8] == PNG_SIGNATURE
+    for key in ("fig2_fast", "fig2_slow"):
+        header, rows = read_csv(out / f"{key}.csv")
+        assert header == CSV_HEADER
+        assert rows[-1][0] == pytest.approx(3.6, abs=1e-9)
+    report = (out / "report.md").read_text()
+    assert "As the deployment rate is increased" in report
+    assert re.search(r"^Verdict: \*\*(supported|not supported)\*\*|^Verdict: not decided", report, re.M)
+    assert "fig2_fast.csv" in report and "fig2.png" in report
+    assert re.search(r"^fig2: .*fig2\.png\s+paper's statement: (supported|NOT supported|n/a)", o, re.M)
+    assert "report.md" in o
+
+
+def test_reproduce_fig2_measures_are_finite_and_support_the_paper(fig2_run):
+    # every window must hold >= 2 mid-level crossings of both curves: a NaN period compares False
+    # and would turn the verdict into "not supported" (the earlier 1 s windows did, for the fast curve)
+    _, _, _, out = fig2_run
+    report = (out / "report.md").read_text()
+    table = [ln for ln in report.splitlines() if ln.startswith("| [")]
+    assert table
+    assert not any("nan" in ln for ln in table), table
+    assert "Verdict: **supported**" in report
+
+
+# ----------------------------------------------------------------------------- version, help
+def test_version(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    o, _ = capsys.readouterr()
+    assert o.strip() == f"flexarm {flexarm.__version__}"
+
+
+SUBCOMMANDS = ("reproduce", "run", "modes", "animate")
+
+
+@pytest.mark.parametrize("flag", ["--help", "-h"])
+def test_top_level_help(flag, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main([flag])
+    assert exc.value.code == 0
+    o, _ = capsys.readouterr()
+    assert o.startswith("usage: flexarm")
+    for sub in SUBCOMMANDS:
+        assert sub in o
+    assert "Exit codes" in o
+
+
+@pytest.mark.parametrize("sub", SUBCOMMANDS)
+def test_subcommand_help(sub, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main([sub, "--help"])
+    assert exc.value.code == 0
+    o, e = capsys.readouterr()
+    assert o.startswith(f"usage: flexarm {sub}")
+    assert "--quiet" in o
+    options = {"reproduce": ["--out", "FIG"], "run": ["--out", "scenario"],
+               "modes": ["--length", "--rate"], "animate": ["--out", "--scale", "--fps"]}[sub]
+    for opt in options:
+        assert opt in o
+
+
+def _env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(SRC) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    return env
+
+
+def test_python_m_flexarm_help():
+    r = subprocess.run([sys.executable, "-m", "flexarm", "--help"], capture_output=True, text=True, env=_env(),
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "usage: flexarm" in r.stdout
+    for sub in SUBCOMMANDS:
+        assert sub in r.stdout
+
+
+def test_python_m_flexarm_input_error_exit_code(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "flexarm", "run", str(tmp_path / "missing.toml")],
+                       capture_output=True, text=True, env=_env(), timeout=60, cwd=tmp_path)
+    assert r.returncode == EXIT_INPUT
+    assert r.stdout == ""
+    assert_one_line_error(r.stderr, "missing.toml")
+
+
+def test_import_is_light():
+    code = "import flexarm, sys; print('matplotlib' in sys.modules, 'scipy.integrate' in sys.modules)"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=_env(), timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["False", "False"]
+
+
+def test_help_is_light():
+    code = ("import sys\nfrom flexarm.cli import main\ntry:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
+            "print('MARK', 'matplotlib' in sys.modules, 'scipy.integrate' in sys.modules)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=_env(), timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split("MARK")[-1].split() == ["False", "False"]

@@ -1,0 +1,201 @@
+"""Figures and animations (flexarm.plots): files are valid, non-blank, and animate's frame rule."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import flexarm
+from flexarm import plots
+from flexarm.paper import FIGURES, load_paper_scenario
+
+PIL = pytest.importorskip("PIL")
+from PIL import Image, ImageSequence  # noqa: E402
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+T_END = 0.3
+
+
+@pytest.fixture(scope="module")
+def fig2_results():
+    """Both curves of the paper's Figure 2, shortened to 0.3 s (61 output points each)."""
+    return {c.key: load_paper_scenario(c.key).replace({"simulation.t_end": T_END}).run()
+            for c in FIGURES["fig2"].curves}
+
+
+@pytest.fixture(scope="module")
+def res(fig2_results):
+    return fig2_results["fig2_fast"]
+
+
+@pytest.fixture(scope="module")
+def coarse():
+    """Fast deployment with 7 output points (0.0625 s apart: binary-exact grid up to 0.375 s)."""
+    return load_paper_scenario("fig2_fast").replace({"simulation.t_end": 0.375,
+                                                     "simulation.output_step": 0.0625}).run()
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
+def image_array(path_or_image):
+    im = Image.open(path_or_image) if not isinstance(path_or_image, Image.Image) else path_or_image
+    return np.asarray(im.convert("RGB"), dtype=float)
+
+
+def assert_valid_png(path, min_size=(300, 200)):
+    data = path.read_bytes()
+    assert data[:8] == PNG_SIGNATURE
+    with Image.open(path) as im:
+        im.verify()
+    with Image.open(path) as im:
+        assert im.format == "PNG"
+        assert im.size[0] >= min_size[0] and im.size[1] >= min_size[1]
+        a = image_array(im)
+    assert_not_blank(a)
+    return a
+
+
+def assert_not_blank(a, min_colours=20, min_std=10.0, min_ink=0.01):
+    flat = a.reshape(-1, 3)
+    n_colours = len(np.unique(flat, axis=0))
+    assert n_colours >= min_colours, n_colours
+    assert flat.std() > min_std, flat.std()
+    ink = np.mean(np.any(flat < 250, axis=1))  # non-white pixels
+    assert ink > min_ink, ink
+    assert ink < 0.9, ink  # mostly white background: not a solid fill
+
+
+def test_plot_result_png(res, tmp_path):
+    path = tmp_path / "result.png"
+    fig = plots.plot_result(res, path, title="short deployment")
+    a = assert_valid_png(path)
+    # the three panels use the line colours C0..C4: some clearly coloured (non-grey) pixels
+    sat = a.max(axis=2) - a.min(axis=2)
+    assert np.mean(sat > 60) > 1e-3
+    axes = fig.axes
+    assert len(axes) == 5  # three panels, two with a twin axis
+    assert "short deployment" in fig._suptitle.get_text()
+    np.testing.assert_allclose(axes[0].lines[0].get_ydata(), res.tip_deflection * 1e3)
+
+
+def test_plot_result_without_path_returns_open_figure(res):
+    fig = plots.plot_result(res)
+    import matplotlib.pyplot as plt
+
+    assert plt.fignum_exists(fig.number)
+    assert fig.axes[0].get_ylabel() == "tip deflection [mm]"
+
+
+def test_plot_result_marks_early_stop(tmp_path):
+    r = load_paper_scenario("fig2_fast").replace({"motion.length.initial": 3.5, "motion.length.rate": 1.0,
+                                                  "simulation.t_end": 0.4}).run()
+    assert r.status == 1
+    fig = plots.plot_result(r, tmp_path / "stop.png")
+    assert "stopped" in fig._suptitle.get_text()
+    assert_valid_png(tmp_path / "stop.png")
+
+
+def test_plot_paper_figure_png(fig2_results, tmp_path):
+    fig_def = FIGURES["fig2"]
+    path = tmp_path / "fig2.png"
+    fig = plots.plot_paper_figure(fig_def, fig2_results, path)
+    assert_valid_png(path)
+    ax = fig.axes[0]
+    labels = [ln.get_label() for ln in ax.lines]
+    assert labels == [c.label for c in fig_def.curves]
+    assert [ln.get_linestyle() for ln in ax.lines] == ["-", ":"]
+    assert ax.get_xlabel() == "Time (s)" and ax.get_ylabel() == "Tip deflection (mm)"
+    assert "Figure 2" in ax.get_title()
+    for ln, c in zip(ax.lines, fig_def.curves):
+        np.testing.assert_allclose(ln.get_ydata(), fig2_results[c.key].tip_deflection * 1e3)
+
+
+def test_plot_paper_figure_missing_curve_raises(fig2_results):
+    with pytest.raises(KeyError):
+        plots.plot_paper_figure(FIGURES["fig2"], {"fig2_fast": fig2_results["fig2_fast"]})
+
+
+def test_plot_frequencies_png(paper_model, tmp_path):
+    from flexarm.analysis import exact_cantilever_frequencies
+
+    Ls = np.linspace(1.0, 3.0, 6)
+    freqs = np.array([exact_cantilever_frequencies(paper_model, L) for L in Ls])
+    path = tmp_path / "freq.png"
+    fig = plots.plot_frequencies(Ls, freqs, reference=freqs[:, 0], xlabel="L [m]", path=path, title="Campbell")
+    assert_valid_png(path)
+    assert len(fig.axes[0].lines) == 4  # 3 modes + reference
+
+
+def test_result_plot_method(res, tmp_path):
+    # spec: "Results objects get .plot() for quick looks"
+    assert hasattr(flexarm.SimulationResult, "plot"), "SimulationResult.plot() is missing"
+    path = tmp_path / "quick.png"
+    fig = res.plot(path)
+    assert fig is not None
+    assert_valid_png(path)
+
+
+# ----------------------------------------------------------------------------- animate
+def expected_frames(res, fps):
+    return int(min(400, max(2, round((res.t[-1] - res.t[0]) * fps) + 1), len(res.t)))
+
+
+def gif_frames(path):
+    with Image.open(path) as im:
+        assert im.format == "GIF"
+        return [np.asarray(f.convert("RGB"), dtype=float) for f in ImageSequence.Iterator(im)]
+
+
+def test_animate_frame_count_and_motion(res, tmp_path):
+    path = tmp_path / "anim.gif"
+    n = plots.animate(res, path, scale=100.0, fps=10)
+    assert n == expected_frames(res, 10) == 4
+    with Image.open(path) as im:
+        assert im.n_frames == n
+    frames = gif_frames(path)
+    assert len(frames) == n
+    for f in frames:
+        assert_not_blank(f, min_colours=5, min_std=5.0, min_ink=0.005)
+    # every frame differs from the previous one, and not only in the time stamp (top left):
+    # the lower 60 % of the picture holds the hub and the beam (along Y ~ 0), not the text
+    h = frames[0].shape[0]
+    for a, b in zip(frames[:-1], frames[1:]):
+        assert np.any(a != b)
+        assert np.mean(np.any(a[int(0.4 * h):] != b[int(0.4 * h):], axis=-1)) > 1e-4
+
+
+@pytest.mark.parametrize("fps, n_expected", [(100, 7), (0.1, 2), (8, 4)])
+def test_animate_frame_rule(coarse, tmp_path, fps, n_expected):
+    # 7 output points over 0.375 s: fps 100 asks for 39 (capped at 7), fps 0.1 for 1 (raised to 2)
+    assert len(coarse.t) == 7 and coarse.t[-1] == 0.375
+    path = tmp_path / f"fps{fps}.gif"
+    n = plots.animate(coarse, path, fps=fps)
+    assert n == n_expected == expected_frames(coarse, fps)
+    with Image.open(path) as im:
+        assert im.n_frames == n
+
+
+def test_animate_explicit_n_frames(coarse, tmp_path):
+    path = tmp_path / "n3.gif"
+    assert plots.animate(coarse, path, n_frames=3) == 3
+    with Image.open(path) as im:
+        assert im.n_frames == 3
+    # more frames than output points: capped
+    assert plots.animate(coarse, tmp_path / "n50.gif", n_frames=50) == 7
+
+
+def test_arm_geometry_consistent_with_result(res):
+    # tip of the drawn beam (scale 1) = rotated (L, u(L)); tail reaches back to L - Lt
+    i = len(res.t) // 2
+    (tx, ty), (X, Y), (xe, ye) = plots._arm_geometry(res, i, 1.0)
+    th = res.angle[i]
+    L, u = res.length[i], res.tip_deflection[i]
+    np.testing.assert_allclose([xe, ye], [L * np.cos(th) - u * np.sin(th), L * np.sin(th) + u * np.cos(th)],
+                               atol=1e-12)
+    np.testing.assert_allclose(np.hypot(tx[0], ty[0]), res.model.total_length - L, atol=1e-12)
