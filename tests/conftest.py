@@ -9,7 +9,7 @@ PAPER_BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=7
 
 @pytest.fixture
 def paper_model():
-    return flexarm.Model(**PAPER_BEAM)
+    return flexarm.Model(**PAPER_BEAM, variant="paper")
 
 
 @pytest.fixture

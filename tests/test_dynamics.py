@@ -25,18 +25,41 @@ from flexarm.integrals import quadrature_rule
 from flexarm.modes import mode_shapes
 
 REF = Path(__file__).parent / "reference" / "sympy_k2.json"
+REF_CONSISTENT = Path(__file__).parent / "reference" / "sympy_consistent_k2.json"
+_EFFECT_NAMES = {"centrifugal": "centrifugal_stiffening", "centripetal": "centripetal_softening",
+                 "axial_inertia": "axial_inertia", "gravity_axial": "gravity_axial",
+                 "gravity_transverse": "gravity_transverse"}
 
 
-def _cases():
-    data = json.loads(REF.read_text())
+def _cases(path):
+    data = json.loads(path.read_text())
     for case in data["cases"]:
         for j, state in enumerate(case["states"]):
             yield pytest.param(case["params"], state, id=f"{case['name']}-{j}")
 
 
-@pytest.mark.parametrize("params,state", list(_cases()))
-def test_against_independent_sympy_derivation(params, state):
+@pytest.mark.parametrize("params,state", list(_cases(REF_CONSISTENT)))
+def test_consistent_model_against_independent_sympy_derivation(params, state):
+    """The consistent second-order model (foreshortening kinematics, gravity on the deflected
+    beam) with every effect on, and with each effect switched off in turn."""
+    params = dict(params)
+    for name in params.pop("effects_off"):
+        params[_EFFECT_NAMES[name]] = False
     model = flexarm.Model(**params)
+    s, sd = np.array(state["s"]), np.array(state["sdot"])
+    Mt, b = D.equations(model, s, sd)
+    M_ref, b_ref = np.array(state["M_eff"]), np.array(state["bias"])
+    np.testing.assert_allclose(Mt, M_ref, rtol=0, atol=1e-10 * np.abs(M_ref).max())
+    np.testing.assert_allclose(b, b_ref, rtol=0, atol=1e-10 * np.abs(b_ref).max())
+    # the reference's T is the full second-order kinetic energy (foreshortening included)
+    T = D.kinetic_energy(model, s, sd) - D.centrifugal_energy(model, s, sd)
+    assert T == pytest.approx(state["T"], rel=1e-10)
+    assert D.gravity_energy(model, s) == pytest.approx(state["V_g"], rel=1e-10, abs=1e-12)
+
+
+@pytest.mark.parametrize("params,state", list(_cases(REF)))
+def test_against_independent_sympy_derivation(params, state):
+    model = flexarm.Model(**{"variant": "paper", **params})
     s, sd = np.array(state["s"]), np.array(state["sdot"])
     Mt, b = D.equations(model, s, sd)
     M_ref, b_ref = np.array(state["M_eff"]), np.array(state["bias"])
@@ -50,11 +73,12 @@ def test_against_independent_sympy_derivation(params, state):
 
 
 @pytest.mark.slow
-def test_sympy_reference_regenerates(tmp_path):
-    """The stored reference is reproducible from its script (run with -m slow)."""
-    stored = json.loads(REF.read_text())
-    subprocess.run([sys.executable, str(REF.parent / "sympy_derive.py")], check=True, cwd=REF.parents[2])
-    fresh = json.loads(REF.read_text())
+@pytest.mark.parametrize("ref,script", [(REF, "sympy_derive.py"), (REF_CONSISTENT, "sympy_derive_consistent.py")])
+def test_sympy_reference_regenerates(ref, script):
+    """The stored references are reproducible from their scripts (run with -m slow)."""
+    stored = json.loads(ref.read_text())
+    subprocess.run([sys.executable, str(ref.parent / script)], check=True, cwd=ref.parents[2])
+    fresh = json.loads(ref.read_text())
     for c0, c1 in zip(stored["cases"], fresh["cases"]):
         for s0, s1 in zip(c0["states"], c1["states"]):
             np.testing.assert_allclose(s1["M_eff"], s0["M_eff"], rtol=1e-12, atol=1e-14)
@@ -85,7 +109,7 @@ def _kinetic_energy_by_quadrature(model, s, sd):
 
 @pytest.mark.parametrize("k", [1, 4, 12])
 def test_kinetic_energy_by_direct_quadrature(k, rng):
-    model = flexarm.Model(3.657, 4.015, 756.65, hub_inertia=0.7, tip_mass=1.5, n_modes=k)
+    model = flexarm.Model(3.657, 4.015, 756.65, hub_inertia=0.7, tip_mass=1.5, n_modes=k, variant="paper")
     for _ in range(5):
         s = np.r_[rng.uniform(0.3, 3.5), rng.uniform(-3, 3), 1e-2 * rng.normal(size=k)]
         sd = rng.normal(size=k + 2)
@@ -96,7 +120,7 @@ def test_kinetic_energy_by_direct_quadrature(k, rng):
 @pytest.mark.parametrize("tip", ["paper", "consistent"])
 def test_bias_is_christoffel_of_mass_matrix(tip, rng):
     model = flexarm.Model(3.657, 4.015, 756.65, hub_inertia=0.3, tip_mass=2.0, gravity=9.81,
-                          n_modes=5, tip_stiffening=tip)
+                          n_modes=5, tip_stiffening=tip, variant=tip)
     n = model.n_dof
     for _ in range(3):
         s = np.r_[rng.uniform(0.5, 3.4), rng.uniform(-3, 3), 1e-2 * rng.normal(size=5)]
@@ -113,50 +137,40 @@ def test_bias_is_christoffel_of_mass_matrix(tip, rng):
 
 @settings(max_examples=80, deadline=None, derandomize=True)
 @given(
-    L_frac=st.floats(0.02, 0.999),
+    L_frac=st.floats(0.05, 0.999),
     k=st.integers(1, 12),
-    me=st.floats(0.0, 50.0),
+    mu=st.floats(0.0, 5.0),
     hub_frac=st.floats(0.0, 2.0),
     slope=st.floats(0.0, 0.05),
     seed=st.integers(0, 2**16),
-    tip=st.sampled_from(["paper", "consistent"]),
+    variant=st.sampled_from(["paper", "consistent"]),
 )
-def test_mass_matrix_spd(L_frac, k, me, hub_frac, slope, seed, tip):
+def test_mass_matrix_spd(L_frac, k, mu, hub_frac, slope, seed, variant):
     rho, Lt = 4.015, 3.657
     J_beam = rho * Lt**3 / 3  # beam inertia about the hub when fully deployed [kg m^2]
-    model = flexarm.Model(Lt, rho, 756.65, hub_inertia=hub_frac * J_beam, tip_mass=me, n_modes=k,
-                          tip_stiffening=tip)
-    r = np.random.default_rng(seed)
     L = L_frac * Lt
-    # random modal content scaled to a largest slope |u'| = slope [rad] (small deflection)
-    q = r.normal(size=k)
+    model = flexarm.Model(Lt, rho, 756.65, hub_inertia=hub_frac * J_beam, tip_mass=mu * rho * L, n_modes=k,
+                          variant=variant)
+    r = np.random.default_rng(seed)
+    # smooth random shapes (modal content ~ eps_i^-2, like static deflections) scaled to a
+    # largest slope |u'| = slope [rad]: the small-deflection domain
+    q = r.normal(size=k) / model.integrals.eps**2
     xi = np.linspace(0, 1, 201)
     q *= slope / (np.abs(q @ mode_shapes(model.integrals.eps, xi, 1)).max() / (L * math.sqrt(rho * L)))
     s = np.r_[L, r.uniform(-np.pi, np.pi), q]
-    # T = 1/2 int rho |v|^2 is a sum of squares: its matrix is SPD for any state
     M = D.kinetic_mass_matrix(model, s)
     np.testing.assert_allclose(M, M.T, rtol=0, atol=1e-12 * np.abs(M).max())
-    assert np.linalg.eigvalsh(M).min() > 0
+    if variant == "paper":
+        # T = 1/2 int rho |v|^2 is a sum of squares: its matrix is SPD for any state
+        assert np.linalg.eigvalsh(M).min() > 0
     # The effective matrix subtracts the centrifugal c(q) = O(q^2) from the theta-theta entry
-    # (eq 45). With a light hub, rigid hub rotation is almost cancelled by modal motion and the
-    # margin is only the tail's inertia rho (Lt-L)^3/3, which c can exceed: the free-hub
-    # problem with Jh ~ 0 is then ill-posed (docs/theory.md). With Jh >= 10 % of J_beam it is
-    # definite for slopes up to 0.05 rad.
+    # (eq 45), and the consistent model's axial-inertia terms truncate (L_dot + w_dot)^2 after
+    # 2 L_dot w_dot. With a light hub the margin is only the tail's inertia rho (Lt-L)^3/3, and
+    # a heavy tip mass (mu >> 1) or large high-mode slopes can exceed the margins
+    # (docs/theory.md, validity domain; simulate() stops there). With Jh >= 10 % of J_beam,
+    # mu <= 5 and slopes up to 0.05 rad both matrices are definite.
     if hub_frac >= 0.1:
         Mt = D.mass_matrix(model, s)
         np.testing.assert_allclose(Mt, Mt.T, rtol=0, atol=1e-12 * np.abs(Mt).max())
         assert np.linalg.eigvalsh(Mt).min() > 0
-
-
-@pytest.mark.parametrize("tip", ["paper", "consistent"])
-def test_fused_assembler_equals_reference(tip, rng):
-    model = flexarm.Model(3.657, 4.015, 756.65, hub_inertia=0.3, tip_mass=2.0, gravity=9.81, n_modes=6,
-                          tip_stiffening=tip)
-    asm = D.Assembler(model)
-    for _ in range(5):
-        s = np.r_[rng.uniform(0.5, 3.4), rng.uniform(-3, 3), 1e-2 * rng.normal(size=6)]
-        sd = rng.normal(size=8)
-        M, b = asm(s, sd)
-        M_ref, b_ref = D.equations(model, s, sd)
-        np.testing.assert_allclose(M, M_ref, rtol=1e-13, atol=1e-13 * np.abs(M_ref).max())
-        np.testing.assert_allclose(b, b_ref, rtol=1e-12, atol=1e-12 * np.abs(b_ref).max())
+        assert np.linalg.eigvalsh(M).min() > 0

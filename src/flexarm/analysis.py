@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dynamics import _bias, _mass
+from .dynamics import Assembler
 from .model import Model
 
 __all__ = ["frozen_frequencies", "linearized_modal_matrices", "exact_cantilever_frequencies"]
@@ -42,7 +42,9 @@ def linearized_modal_matrices(model: Model, length: float, angle_rate: float = 0
     s0[0], s0[1] = L, angle
     sd0 = np.zeros(k + 2)
     sd0[1] = angle_rate
-    M = _mass(model, s0, True)[2:, 2:]
+    asm = Assembler(model)
+    _bias = lambda m, s, sd: asm(s, sd)[1].copy()  # noqa: E731
+    M = asm(s0, sd0)[0][2:, 2:].copy()
     K = np.empty((k, k))
     G = np.empty((k, k))
     scale = np.sqrt(model.mass_per_length * L) * L * 1e-6  # q giving ~1e-6 L tip deflection

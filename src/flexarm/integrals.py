@@ -21,6 +21,8 @@ P[i, j]    int phi_i' phi_j'                          (consistent tip stiffening
 tip[i]     phi_i(1) = 2 (-1)^(i+1)                    sqrt(rho L) Y_i(L)
 tip_slope  phi_i'(1)                                  Q_ij = L tip_slope_i tip_slope_j (eq 32)
 static[i]  int xi^2 (3 - xi) phi_i                    projection of eq (47), eq (48)
+H[i, j]    int (1 - xi) phi_i' phi_j'                 foreshortening w = -1/2 int u'^2:
+                                                      int_0^1 int_0^xi phi_i'phi_j' (consistent)
 =========  =========================================  ====================================
 """
 
@@ -64,6 +66,7 @@ class ModalIntegrals:
     M: np.ndarray
     S: np.ndarray
     P: np.ndarray
+    H: np.ndarray
     tip: np.ndarray
     tip_slope: np.ndarray
     static: np.ndarray
@@ -102,6 +105,7 @@ def modal_integrals(n_modes: int) -> ModalIntegrals:
         M=gram(g, g),
         S=gram(dphi, dphi, 1.0 - xi**2),
         P=gram(dphi, dphi),
+        H=gram(dphi, dphi, 1.0 - xi),
         tip=mode_shapes(eps, ends, 0)[:, 0],
         tip_slope=mode_shapes(eps, ends, 1)[:, 0],
         static=phi @ (w * xi**2 * (3.0 - xi)),

@@ -14,9 +14,14 @@ import numpy as np
 
 from .integrals import ModalIntegrals, modal_integrals
 
-__all__ = ["Model", "TIP_STIFFENING_OPTIONS"]
+__all__ = ["Model", "TIP_STIFFENING_OPTIONS", "VARIANTS", "EFFECTS"]
 
 TIP_STIFFENING_OPTIONS = ("paper", "consistent")
+VARIANTS = ("consistent", "paper")
+#: separately switchable physical effects (Model keyword = scenario [model] key)
+EFFECTS = ("centrifugal_stiffening", "centripetal_softening", "axial_inertia", "gravity_axial",
+           "gravity_transverse")
+_CONSISTENT_ONLY = ("axial_inertia", "gravity_axial", "gravity_transverse")
 
 
 def _check_real(name: str, value, *, positive: bool = False, nonnegative: bool = False) -> float:
@@ -53,10 +58,28 @@ class Model:
         the plane is vertical and theta is measured from the horizontal (eqs 23-24).
     n_modes : int, default 3
         Number of assumed modes k (eq 3).
-    tip_stiffening : {"paper", "consistent"}, default "paper"
+    variant : {"consistent", "paper"}, default "consistent"
+        ``"paper"``: the paper's model exactly (eqs 13-46: rigid-body gravity only, the
+        centrifugal potential of eq 28). ``"consistent"``: energies to second order in the
+        elastic coordinates from kinematics with axial foreshortening w = -1/2 int u'^2 and
+        gravity on the deflected beam (docs/theory.md).
+    tip_stiffening : {"paper", "consistent"}, optional
         Centrifugal stiffening of the tip mass. ``"paper"`` is the paper's term exactly
         (eqs 28, 41: V = m_e theta_dot^2 L^2 u'(L)^2, i.e. F_e L u'(L)^2 with coefficient 1);
-        ``"consistent"`` is the standard V = 1/2 m_e theta_dot^2 L int_0^L u'^2 dx.
+        ``"consistent"`` is the standard V = 1/2 m_e theta_dot^2 L int_0^L u'^2 dx. Default:
+        "paper" for the paper variant; the consistent variant allows only "consistent".
+    centrifugal_stiffening, centripetal_softening : bool, default True
+        Centrifugal stiffening of beam and tip mass (the theta_dot^2 x w terms, eq 28) and the
+        in-plane centripetal softening (the theta_dot^2 u^2 terms of eqs 14, 20).
+    axial_inertia, gravity_axial, gravity_transverse : bool, optional
+        Consistent variant only (default True there, False and not allowed for "paper"):
+        stiffening/softening by the beam's axial acceleration L_ddot (with the tip mass),
+        gravity's axial load along the beam (upright softens, hanging stiffens), gravity's
+        transverse load on the deflection (sag).
+    modal_damping : float or sequence of float, default 0
+        Modal damping ratios zeta_i [-] (one for all modes, or one per mode).
+    stiffness_damping : float, default 0
+        Stiffness-proportional damping coefficient beta_K [s]: c_i = beta_K omega_i^2.
 
     Attributes
     ----------
@@ -73,8 +96,17 @@ class Model:
     tip_mass: float = 0.0
     gravity: float = 0.0
     n_modes: int = 3
-    tip_stiffening: str = "paper"
+    variant: str = "consistent"
+    tip_stiffening: str | None = None
+    centrifugal_stiffening: bool = True
+    centripetal_softening: bool = True
+    axial_inertia: bool | None = None
+    gravity_axial: bool | None = None
+    gravity_transverse: bool | None = None
+    modal_damping: float | tuple = 0.0
+    stiffness_damping: float = 0.0
     integrals: ModalIntegrals = field(init=False, repr=False, compare=False)
+    _cache: dict = field(init=False, repr=False, compare=False, default_factory=dict)
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -90,10 +122,33 @@ class Model:
         if k > 60:
             raise ValueError(f"n_modes must be <= 60 (shapes are validated to 60 modes), got {k!r}")
         set_(self, "n_modes", int(k))
-        if self.tip_stiffening not in TIP_STIFFENING_OPTIONS:
-            raise ValueError(
-                f"tip_stiffening must be one of {TIP_STIFFENING_OPTIONS}, got {self.tip_stiffening!r}"
-            )
+        if self.variant not in VARIANTS:
+            raise ValueError(f"variant must be one of {VARIANTS}, got {self.variant!r}")
+        paper = self.variant == "paper"
+        tip = self.tip_stiffening
+        if tip is None:
+            tip = "paper" if paper else "consistent"
+        if tip not in TIP_STIFFENING_OPTIONS:
+            raise ValueError(f"tip_stiffening must be one of {TIP_STIFFENING_OPTIONS}, got {tip!r}")
+        if not paper and tip != "consistent":
+            raise ValueError("tip_stiffening must be 'consistent' with variant='consistent' (the paper's tip "
+                             "term belongs to variant='paper')")
+        set_(self, "tip_stiffening", tip)
+        for name in EFFECTS:
+            value = getattr(self, name)
+            if value is None:
+                value = not (paper and name in _CONSISTENT_ONLY)
+            if not isinstance(value, (bool, np.bool_)):
+                raise ValueError(f"{name} must be true or false, got {value!r}")
+            if paper and name in _CONSISTENT_ONLY and value:
+                raise ValueError(f"{name} is an effect of variant='consistent'; the paper's model has none")
+            set_(self, name, bool(value))
+        zeta = np.atleast_1d(np.asarray(self.modal_damping, dtype=object))
+        if zeta.size not in (1, k):
+            raise ValueError(f"modal_damping must be one number or n_modes = {k} numbers, got {zeta.size}")
+        zeta = tuple(_check_real("modal_damping", z, nonnegative=True) for z in zeta)
+        set_(self, "modal_damping", zeta * k if len(zeta) == 1 else zeta)
+        set_(self, "stiffness_damping", _check_real("stiffness_damping", self.stiffness_damping, nonnegative=True))
         set_(self, "integrals", modal_integrals(self.n_modes))
 
     # ------------------------------------------------------------------ derived numbers
@@ -101,6 +156,15 @@ class Model:
     def beam_mass(self) -> float:
         """m_b = rho Lt [kg]."""
         return self.mass_per_length * self.total_length
+
+    @property
+    def effects(self) -> dict:
+        """The effect switches as a dict (see the class doc)."""
+        return {name: getattr(self, name) for name in EFFECTS}
+
+    @property
+    def damped(self) -> bool:
+        return any(self.modal_damping) or self.stiffness_damping > 0
 
     @property
     def n_dof(self) -> int:
@@ -135,6 +199,12 @@ class Model:
         """A new model with some parameters changed (the model itself is immutable)."""
         params = {name: getattr(self, name) for name in (
             "total_length", "mass_per_length", "flexural_rigidity", "hub_inertia",
-            "tip_mass", "gravity", "n_modes", "tip_stiffening")}
+            "tip_mass", "gravity", "n_modes", "variant", "tip_stiffening", "modal_damping",
+            "stiffness_damping", *EFFECTS)}
+        if "variant" in changes:  # let the new variant pick its own defaults
+            for name in ("tip_stiffening", *_CONSISTENT_ONLY):
+                params.pop(name)
+        if "n_modes" in changes and len(set(self.modal_damping)) <= 1:
+            params["modal_damping"] = self.modal_damping[0]
         params.update(changes)
         return Model(**params)

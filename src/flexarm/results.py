@@ -44,6 +44,8 @@ class SimulationResult:
         for a prescribed joint, the applied input for a free joint.
     work : ndarray (n,)
         Work done by F and T since the start, integrated with the state [J].
+    dissipated : ndarray (n,)
+        Energy dissipated by the modal damping since the start [J] (zero without damping).
     status : int
         0 reached t_end; 1 left the valid domain (terminal event); -1 step failure;
         2 interrupted (KeyboardInterrupt).
@@ -58,7 +60,7 @@ class SimulationResult:
         The model simulated.
     """
 
-    def __init__(self, *, model: Model, t, s, sdot, work, force, torque, status, message,
+    def __init__(self, *, model: Model, t, s, sdot, work, force, torque, status, message, dissipated=None,
                  nfev, njev, nlu, method, rtol, atol, wall_time=None, t_event=None):
         self.model = model
         self.t = np.asarray(t, dtype=float)
@@ -66,6 +68,7 @@ class SimulationResult:
         sdot = np.asarray(sdot, dtype=float).reshape(len(self.t), model.n_dof)
         self.s, self.sdot = s, sdot
         self.work = np.asarray(work, dtype=float)
+        self.dissipated = np.zeros_like(self.work) if dissipated is None else np.asarray(dissipated, dtype=float)
         self.force = np.asarray(force, dtype=float)
         self.torque = np.asarray(torque, dtype=float)
         self.status = int(status)
@@ -159,9 +162,9 @@ class SimulationResult:
 
     @property
     def energy_balance_error(self):
-        """(h(t) - h(0)) - work(t) [J]: zero to the integration tolerance."""
+        """(h(t) - h(0)) - work(t) + dissipated(t) [J]: zero to the integration tolerance."""
         h = self.jacobi_integral
-        return h - h[0] - self.work if len(h) else h
+        return h - h[0] - self.work + self.dissipated if len(h) else h
 
     # --------------------------------------------------------------- export
     def columns(self) -> dict:
@@ -234,5 +237,5 @@ class SimulationResult:
 
     def keys(self):
         return ["t", "length", "length_rate", "angle", "angle_rate", "q", "q_rate", "tip_deflection",
-                "force", "torque", "work", "status", "message", "success", "nfev", "njev", "nlu",
+                "force", "torque", "work", "dissipated", "status", "message", "success", "nfev", "njev", "nlu",
                 "method", "rtol", "atol"]

@@ -94,7 +94,7 @@ from pathlib import Path
 import numpy as np
 
 from . import drives as _drives
-from .model import TIP_STIFFENING_OPTIONS, Model
+from .model import EFFECTS, TIP_STIFFENING_OPTIONS, VARIANTS, Model
 from .results import SimulationResult
 from .simulate import METHODS, simulate
 
@@ -159,8 +159,17 @@ _TABLES: dict[str, dict[str, _Field]] = {
     },
     "model": {
         "n_modes": _F("integer", "-", "number of assumed modes k (eq 3)", default=3),
-        "tip_stiffening": _F("choice", "", "tip-mass centrifugal stiffening (eqs 28, 41)", default="paper",
-                             choices=tuple(TIP_STIFFENING_OPTIONS)),
+        "variant": _F("choice", "", "model variant: the paper's equations or the consistent second-order "
+                                    "model", default="consistent", choices=tuple(VARIANTS)),
+        "tip_stiffening": _F("choice", "", "tip-mass centrifugal stiffening (eqs 28, 41); default: the "
+                                           "variant's own", choices=tuple(TIP_STIFFENING_OPTIONS)),
+        "centrifugal_stiffening": _F("boolean", "", "centrifugal stiffening of beam and tip mass"),
+        "centripetal_softening": _F("boolean", "", "in-plane centripetal softening"),
+        "axial_inertia": _F("boolean", "", "stiffening/softening by the axial acceleration (consistent)"),
+        "gravity_axial": _F("boolean", "", "gravity's axial load along the beam (consistent)"),
+        "gravity_transverse": _F("boolean", "", "gravity's transverse load on the deflection (consistent)"),
+        "modal_damping": _F("number_or_vector", "-", "modal damping ratio(s) zeta_i"),
+        "stiffness_damping": _F("number", "s", "stiffness-proportional damping beta_K", check="nonnegative"),
     },
     "motion": {},  # the two joint tables, handled by _Validator._joint
     "initial": {
@@ -238,6 +247,10 @@ _MODEL_KEYS = {
     "gravity": "environment.gravity",
     "n_modes": "model.n_modes",
     "tip_stiffening": "model.tip_stiffening",
+    "variant": "model.variant",
+    "modal_damping": "model.modal_damping",
+    "stiffness_damping": "model.stiffness_damping",
+    **{name: f"model.{name}" for name in EFFECTS},
 }
 # flexarm.simulate's defaults that the validation of the initial state needs. min_length
 # defaults to None in simulate's signature and means 0.05 total_length there.
@@ -323,6 +336,14 @@ class _Validator:
                 raise self.error(key, f"unknown {what} {value!r} (expected one of "
                                       f"{', '.join(map(repr, field.choices))}{hint})")
             return value
+        if kind == "boolean":
+            if not isinstance(value, (bool, np.bool_)):
+                raise self.error(key, f"expected true or false, got {_describe(value)}")
+            return bool(value)
+        if kind == "number_or_vector":
+            if isinstance(value, (list, tuple, np.ndarray)):
+                return [self.number(f"{key}[{i}]", v, "nonnegative", unit) for i, v in enumerate(value)]
+            return self.number(key, value, "nonnegative", unit)
         if kind == "vector":
             if not isinstance(value, (list, tuple, np.ndarray)) or np.ndim(value) != 1:
                 raise self.error(key, f"expected an array of numbers [{unit}], got {_describe(value)}")
@@ -427,7 +448,9 @@ class _Validator:
                 total_length=beam["total_length"], mass_per_length=beam["mass_per_length"],
                 flexural_rigidity=beam["flexural_rigidity"], hub_inertia=data["hub"]["inertia"],
                 tip_mass=data["tip"]["mass"], gravity=data["environment"]["gravity"],
-                n_modes=m["n_modes"], tip_stiffening=m["tip_stiffening"],
+                n_modes=m["n_modes"], variant=m["variant"],
+                **{name: m[name] for name in ("tip_stiffening", "modal_damping", "stiffness_damping", *EFFECTS)
+                   if name in m},
             )
         except ValueError as exc:
             raise self.from_value_error(exc, _MODEL_KEYS, "model") from exc

@@ -53,7 +53,9 @@ def _as_drive(value, name):
 class _System:
     """Per-call data: the model, the two drives and index sets, the ODE right-hand side.
 
-    ODE state y = [s (k+2), sdot (k+2), W]; s = [L, theta, q_1..q_k], W = work of F and T.
+    ODE state y = [s (k+2), sdot (k+2), W, D]; s = [L, theta, q_1..q_k], W = work of F and
+    T [J], D = energy dissipated by damping [J]. Both are integrated with the state so the
+    energy balance h(t) - h(0) = W - D closes to the integration tolerance.
     For a prescribed joint the profile's exact position/rate/acceleration replace the
     integrated components wherever the equations are evaluated.
     """
@@ -72,6 +74,7 @@ class _System:
         self.assemble = Assembler(model)
         self.free_drives = [(j, self.drives[j]) for j in self.free_joints]
         self.has_known = self.known.size > 0
+        self.damped = model.damped
 
     def joint_state(self, t, y):
         s = y[: self.n].copy()
@@ -103,19 +106,34 @@ class _System:
             sddot[U] = np.linalg.solve(Mt, rhs)
         return sddot, Q
 
+    def definite(self, t, y) -> bool:
+        """Whether the solved block of Mt is positive definite at y (a Cholesky test).
+
+        The second-order energies can lose definiteness far outside the small-deflection
+        domain (a free hub with Jh ~ 0, a tip mass much heavier than the free part, large
+        high-mode slopes; docs/theory.md): the equations are then ill-posed."""
+        s, sdot, _ = self.joint_state(t, y)
+        Mt, _ = self.assemble(s, sdot)
+        try:
+            np.linalg.cholesky(Mt[self.ix_uu] if self.has_known else Mt)
+        except np.linalg.LinAlgError:
+            return False
+        return True
+
     def rhs(self, t, y):
         s, sdot, acc = self.joint_state(t, y)
         sddot, Q = self.accelerations(t, s, sdot, acc)
         out = np.empty_like(y)
         out[: self.n] = sdot
         out[self.n: 2 * self.n] = sddot
-        out[-1] = Q[0] * sdot[0] + Q[1] * sdot[1]
+        out[-2] = Q[0] * sdot[0] + Q[1] * sdot[1]
+        out[-1] = self.assemble.dissipation(s, sdot) if self.damped else 0.0
         return out
 
 
 def initial_state(model: Model, length, angle, *, q0=None, q_rate0=None, tip_deflection=None,
                   t0: float = 0.0) -> np.ndarray:
-    """ODE state y0 = [s0, sdot0, 0] consistent with the drives at t0.
+    """ODE state y0 = [s0, sdot0, 0, 0] consistent with the drives at t0.
 
     Modal coordinates come from a static tip deflection D (eqs 47-48) or from ``q0``
     (default zero). ``q_rate0`` defaults to zero: the modal rates vanish, which is *not* a
@@ -143,7 +161,7 @@ def initial_state(model: Model, length, angle, *, q0=None, q_rate0=None, tip_def
     else:
         q = np.zeros(k)
     qd = np.zeros(k) if q_rate0 is None else _vector("q_rate0", q_rate0, k)
-    return np.concatenate([[L0, th0], q, [Ld0, thd0], qd, [0.0]])
+    return np.concatenate([[L0, th0], q, [Ld0, thd0], qd, [0.0, 0.0]])
 
 
 def _vector(name, value, k):
@@ -274,6 +292,9 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
         "tip deflection exceeded max_deflection_ratio = {:.6g} of L at t = {:.6g} s (small-deflection limit)",
     )
     event_param = (min_length, Lt, max_deflection_ratio)
+    if not system.definite(t0, y0):
+        raise ValueError("the mass matrix is not positive definite at the initial state (outside the model's "
+                         "validity domain: check hub_inertia, tip_mass and the initial deflection)")
 
     solver = _solver_class(method)(system.rhs, t0, y0, t_end, rtol=rtol, atol=atol, max_step=max_step)
     ts, ys = [], []
@@ -296,13 +317,14 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
     try:
         while status is None:
             status, message, t_event, g_prev, i_out = _advance(
-                solver, event_values, event_text, event_param, g_prev, t_eval, i_out, ts, ys, progress_fn, t_end)
+                solver, event_values, event_text, event_param, g_prev, t_eval, i_out, ts, ys, progress_fn, t_end,
+                system.definite)
     except KeyboardInterrupt:
         status, message = 2, STATUS_INTERRUPTED.format(ts[-1] if ts else t0)
     wall = time.perf_counter() - wall0
 
     # exact prescribed values, and the joint loads at the outputs (inverse dynamics)
-    Y = np.array(ys).reshape(len(ts), 2 * n + 1)
+    Y = np.array(ys).reshape(len(ts), 2 * n + 2)
     S = np.empty((len(ts), n))
     SD = np.empty((len(ts), n))
     F = np.empty(len(ts))
@@ -313,14 +335,15 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
         S[i], SD[i] = s, sdot
         F[i], T[i] = Q
     return SimulationResult(
-        model=model, t=np.array(ts), s=S, sdot=SD, work=Y[:, -1], force=F, torque=T,
+        model=model, t=np.array(ts), s=S, sdot=SD, work=Y[:, -2], dissipated=Y[:, -1], force=F, torque=T,
         status=status, message=message, nfev=solver.nfev, njev=getattr(solver, "njev", 0),
         nlu=getattr(solver, "nlu", 0), method=method, rtol=rtol, atol=atol, wall_time=wall,
         t_event=t_event,
     )
 
 
-def _advance(solver, event_values, event_text, event_param, g_prev, t_eval, i_out, ts, ys, progress_fn, t_end):
+def _advance(solver, event_values, event_text, event_param, g_prev, t_eval, i_out, ts, ys, progress_fn, t_end,
+             definite):
     """One solver step: events, dense output onto the output grid, progress.
 
     Returns (status or None, message, t_event, g_prev, i_out); appends to ts / ys.
@@ -337,6 +360,10 @@ def _advance(solver, event_values, event_text, event_param, g_prev, t_eval, i_ou
     t_new = solver.t
     if not np.all(np.isfinite(solver.y)):
         return -1, f"non-finite state at t = {t_new:.6g} s", None, g_prev, i_out
+    if not definite(t_new, solver.y):
+        # keep the outputs of the last valid step only
+        return (1, f"mass matrix lost positive definiteness between t = {solver.t_old:.6g} and {t_new:.6g} s "
+                   "(the second-order model left its validity domain)", solver.t_old, g_prev, i_out)
     sol = solver.dense_output()
     g_new = event_values(t_new, solver.y)
     crossed = np.nonzero((g_prev > 0) & (g_new <= 0))[0]

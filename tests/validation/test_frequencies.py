@@ -83,7 +83,7 @@ def test_rotating_beam_with_tip_mass(lam):
     ritz = rotating_cantilever_frequencies(L, RHO, EI, Omega, tip_mass=mu * RHO * L)[0]
     ref_c = math.sqrt(ritz**2 - Omega**2)
     cons = flexarm.Model(3.657, RHO, EI, tip_mass=mu * RHO * L, n_modes=12, tip_stiffening="consistent")
-    paper = cons.replace(tip_stiffening="paper")
+    paper = cons.replace(variant="paper", tip_stiffening="paper")
     w_cons = frozen_frequencies(cons, L, Omega)[0]
     w_paper = frozen_frequencies(paper, L, Omega)[0]
     assert w_cons == pytest.approx(ref_c, rel=5e-5)
