@@ -20,7 +20,8 @@ import numpy as np
 from .dynamics import Assembler
 from .model import Model
 
-__all__ = ["frozen_frequencies", "linearized_modal_matrices", "exact_cantilever_frequencies"]
+__all__ = ["frozen_frequencies", "linearized_modal_matrices", "exact_cantilever_frequencies", "static_equilibrium",
+           "modal_analysis", "ModalAnalysis", "campbell"]
 
 
 def linearized_modal_matrices(model: Model, length: float, angle_rate: float = 0.0, angle: float = 0.0):
@@ -103,3 +104,151 @@ def exact_cantilever_frequencies(model: Model, length: float) -> np.ndarray:
         lo = max(1e-9, (i - 1.25) * np.pi + 1e-9)
         roots.append(brentq(f, lo, e + 1e-12, xtol=1e-14))
     return np.array(roots) ** 2 * scale
+
+
+def static_equilibrium(model: Model, length: float, angle: float = 0.0, angle_rate: float = 0.0) -> np.ndarray:
+    """Modal coordinates q* [m kg^1/2] of the steady deflection at frozen L, theta and a
+    constant hub rate (joints locked): K q* = -f with K, f from the bias forces (the modal
+    equations are linear in q at fixed joints). With gravity on the deflection (consistent
+    model) this is the sag; without any load it is zero."""
+    L = model.check_length(length)
+    asm = Assembler(model)
+    k = model.n_modes
+    s0 = np.zeros(k + 2)
+    s0[0], s0[1] = L, angle
+    sd0 = np.zeros(k + 2)
+    sd0[1] = angle_rate
+    f = asm(s0, sd0)[1][2:].copy()
+    _, _, K = linearized_modal_matrices(model, L, angle_rate, angle)
+    return np.linalg.solve(K, -f)
+
+
+class ModalAnalysis:
+    """Frozen-time modes of the full coupled linearized system (see :func:`modal_analysis`).
+
+    Attributes
+    ----------
+    frequencies : ndarray (m,)
+        Damped natural frequencies [rad/s], ascending (rigid-body motion removed).
+    damping_ratios : ndarray (m,)
+        -Re(lambda)/|lambda| of each mode [-] (zero without damping).
+    vectors : ndarray (n, m)
+        Complex modal vectors in s = (L, theta, q) coordinates (the displacement part).
+    unstable : bool
+        Whether any eigenvalue has a positive real part (buckling, divergence).
+    """
+
+    def __init__(self, model, length, angle, angle_rate, hub, q_static, eigenvalues, vectors):
+        self.model, self.length, self.angle, self.angle_rate, self.hub = model, length, angle, angle_rate, hub
+        self.q_static = q_static
+        self.eigenvalues = eigenvalues
+        lam = eigenvalues
+        self.frequencies = np.abs(lam.imag)
+        self.damping_ratios = np.where(np.abs(lam) > 0, -lam.real / np.maximum(np.abs(lam), 1e-300), 0.0)
+        self.vectors = vectors
+        self.unstable = bool(np.any(lam.real > 1e-7 * np.maximum(1.0, np.abs(lam))))
+
+    def shape(self, mode: int, x=None):
+        """Real mode shape u(x) of mode ``mode`` (0-based) on the free part, normalized to a
+        unit peak [-], at points x [m] (default 101 points on [0, L])."""
+        from .modes import mode_shapes
+
+        L = self.length
+        x = np.linspace(0.0, L, 101) if x is None else np.asarray(x, dtype=float)
+        v = self.vectors[:, mode]
+        v = v * np.exp(-1j * np.angle(v[np.argmax(np.abs(v))]))  # rotate to mostly real
+        qv = v.real[-self.model.n_modes:]
+        u = (qv @ mode_shapes(self.model.integrals.eps, x / L, 0)) / np.sqrt(self.model.mass_per_length * L)
+        peak = np.max(np.abs(u))
+        return x, u / peak if peak > 0 else u
+
+
+def modal_analysis(model: Model, length: float, angle_rate: float = 0.0, angle: float = 0.0,
+                   hub: str = "locked") -> ModalAnalysis:
+    """Natural frequencies and mode shapes of the full coupled system linearized about a
+    steady motion: free length L locked, hub at angle theta turning at constant rate Omega,
+    the beam in its static equilibrium q* (the sag, with gravity in the consistent model).
+
+    Parameters
+    ----------
+    model : Model
+    length : float
+        Frozen free length L [m].
+    angle_rate : float
+        Hub rate Omega [rad/s].
+    angle : float
+        Hub angle theta [rad] (matters with gravity).
+    hub : {"locked", "free"}
+        ``"locked"``: theta follows its steady motion (a prescribed joint). ``"free"``: the hub
+        is a degree of freedom loaded by the constant torque that holds the steady motion, so
+        the hub inertia Jh and the coupling of hub and beam change the frequencies (a hub
+        with Jh -> infinity gives the locked values).
+
+    Linearization: central differences of the equations of motion (the same right-hand side
+    that :func:`flexarm.simulate` integrates); the rigid-body hub rotation (a zero eigenvalue
+    pair when the hub is free) is removed.
+    """
+    from . import drives
+    from .simulate import _System, initial_state
+
+    if hub not in ("locked", "free"):
+        raise ValueError(f"hub must be 'locked' or 'free', got {hub!r}")
+    L = model.check_length(length)
+    k = model.n_modes
+    qs = static_equilibrium(model, L, angle, angle_rate)
+    L_drive = drives.Constant(L)
+    if hub == "locked":
+        th_drive = drives.ConstantRate(angle, angle_rate)
+        ss = _System(model, L_drive, th_drive)
+        y0 = initial_state(model, L_drive, th_drive, q0=qs)
+        dof = np.r_[2:k + 2]
+    else:
+        s0 = np.r_[L, angle, qs]
+        sd0 = np.zeros(k + 2)
+        sd0[1] = angle_rate
+        T_hold = float(Assembler(model)(s0, sd0)[1][1])
+        th_drive = drives.Free(angle, angle_rate, T_hold)
+        ss = _System(model, L_drive, th_drive)
+        y0 = initial_state(model, L_drive, th_drive, q0=qs)
+        dof = np.r_[1:k + 2]
+    n = k + 2
+    idx = np.r_[dof, n + dof]  # positions and rates of the degrees of freedom
+    m = idx.size
+    A = np.empty((m, m))
+    scale = np.where(idx % n >= 2, np.sqrt(model.mass_per_length * L) * L * 1e-6, 1e-6)
+    for j, i in enumerate(idx):
+        e = np.zeros_like(y0)
+        h = scale[j]
+        e[i] = h
+        # frozen time t = 0: the steady motion's angle drifts but only gravity depends on it
+        A[:, j] = (ss.rhs(0.0, y0 + e)[idx] - ss.rhs(0.0, y0 - e)[idx]) / (2 * h)
+    lam, vec = np.linalg.eig(A)
+    keep = (lam.imag > 0) | (np.abs(lam) > 1e-6 * max(1.0, np.abs(lam).max())) & (lam.imag == 0) & (lam.real > 0)
+    keep &= np.abs(lam) > 1e-5 * max(1.0, np.abs(lam).max())
+    lam, vec = lam[keep], vec[:, keep]
+    order = np.argsort(np.abs(lam.imag) + 1e-9 * np.abs(lam))
+    lam, vec = lam[order], vec[:, order]
+    nd = dof.size
+    full = np.zeros((n, lam.size), dtype=complex)
+    full[dof] = vec[:nd]
+    return ModalAnalysis(model, L, angle, angle_rate, hub, qs, lam, full)
+
+
+def campbell(model: Model, lengths, rates, length: float, rate: float, angle: float = 0.0, hub: str = "locked"):
+    """Frequencies [rad/s] against the free length (at hub rate ``rate``) and against the hub
+    rate (at free length ``length``): ``(f_vs_length (nL, k), f_vs_rate (nW, k))``; NaN marks
+    an unstable mode."""
+    k = model.n_modes
+
+    def row(L, W):
+        ma = modal_analysis(model, L, W, angle, hub)
+        out = np.full(k, np.nan)
+        f = ma.frequencies[ma.frequencies > 0][:k] if not ma.unstable else ma.frequencies[:k]
+        out[: f.size] = f
+        if ma.unstable:
+            out[0] = np.nan
+        return out
+
+    fL = np.array([row(L, rate) for L in lengths])
+    fW = np.array([row(length, W) for W in rates])
+    return fL, fW

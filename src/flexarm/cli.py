@@ -4,6 +4,7 @@
     flexarm run SCENARIO.toml [--out DIR]                 one scenario: CSV, PNG, summary
     flexarm modes SCENARIO.toml [--length L] [--rate W]   frozen-time natural frequencies
     flexarm animate SCENARIO.toml [--out FILE.gif] [--scale S]
+    flexarm campbell SCENARIO.toml [--out DIR] [--hub locked|free]
 
 Exit codes: 0 success; 1 the simulation stopped early (left its valid domain, failed or was
 interrupted: the data computed so far are still written); 2 invalid input (scenario file,
@@ -159,6 +160,60 @@ def cmd_modes(args) -> int:
     return EXIT_OK
 
 
+def cmd_campbell(args) -> int:
+    import numpy as np
+
+    from .analysis import campbell, exact_cantilever_frequencies
+    from .plots import _plt
+
+    sc = _load(args.scenario)
+    model = sc.model()
+    stem = Path(args.scenario).stem
+    L0 = sc.data["motion"]["length"]["initial"]
+    W0 = float(sc.data["motion"]["angle"].get("rate", 0.0) or 0.0)
+    Lt = model.total_length
+    Lmin = sc.data["simulation"].get("min_length", 0.05 * Lt)
+    lengths = np.linspace(Lmin, 0.99 * Lt, args.points)
+    w1 = exact_cantilever_frequencies(model, L0)[0]
+    rates = np.linspace(0.0, max(2.0 * abs(W0), 1.5 * w1), args.points)
+    try:
+        fL, fW = campbell(model, lengths, rates, L0, W0, hub=args.hub)
+    except ValueError as exc:
+        raise _UserError(str(exc)) from None
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    k = model.n_modes
+    header = ",".join(["sweep", "length", "angle_rate"] + [f"omega{i + 1}" for i in range(k)])
+    rows = [("length", L, W0, *f) for L, f in zip(lengths, fL)] + [("angle_rate", L0, W, *f) for W, f in zip(rates, fW)]
+    csv = out / f"{stem}_campbell.csv"
+    with csv.open("w") as fh:
+        fh.write(header + "\n")
+        for r in rows:
+            fh.write(",".join([r[0]] + [repr(float(v)) for v in r[1:]]) + "\n")
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for i in range(k):
+        axes[0].plot(lengths, fL[:, i], label=f"mode {i + 1}")
+        axes[1].plot(rates, fW[:, i], label=f"mode {i + 1}")
+    axes[0].set_xlabel("free length L [m]")
+    axes[0].set_title(f"hub rate {W0:g} rad/s, hub {args.hub}", fontsize=9)
+    axes[1].plot(rates, rates, "k:", lw=1, label="Ω (1 per rev)")
+    axes[1].set_xlabel("hub rate Ω [rad/s]")
+    axes[1].set_title(f"L = {L0:g} m, hub {args.hub}", fontsize=9)
+    for ax in axes:
+        ax.set_ylabel("frequency [rad/s]")
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3)
+    axes[1].legend(fontsize=7)
+    fig.suptitle(f"Campbell diagram: {sc.title or stem} ({model.variant} model)", fontsize=10)
+    fig.tight_layout()
+    png = out / f"{stem}_campbell.png"
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+    _say(args, f"wrote {csv} and {png}")
+    return EXIT_OK
+
+
 def cmd_animate(args) -> int:
     from .plots import animate
 
@@ -240,6 +295,16 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--length", type=_positive, help="free length L [m] (default: the scenario's initial length)")
     r.add_argument("--rate", type=_finite, help="hub rate [rad/s] (default: the scenario's angle rate, else 0)")
     r.set_defaults(func=cmd_modes)
+
+    r = sub.add_parser("campbell", parents=[quiet], help="Campbell diagram: frequencies vs L and vs hub rate",
+                       description="Frozen-time natural frequencies of the full coupled linearized model against "
+                                   "the free length (at the scenario's hub rate) and against the hub rate (at the "
+                                   "scenario's initial length): PNG and CSV.")
+    r.add_argument("scenario", help="scenario TOML file")
+    r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
+    r.add_argument("--hub", choices=("locked", "free"), default="locked", help="hub locked on its motion or free")
+    r.add_argument("--points", type=int, default=40, help="points per sweep (default 40)")
+    r.set_defaults(func=cmd_campbell)
 
     r = sub.add_parser("animate", parents=[quiet], help="animate a scenario (GIF, or MP4 with ffmpeg)",
                        description="Animate the arm in the inertial frame: hub, the part behind the hub, the "

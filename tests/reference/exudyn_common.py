@@ -29,7 +29,7 @@ def implicit_settings(t_end: float, h: float, *, rho_inf: float = 0.95, tol: flo
                       output_period: float | None = None, max_iter: int = 25):
     """Generalized-alpha (index-3 constraints), full Newton, increment-based stopping.
 
-    ``newtonResidualMode = 1`` stops Newton on the size of the ODE2 increment (relative and
+    ``newton.residualMode = 1`` stops Newton on the size of the ODE2 increment (relative and
     absolute tolerance ``tol``), which does not stall at round-off on these stiff meshes like
     the default residual criterion does.  Step reduction is left on as a safety net; every
     run reports the smallest step used, so a cut is visible in the metadata.

@@ -17,7 +17,7 @@ elements (geometrically nonlinear Bernoulli-Euler ANCF cable) and passes through
   at both of its ends (the paper's rigid tail); the free part 0 <= x <= L(t) is a
   cantilever whose material length outside the hub is Lt - s.
 * integrator: generalized-alpha, index-3 constraints, spectral radius 0.95, constant step
-  h, full Newton with increment-based stopping (``newtonResidualMode = 1``, rel = abs tol
+  h, full Newton with increment-based stopping (``residualMode = 1``, rel = abs tol
   1e-10), sparse LU (EigenSparse), one thread.
 
 Beam: Lt = 3.657 m, rho = 4.015 kg/m, EI = 756.65 N m^2, EA = E A = 70e9 * 1.451e-3 N;
@@ -43,11 +43,18 @@ Accuracy: the clamp sits inside elements and the cubic ANCF interpolation cannot
 curvature jump at the clamp, so the error is first order in the element length; results of
 ne = 64 .. 512 are Richardson-extrapolated (order 1) in the metadata.
 
-Stored settings (``python tests/reference/exudyn_sliding.py [--quick] [--case deploy|retract]``
-from the repo root; ``--quick`` runs ne = 32 only and writes nothing into tests/data):
-  ne = 64, 128, 256, 512 at h = 1e-3 s (deploy) / 1e-3 s (retract); time-step check at
-  ne = 128 with h = 2e-3 and 5e-4 s.  The CSV holds every mesh's v_tip (columns
-  v_tip_ne64 ...) plus the Richardson-extrapolated curve from the two finest meshes.
+Stored settings (regenerate from the repo root with
+``python tests/reference/exudyn_sliding.py`` (both cases, about 12 min on one core) and
+``python tests/reference/exudyn_sliding.py --case deploy --ic ak96 --ne 128 256 512
+--h-check 5e-4`` (about 4 min); ``--quick`` runs ne = 32, h = 2e-3 only and writes nothing;
+``--reuse`` rebuilds the CSV/JSON from raw runs cached in /tmp/exudyn_sliding_cache):
+  deploy:  ne = 64, 128, 256, 512 at h = 2.5e-4 s; time-step check at ne = 128 with
+           h = 1e-3, 5e-4 s;
+  retract: ne = 64, 128, 256, 512, 1024 at h = 5e-4 s; time-step check at ne = 128 with
+           h = 1e-3, 2.5e-4 s.
+The CSV holds every mesh's v_tip (columns v_tip_ne64_m ...) plus the pointwise order-1
+Richardson curve of the two finest meshes (v_tip_extrap_m); L_fe_m, theta_rad and u_tip_m
+are from the finest mesh.
 Developed with Exudyn 1.13.6 (PyPI wheel), Python 3.11.
 """
 
@@ -348,17 +355,24 @@ def report(case, args, runs, out_dt):
             if any(v is None for v in vals):
                 continue
             e, err_e, p_obs = C.richardson(hs, vals, order=1.0)
-            hv = [ws[(args.ne_check, h)][k][q] for h in hc]
-            err_t = None
-            if len(hc) >= 2 and all(v is not None for v in hv):
-                # order-2 extrapolation in h from the two smallest steps at ne_check
-                e_t = C.richardson(hc, hv, order=2.0)[0]
-                err_t = abs(ws[(args.ne_check, args.h)][k][q] - e_t)
+            hv = {h: ws[(args.ne_check, h)][k][q] for h in hc}
+            # time-step error of the study's h: difference to the neighbouring checked step
+            # (the finer one if run, else the coarser one), no order assumed
+            nb = [h for h in hc if h < args.h] or [h for h in hc if h > args.h]
+            nb = max(nb) if nb and nb[0] < args.h else (min(nb) if nb else None)
+            err_t = (abs(hv[args.h] - hv[nb]) if nb is not None and hv[nb] is not None
+                     and hv[args.h] is not None else 0.0)
+            spread = float(np.ptp(vals[-3:]))
+            if p_obs is not None and 0.5 <= p_obs <= 2.0:
+                rec, err_rec = e, err_e / 2 + err_t  # asymptotic: trust the extrapolation
+            else:  # not monotone / not asymptotic: keep the finest, spread as error
+                rec, err_rec = vals[-1], max(spread, err_e) + err_t
             row[q] = {"by_ne": dict(zip(ne_sorted, vals)), "extrapolated": e,
                       "element_error_estimate_of_finest": err_e, "observed_order": p_obs,
-                      f"by_h_at_ne{args.ne_check}": dict(zip([str(h) for h in hc], hv)),
+                      "spread_of_three_finest": spread,
+                      f"by_h_at_ne{args.ne_check}": {str(h): v for h, v in hv.items()},
                       "time_step_error_estimate": err_t,
-                      "total_error_estimate_of_extrapolated": err_e / 2 + (err_t or 0.0),
+                      "recommended": rec, "recommended_error_estimate": err_rec,
                       }
         row["peak_abs_v_tip_m"]["of_extrapolated_curve"] = C.peak_abs(tt, v_ext, a, b)[0]
         ext.append(row)
@@ -393,8 +407,11 @@ def report(case, args, runs, out_dt):
         "extrapolation": "per window: Richardson order 1 in element length from the two finest "
                          "meshes (element_error_estimate_of_finest = |extrapolated - finest|); "
                          "time-step error of the mesh study's h from order-2 extrapolation in h "
-                         "at ne_check; total_error_estimate_of_extrapolated = half the element "
-                         "correction + time-step error (a judgement, see README.md)",
+                         "at ne_check = |f(h) - f(neighbouring checked h)|; recommended = "
+                         "extrapolated if the observed order of the three finest meshes is in "
+                         "[0.5, 2] (error = half the extrapolation correction + time-step error), "
+                         "else the finest mesh's value (error = max(spread of the three finest, "
+                         "correction) + time-step error)",
         "windows": ext,
         "zero_crossings_s": z_ext,
         "runs": table,

@@ -14,7 +14,7 @@ Independent of flexarm.  Model (Exudyn, geometrically nonlinear ANCF):
   and slope angle) and the hub, constraining x, y and the rotation (the slope's length, i.e.
   the axial strain at the root, stays free).
 * integrator: generalized-alpha, index-3 constraints, spectral radius 0.95, constant step h,
-  full Newton with increment-based stopping (``newtonResidualMode = 1``, rel = abs tol
+  full Newton with increment-based stopping (``residualMode = 1``, rel = abs tol
   1e-10), sparse LU (EigenSparse), one thread.
 
 Outputs (hub frame: x along the hub's x axis, y = 90 deg ahead in the rotation sense):
@@ -23,9 +23,10 @@ hub frame minus L), ``M_root`` (bending moment EI*kappa at x = 0 from the first 
 and ``M_joint`` (the clamp's reaction torque on the beam), every 0.02 s.
 
 Stored settings (regenerate with ``python tests/reference/exudyn_spinup.py`` from the repo
-root; ``--quick`` runs one coarse mesh per speed and writes nothing into tests/data):
+root, about 80 s on one core; ``--quick`` runs ne = 8, h = 5e-3 per speed and writes
+nothing into tests/data):
   Ws = 4, 6, 10 rad/s, t = 0..20 s;
-  convergence in elements ne = 8, 16, 32 at h = 2.5e-3 s; in time h = 5e-3, 2.5e-3,
+  convergence in elements ne = 8, 16, 32, 64 at h = 2.5e-3 s; in time h = 5e-3, 2.5e-3,
   1.25e-3 s at ne = 32; the stored curve is ne = 32, h = 1.25e-3 s.
 Developed with Exudyn 1.13.6 (PyPI wheel), Python 3.11.
 """
@@ -199,7 +200,7 @@ def main(argv=None):
             "beam": {"L_m": L, "rhoA_kg_m": RHOA, "EI_Nm2": EI, "EA_N": EA, "hub_radius_m": 0.0},
             "stored_run": {"ne": ne_fine, "h_s": min(h_list), "output_dt_s": out_dt},
             "integrator": {"type": "generalized-alpha (index 3)", "spectral_radius": 0.95,
-                           "newtonResidualMode": 1, "newton_tol_rel_abs": 1e-10,
+                           "residualMode": 1, "newton_tol_rel_abs": 1e-10, "max_iterations": 25,
                            "linear_solver": "EigenSparse", "threads": 1},
             "exudyn_version": C.exudyn_version(),
             "peak_abs_v_tip_m": pk((ne_fine, min(h_list))),
