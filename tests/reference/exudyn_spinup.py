@@ -207,8 +207,15 @@ def main(argv=None):
             "peak_abs_v_tip_extrapolated_m": {"elements_order2": ext_e, "time_order2": ext_t,
                                               "observed_order_elements": p_e,
                                               "observed_order_time": p_t},
+            "recommended_peak_abs_v_tip_m": ext_t,
             "peak_abs_v_tip_estimated_error_m": est,
             "peak_abs_v_tip_estimated_rel_error": est / pk((ne_fine, min(h_list))),
+            "error_estimate": "est = max(|Richardson_ne - value(ne32, h=2.5e-3)|, |ne32 - ne16|/3) "
+                              "+ max(|Richardson_h - value(h=1.25e-3)|, |h1.25e-3 - h2.5e-3|/3); "
+                              "recommended = order-2 Richardson in h at ne = 32",
+            "note": "M_joint (clamp reaction torque) is the accurate root bending moment; "
+                    "M_root (EI*kappa of the root element at x = 0) converges only slowly "
+                    "in ne (about first order) and has the opposite sign",
             "convergence_table": table,
             "columns": {"t_s": "time", "theta_rad": "hub angle (Exudyn, = prescribed)",
                         "v_tip_m": "tip transverse deflection in the hub frame (neg. = lagging)",
