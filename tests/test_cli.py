@@ -477,3 +477,29 @@ def test_help_is_light():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=_env(), timeout=60)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split("MARK")[-1].split() == ["False", "False"]
+
+
+def test_campbell_writes_png_and_csv(short, tmp_path, capsys):
+    out = tmp_path / "camp"
+    assert main(["campbell", str(short), "--out", str(out), "--points", "6", "-q"]) == EXIT_OK
+    png, csvf = out / "short_campbell.png", out / "short_campbell.csv"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    header, rows = read_csv_mixed(csvf)
+    assert header == ["sweep", "length", "angle_rate", "omega1", "omega2", "omega3"]
+    assert [r[0] for r in rows].count("length") == 6 and [r[0] for r in rows].count("angle_rate") == 6
+    # along the length sweep at zero hub rate the first frequency is the cantilever's (V2)
+    L, w1 = float(rows[0][1]), float(rows[0][3])
+    assert w1 == pytest.approx(1.875104**2 * (EI / (RHO * L**4)) ** 0.5, rel=1e-5)
+    assert capsys.readouterr().out == ""
+
+
+def test_campbell_bad_hub_is_a_usage_error(short):
+    with pytest.raises(SystemExit) as exc:
+        main(["campbell", str(short), "--hub", "floating"])
+    assert exc.value.code == 2
+
+
+def read_csv_mixed(path):
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    return rows[0], rows[1:]

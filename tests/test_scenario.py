@@ -276,6 +276,16 @@ ERROR_CASES = {
     "title-not-string": (_set("title", 3), "title", "expected a string"),
     "smooth-missing-duration": (_set("motion.angle", {"profile": "smooth", "initial": 0.0, "final": 1.0}),
                                 "motion.angle.duration", "missing"),
+    "unknown-variant": (_set("model.variant", "exact"), "model.variant", "unknown variant"),
+    "paper-tip-with-consistent": (_set("model.tip_stiffening", "paper"), "model.tip_stiffening", "consistent"),
+    "effect-not-bool": (_set("model.axial_inertia", 1), "model.axial_inertia", "true or false"),
+    "consistent-effect-on-paper": (_both(_set("model.variant", "paper"), _set("model.gravity_axial", True)),
+                                   "model.gravity_axial", "consistent"),
+    "negative-damping": (_set("model.modal_damping", -0.01), "model.modal_damping", ">= 0"),
+    "damping-wrong-length": (_set("model.modal_damping", [0.01, 0.02]), "model.modal_damping", "n_modes"),
+    "damping-entry-string": (_set("model.modal_damping", [0.01, "x", 0.0]), "model.modal_damping[1]",
+                             "expected a number"),
+    "negative-stiffness-damping": (_set("model.stiffness_damping", -1e-3), "model.stiffness_damping", ">= 0"),
 }
 
 
@@ -390,3 +400,37 @@ def test_path_and_dict_give_equal_data(tmp_path):
     assert from_path.model().total_length == LT
     with pytest.raises(TypeError):
         load_scenario(42)
+
+
+# ----------------------------------------------------------------------------- physics keys
+def test_model_keys_reach_the_model():
+    raw = base()
+    raw["model"] = {"n_modes": 3, "variant": "consistent", "axial_inertia": False, "gravity_axial": True,
+                    "gravity_transverse": False, "centripetal_softening": False, "modal_damping": [0.01, 0.02, 0.03],
+                    "stiffness_damping": 1e-4}
+    m = load_scenario(raw).model()
+    assert m.variant == "consistent" and m.tip_stiffening == "consistent"
+    assert m.effects == {"centrifugal_stiffening": True, "centripetal_softening": False, "axial_inertia": False,
+                         "gravity_axial": True, "gravity_transverse": False}
+    assert m.modal_damping == (0.01, 0.02, 0.03) and m.stiffness_damping == 1e-4
+
+
+def test_new_scenarios_default_to_the_consistent_model_and_paper_files_name_theirs():
+    raw = base()
+    raw.pop("model", None)
+    m = load_scenario(raw).model()
+    assert m.variant == "consistent" and all(m.effects.values())
+    assert default_scenario().model().variant == "paper"
+    from flexarm.paper import FIGURES, load_paper_scenario
+
+    for fig in FIGURES.values():
+        for c in fig.curves:
+            assert load_paper_scenario(c.key).model().variant == "paper"
+
+
+def test_physics_keys_round_trip():
+    raw = base()
+    raw["model"] = {"variant": "consistent", "gravity_axial": False, "modal_damping": 0.02}
+    sc = load_scenario(raw)
+    again = load_scenario(tomllib.loads(sc.to_toml()))
+    assert again.data == sc.data and again.model().gravity_axial is False
