@@ -56,12 +56,16 @@ class SimulationResult:
     nfev, njev, nlu : int
         Right-hand-side and Jacobian evaluations, LU decompositions (as in SciPy).
     method, rtol, atol : the integrator settings used.
+    backend : str
+        "fast" (compiled, :mod:`flexarm.fast`) or "plain" (SciPy solver classes).
+    wall_time : float
+        Integration wall time [s].
     model : Model
         The model simulated.
     """
 
     def __init__(self, *, model: Model, t, s, sdot, work, force, torque, status, message, dissipated=None,
-                 nfev, njev, nlu, method, rtol, atol, wall_time=None, t_event=None):
+                 nfev, njev, nlu, method, rtol, atol, wall_time=None, t_event=None, backend="plain"):
         self.model = model
         self.t = np.asarray(t, dtype=float)
         s = np.asarray(s, dtype=float).reshape(len(self.t), model.n_dof)
@@ -76,6 +80,7 @@ class SimulationResult:
         self.nfev, self.njev, self.nlu = int(nfev), int(njev), int(nlu)
         self.method, self.rtol, self.atol = method, rtol, atol
         self.wall_time = wall_time
+        self.backend = backend
         self.t_event = t_event
 
     # --------------------------------------------------------------- state views

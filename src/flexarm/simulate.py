@@ -194,7 +194,7 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
              q0=None, q_rate0=None, tip_deflection=None, output_step=None, t_eval=None,
              method: str = "DOP853", rtol: float = 1e-9, atol=1e-12, max_step: float = np.inf,
              min_length: float | None = None, max_deflection_ratio: float = DEFAULT_MAX_DEFLECTION_RATIO,
-             progress=None) -> SimulationResult:
+             progress=None, backend: str = "auto") -> SimulationResult:
     """Simulate the beam on its prismatic (L) and revolute (theta) joints.
 
     Parameters
@@ -234,6 +234,11 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
     progress : bool or callable, optional
         True draws a text bar on stderr; a callable is called as ``progress(t, t_end)``
         after every step.
+    backend : {"auto", "fast", "plain"}
+        ``"fast"``: the compiled path (:mod:`flexarm.fast`: numba right-hand side and
+        integrator loop; DOP853, built-in drives, no progress callback). ``"plain"``: SciPy's
+        solver classes stepping a NumPy right-hand side (any drive, any method).
+        ``"auto"`` (default) takes the compiled path whenever it applies.
 
     Returns
     -------
@@ -276,6 +281,8 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
         if t_eval.ndim != 1 or t_eval.size == 0 or np.any(np.diff(t_eval) <= 0) or t_eval[0] < t0 or t_eval[-1] > t_end:
             raise ValueError("t_eval must be increasing and lie within [t_start, t_end]")
 
+    if backend not in ("auto", "fast", "plain"):
+        raise ValueError(f"backend must be 'auto', 'fast' or 'plain', got {backend!r}")
     system = _System(model, length, angle)
     n = system.n
     rho = model.mass_per_length
@@ -296,7 +303,6 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
         raise ValueError("the mass matrix is not positive definite at the initial state (outside the model's "
                          "validity domain: check hub_inertia, tip_mass and the initial deflection)")
 
-    solver = _solver_class(method)(system.rhs, t0, y0, t_end, rtol=rtol, atol=atol, max_step=max_step)
     ts, ys = [], []
     i_out = 0
     if t_eval[0] == t0:
@@ -309,6 +315,19 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
             f"initial tip deflection exceeds max_deflection_ratio = {max_deflection_ratio:g} of the initial length"
         )
     status, message, t_event = None, "", None
+    if backend != "plain":
+        from . import fast
+
+        ok = fast.eligible(length, angle, method, progress) and np.ndim(atol) == 0
+        if backend == "fast" and not ok:
+            raise ValueError("backend='fast' needs numba, method='DOP853', a scalar atol, built-in drives "
+                             "(Free only with a constant load) and no progress callback")
+        if ok:
+            out = fast.simulate_fast(model, length, angle, y0, t0, t_eval, rtol, float(atol), max_step, min_length,
+                                     max_deflection_ratio)
+            return SimulationResult(model=model, method=method, rtol=rtol, atol=atol, backend="fast", **out)
+
+    solver = _solver_class(method)(system.rhs, t0, y0, t_end, rtol=rtol, atol=atol, max_step=max_step)
     if progress is True:
         progress_fn = lambda t, te: _text_progress(t, t0, te)  # noqa: E731
     else:

@@ -237,8 +237,9 @@ def run(case: str, ne: int, h: float, *, ic: str = "material", rho_inf: float = 
             ddv = (6 * L0 - 6 * x) * D / (2 * L0 ** 3)
             w = (Ld / L0) * (-0.5 * v + (L0 - x) * dv)
             dw = (Ld / L0) * (-0.5 * dv - dv + (L0 - x) * ddv)
-        # rigid rotation (omega) about the hub axis plus axial Ld plus transverse field w
-        vel = [Ld - om * pos[1], om * x + w, 0.0 - om * 0.0, om + dw]
+        # rigid rotation (omega) about the hub axis plus axial Ld plus transverse field w;
+        # slope rates: omega x r' (+ dw/dx); for omega = 0 the slope rate is (0, dw/dx)
+        vel = [Ld - om * pos[1], om * x + w, 0.0, dw]
         if om != 0.0:
             sl = mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates,
                                    configuration=exu.ConfigurationType.Initial)

@@ -1,0 +1,689 @@
+"""Compiled single-run and batch path: the right-hand side *and* the integrator loop in numba.
+
+Why numba (docs/performance.md): the equations are a few hundred flops for k = 3, so the cost
+of the plain path is the Python interpreter (about 50 us per right-hand-side call against
+well under 1 us of arithmetic). numba compiles the assembly, the Cholesky solve, the drive
+profiles and an explicit Runge-Kutta loop (SciPy's DOP853 tableau, read from the installed
+SciPy at import, with SciPy's step-size controller and error estimate) to machine code, with
+``cache=True`` so only the first run after installation compiles. A compiled extension built
+at install time would need a compiler on every user machine; numba ships wheels.
+
+Differences from the plain path (both are tested to agree to the tolerance):
+
+* steps are shortened to land exactly on the output times, so outputs carry the full
+  integrator accuracy without dense-output interpolation;
+* built-in drives only (Constant, ConstantRate, Smooth, Sinusoid, SpinUp, and Free with a
+  constant load); anything else (user callables, feedback loads, progress callbacks) runs on
+  the plain path;
+* the terminal events are located by bisection on the step size (to 1e-12 s).
+
+The equations are those of :class:`flexarm.dynamics.Assembler` (same variables, same order),
+written as loops over the modes with preallocated work arrays.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:  # numba is a dependency, but the library must still import without it
+    import numba
+    from numba import njit, prange
+
+    AVAILABLE = True
+except ImportError:  # pragma: no cover - exercised only without numba
+    numba = None
+    AVAILABLE = False
+
+    def njit(*a, **k):
+        def wrap(f):
+            return f
+        return wrap if not a or not callable(a[0]) else a[0]
+
+    prange = range
+
+from . import drives as _drives
+
+__all__ = ["AVAILABLE", "eligible", "simulate_fast", "simulate_batch"]
+
+# drive kinds for the kernel
+_CONST, _RATE, _SMOOTH, _SINE, _SPIN, _FREE = 0, 1, 2, 3, 4, 5
+# scalar parameter slots
+(_RHO, _LT, _ME, _JH, _MB, _EI, _G, _PTIP, _CF, _CP, _AX, _GA, _GT, _BK, _DAMPED, _LMIN, _RATIO) = range(17)
+N_SCALARS = 17
+
+_TABLEAU = None
+
+
+def _tableau():
+    global _TABLEAU
+    if _TABLEAU is None:
+        from scipy.integrate._ivp import dop853_coefficients as dc
+
+        n = dc.N_STAGES
+        _TABLEAU = (np.ascontiguousarray(dc.A[:n, :n]), np.ascontiguousarray(dc.B), np.ascontiguousarray(dc.C[:n]),
+                    np.ascontiguousarray(dc.E3), np.ascontiguousarray(dc.E5))
+    return _TABLEAU
+
+
+def encode_drive(d):
+    """(kind, params[5]) of a built-in drive, or None if the drive needs the plain path."""
+    p = np.zeros(5)
+    if isinstance(d, _drives.Constant):
+        p[0] = d.initial
+        return _CONST, p
+    if isinstance(d, _drives.ConstantRate):
+        p[:2] = d.initial, d.rate
+        return _RATE, p
+    if isinstance(d, _drives.Smooth):
+        p[:4] = d.initial, d.final, d.duration, d.start
+        return _SMOOTH, p
+    if isinstance(d, _drives.Sinusoid):
+        p[:4] = d.initial, d.amplitude, d.frequency, d.phase
+        return _SINE, p
+    if isinstance(d, _drives.SpinUp):
+        p[:3] = d.final_rate, d.duration, d.initial
+        return _SPIN, p
+    if isinstance(d, _drives.Free) and d._arity == 0:
+        p[:3] = d.initial, d.rate, d.load
+        return _FREE, p
+    return None
+
+
+def eligible(length, angle, method, progress) -> bool:
+    """Whether a run can take the compiled path."""
+    return (AVAILABLE and method == "DOP853" and progress is None and encode_drive(length) is not None
+            and encode_drive(angle) is not None)
+
+
+def model_arrays(model):
+    I = model.integrals
+    e = model.effects
+    sc = np.zeros(N_SCALARS)
+    sc[_RHO], sc[_LT], sc[_ME], sc[_JH] = model.mass_per_length, model.total_length, model.tip_mass, model.hub_inertia
+    sc[_MB], sc[_EI], sc[_G] = model.beam_mass, model.flexural_rigidity, model.gravity
+    sc[_PTIP] = 1.0 if model.tip_stiffening == "paper" else 0.0
+    sc[_CF] = float(e["centrifugal_stiffening"])
+    sc[_CP] = float(e["centripetal_softening"])
+    sc[_AX] = float(e["axial_inertia"])
+    sc[_GA] = float(e["gravity_axial"])
+    sc[_GT] = float(e["gravity_transverse"])
+    sc[_BK] = model.stiffness_damping
+    sc[_DAMPED] = 1.0 if model.damped else 0.0
+    mats = np.ascontiguousarray(np.stack([I.M, I.S, I.N, I.P, I.H]))           # (5, k, k)
+    vecs = np.ascontiguousarray(np.stack([I.d, I.tip, I.tip_slope, I.c, I.a, I.eps**2]))  # (6, k)
+    zeta = np.asarray(model.modal_damping, dtype=float)
+    return sc, mats, vecs, zeta
+
+
+# ============================================================================ kernel
+@njit(cache=True)
+def _drive_eval(kind, p, t):
+    if kind == 0:
+        return p[0], 0.0, 0.0
+    if kind == 1:
+        return p[0] + p[1] * t, p[1], 0.0
+    if kind == 2:
+        x0, x1, dur, st = p[0], p[1], p[2], p[3]
+        tau = (t - st) / dur
+        if tau <= 0.0:
+            return x0, 0.0, 0.0
+        if tau >= 1.0:
+            return x1, 0.0, 0.0
+        a = 2.0 * math.pi * tau
+        dx = x1 - x0
+        return (x0 + dx * (tau - math.sin(a) / (2.0 * math.pi)), dx / dur * (1.0 - math.cos(a)),
+                dx / (dur * dur) * 2.0 * math.pi * math.sin(a))
+    if kind == 3:
+        w = 2.0 * math.pi * p[2]
+        a = w * t + p[3]
+        A = p[1]
+        return p[0] + A * (math.sin(a) - math.sin(p[3])), A * w * math.cos(a), -A * w * w * math.sin(a)
+    if kind == 4:
+        Ws, Ts, x0 = p[0], p[1], p[2]
+        c = Ts / (2.0 * math.pi)
+        if t <= Ts:
+            a = t / c
+            return (x0 + Ws / Ts * (0.5 * t * t + c * c * (math.cos(a) - 1.0)), Ws / Ts * (t - c * math.sin(a)),
+                    Ws / Ts * (1.0 - math.cos(a)))
+        return x0 + Ws / Ts * 0.5 * Ts * Ts + Ws * (t - Ts), Ws, 0.0
+    return 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
+    """dy = f(t, y); Q[0:2] = joint loads (F, T); returns False if the solved block of Mt is
+    not positive definite. y = [s, sdot, W, D] (n = k + 2)."""
+    k = mats.shape[1]
+    n = k + 2
+    s = w[0]
+    sd = w[1]
+    for i in range(n):
+        s[i] = y[i]
+        sd[i] = y[n + i]
+    acc0 = 0.0
+    acc1 = 0.0
+    if dkind[0] != 5:
+        s[0], sd[0], acc0 = _drive_eval(dkind[0], dpar[0], t)
+    if dkind[1] != 5:
+        s[1], sd[1], acc1 = _drive_eval(dkind[1], dpar[1], t)
+    L = s[0]
+    if L < 1e-6 * sc[1]:
+        L = 1e-6 * sc[1]
+        s[0] = L
+    th = s[1]
+    l = sd[0]
+    om = sd[1]
+    rho, Lt, me = sc[0], sc[1], sc[2]
+    cf, cp, ax, ga, gt = sc[8], sc[9], sc[10], sc[11], sc[12]
+    # modal products
+    Mq, Sq, Nq, Pq, Hq = w[2], w[3], w[4], w[5], w[6]
+    Nv, Hv, Pv = w[7], w[8], w[9]
+    for i in range(k):
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        a3 = 0.0
+        a4 = 0.0
+        b2 = 0.0
+        b3 = 0.0
+        b4 = 0.0
+        for j in range(k):
+            qj = s[2 + j]
+            vj = sd[2 + j]
+            a0 += mats[0, i, j] * qj
+            a1 += mats[1, i, j] * qj
+            a2 += mats[2, i, j] * qj
+            a3 += mats[3, i, j] * qj
+            a4 += mats[4, i, j] * qj
+            b2 += mats[2, i, j] * vj
+            b3 += mats[3, i, j] * vj
+            b4 += mats[4, i, j] * vj
+        Mq[i], Sq[i], Nq[i], Pq[i], Hq[i] = a0, a1, a2, a3, a4
+        Nv[i], Pv[i], Hv[i] = b2, b3, b4
+    dq = 0.0
+    pq = 0.0
+    sq = 0.0
+    cq = 0.0
+    qMq = 0.0
+    qq = 0.0
+    qSq = 0.0
+    qHq = 0.0
+    qPq = 0.0
+    pv = 0.0
+    vHv = 0.0
+    vPv = 0.0
+    for i in range(k):
+        qi = s[2 + i]
+        vi = sd[2 + i]
+        dq += vecs[0, i] * qi
+        pq += vecs[1, i] * qi
+        sq += vecs[2, i] * qi
+        cq += vecs[3, i] * qi
+        qMq += qi * Mq[i]
+        qq += qi * qi
+        qSq += qi * Sq[i]
+        qHq += qi * Hq[i]
+        qPq += qi * Pq[i]
+        pv += vecs[1, i] * vi
+        vHv += vi * Hv[i]
+        vPv += vi * Pv[i]
+    beta = me / (rho * L)
+    if sc[7] > 0.5:
+        ctip = 2.0 * beta * sq * sq
+    else:
+        ctip = beta * qPq
+    r = math.sqrt(rho * L)
+    L2 = L * L
+    tail = Lt - L
+    # mass matrix
+    M[0, 0] = sc[4] + me + (qMq + 0.25 * beta * pq * pq + ax * (qHq + 2.0 * beta * qPq)) / L2
+    M[0, 1] = r * (dq - 1.5 * beta * pq)
+    M[1, 0] = M[0, 1]
+    M[1, 1] = (sc[3] + rho * (L2 * L + tail * tail * tail) / 3.0 + me * L2 + cp * (qq + beta * pq * pq)
+               - cf * (0.5 * qSq + ctip))
+    for i in range(k):
+        p_i = vecs[1, i]
+        row = (Nq[i] - 0.5 * beta * pq * p_i - ax * (Hq[i] + beta * Pq[i])) / L
+        M[0, 2 + i] = row
+        M[2 + i, 0] = row
+        E = r * L * (vecs[4, i] + beta * p_i)
+        M[1, 2 + i] = E
+        M[2 + i, 1] = E
+        for j in range(k):
+            M[2 + i, 2 + j] = beta * p_i * vecs[1, j]
+        M[2 + i, 2 + i] += 1.0
+    # bias
+    A_L = -(2.0 * qMq + 0.75 * beta * pq * pq + ax * (2.0 * qHq + 6.0 * beta * qPq)) / (L2 * L)
+    B_L = r / (2.0 * L) * (dq + 1.5 * beta * pq)
+    D_L = rho * (L2 - tail * tail) + 2.0 * me * L - (cp * beta * pq * pq - cf * ctip) / L
+    gAv = 0.0
+    gBv = 0.0
+    ELv = 0.0
+    gDv = 0.0
+    om2q2 = 0.0
+    EIr = sc[5] / (rho * L2 * L2)
+    for i in range(k):
+        p_i = vecs[1, i]
+        vi = sd[2 + i]
+        qi = s[2 + i]
+        gA = (2.0 * Mq[i] + 0.5 * beta * pq * p_i + ax * (2.0 * Hq[i] + 4.0 * beta * Pq[i])) / L2
+        gB = r * (vecs[0, i] - 1.5 * beta * p_i)
+        if sc[7] > 0.5:
+            gct = 4.0 * beta * sq * vecs[2, i]
+        else:
+            gct = 2.0 * beta * Pq[i]
+        gD = cp * (2.0 * qi + 2.0 * beta * pq * p_i) - cf * (Sq[i] + gct)
+        EL = r * (1.5 * vecs[4, i] + 0.5 * beta * p_i)
+        CL = (beta * pq * p_i - Nq[i] + ax * (Hq[i] + 2.0 * beta * Pq[i])) / L2
+        e2 = vecs[5, i]
+        om2 = e2 * e2 * EIr
+        gAv += gA * vi
+        gBv += gB * vi
+        ELv += EL * vi
+        gDv += gD * vi
+        om2q2 += om2 * qi * qi
+        bq = (l * l * (CL - 0.5 * gA) + l * om * (EL - gB) + (2.0 * l / L) * Nv[i]
+              - (beta / L) * l * pv * p_i - 0.5 * om * om * gD + om2 * qi)
+        if sc[14] > 0.5:
+            omi = e2 * math.sqrt(EIr)
+            bq += (2.0 * zeta[i] * omi + sc[13] * omi * omi) * vi
+        b[2 + i] = bq
+    b[0] = (0.5 * A_L * l * l + l * gAv + om * gBv - 0.5 * D_L * om * om - om * ELv
+            - ax * (vHv + beta * vPv) / L - 2.0 * om2q2 / L)
+    b[1] = l * (B_L * l + gBv) + om * (D_L * l + gDv) + l * ELv
+    g = sc[6]
+    if g != 0.0:
+        sn = math.sin(th)
+        cs = math.cos(th)
+        b[0] += g * sn * (sc[4] + me)
+        b[1] += g * cs * (rho * (L * Lt - 0.5 * Lt * Lt) + me * L)
+        if gt > 0.5:
+            b[0] += g * cs * (r / (2.0 * L)) * (cq - beta * pq)
+            b[1] -= g * sn * r * (cq + beta * pq)
+            for i in range(k):
+                b[2 + i] += g * cs * r * (vecs[3, i] + beta * vecs[1, i])
+        if ga > 0.5:
+            b[0] += g * sn / (2.0 * L2) * (qHq + 2.0 * beta * qPq)
+            b[1] -= g * cs / (2.0 * L) * (qHq + beta * qPq)
+            for i in range(k):
+                b[2 + i] -= (g * sn / L) * (Hq[i] + beta * Pq[i])
+    # loads and unknown accelerations
+    Q[0] = dpar[0, 2] if dkind[0] == 5 else 0.0
+    Q[1] = dpar[1, 2] if dkind[1] == 5 else 0.0
+    acc = w[10]
+    acc[0] = acc0
+    acc[1] = acc1
+    free0 = dkind[0] == 5
+    free1 = dkind[1] == 5
+    # unknown index list
+    idx = w[11]
+    nu = 0
+    if free0:
+        idx[nu] = 0
+        nu += 1
+    if free1:
+        idx[nu] = 1
+        nu += 1
+    for i in range(k):
+        idx[nu] = 2 + i
+        nu += 1
+    A = Amat
+    rhs = w[13]
+    for a in range(nu):
+        ia = int(idx[a])
+        val = -b[ia]
+        if ia < 2:
+            val += Q[ia]
+        if not free0:
+            val -= M[ia, 0] * acc0
+        if not free1:
+            val -= M[ia, 1] * acc1
+        rhs[a] = val
+        for c in range(nu):
+            A[a, c] = M[ia, int(idx[c])]
+    # Cholesky in place (lower), then solve
+    for j in range(nu):
+        d = A[j, j]
+        for m in range(j):
+            d -= A[j, m] * A[j, m]
+        if not d > 0.0:
+            return False
+        d = math.sqrt(d)
+        A[j, j] = d
+        for i in range(j + 1, nu):
+            x = A[i, j]
+            for m in range(j):
+                x -= A[i, m] * A[j, m]
+            A[i, j] = x / d
+    for i in range(nu):
+        x = rhs[i]
+        for m in range(i):
+            x -= A[i, m] * rhs[m]
+        rhs[i] = x / A[i, i]
+    for i in range(nu - 1, -1, -1):
+        x = rhs[i]
+        for m in range(i + 1, nu):
+            x -= A[m, i] * rhs[m]
+        rhs[i] = x / A[i, i]
+    for a in range(nu):
+        acc[int(idx[a])] = rhs[a]
+    # drive loads of prescribed joints: Q = Mt sddot + b
+    for jnt in range(2):
+        if dkind[jnt] != 5:
+            x = b[jnt]
+            for c in range(n):
+                x += M[jnt, c] * acc[c]
+            Q[jnt] = x
+    for i in range(n):
+        dy[i] = sd[i]
+        dy[n + i] = acc[i]
+    dy[2 * n] = Q[0] * sd[0] + Q[1] * sd[1]
+    diss = 0.0
+    if sc[14] > 0.5:
+        for i in range(k):
+            omi = vecs[5, i] * math.sqrt(EIr)
+            vi = sd[2 + i]
+            diss += (2.0 * zeta[i] * omi + sc[13] * omi * omi) * vi * vi
+    dy[2 * n + 1] = diss
+    return True
+
+
+@njit(cache=True)
+def _events(t, y, sc, vecs, dkind, dpar, n):
+    """Signed distances to the domain limits: L - min_length, Lt - L, ratio*L - |u(L)|."""
+    L = y[0]
+    if dkind[0] != 5:
+        L = _drive_eval(dkind[0], dpar[0], t)[0]
+    k = n - 2
+    u = 0.0
+    for i in range(k):
+        u += vecs[1, i] * y[2 + i]
+    u /= math.sqrt(sc[0] * max(L, 1e-300))
+    return L - sc[15], sc[1] - L, sc[16] * L - abs(u)
+
+
+@njit(cache=True)
+def _err_norm(K, h, y, y_new, rtol, atol, E3, E5):
+    ny = y.shape[0]
+    e5 = 0.0
+    e3 = 0.0
+    for i in range(ny):
+        scale = atol + max(abs(y[i]), abs(y_new[i])) * rtol
+        a5 = 0.0
+        a3 = 0.0
+        for m in range(K.shape[0]):
+            a5 += K[m, i] * E5[m]
+            a3 += K[m, i] * E3[m]
+        a5 /= scale
+        a3 /= scale
+        e5 += a5 * a5
+        e3 += a3 * a3
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * ny)
+
+
+@njit(cache=True)
+def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind, dpar, A_, B_, C_, E3, E5,
+               Y, QF, h_init):
+    """Integrate from t0 through the output times t_out (t_out[0] may equal t0).
+
+    Writes outputs into Y (n_out, ny) and loads into QF (n_out, 2). Returns (n_written,
+    status, code, t_last, nfev, h_last): status 0 done, 1 event (code 0 min length, 1 total
+    length, 2 deflection, 3 lost definiteness), -1 step too small."""
+    k = mats.shape[1]
+    n = k + 2
+    ny = y0.shape[0]
+    ns = B_.shape[0]
+    K = np.zeros((ns + 1, ny))
+    ytmp = np.empty(ny)
+    y = y0.copy()
+    f = np.empty(ny)
+    y_new = np.empty(ny)
+    f_new = np.empty(ny)
+    M = np.empty((n, n))
+    b = np.empty(n)
+    wv = np.zeros((14, n))  # work vectors of _rhs_impl
+    Amat = np.zeros((n, n))
+    Q = np.zeros(2)
+    nfev = 0
+    t = t0
+    ok = _rhs2(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+    nfev += 1
+    i_out = 0
+    n_out = t_out.shape[0]
+    if n_out > 0 and t_out[0] <= t0:
+        _record(t, y, Q, Y, QF, i_out, dkind, dpar, n)
+        i_out += 1
+    if not ok:
+        return i_out, 1, 3, t, nfev, 0.0
+    h_abs = h_init
+    if h_abs <= 0.0:
+        # Hairer's initial step selection (SciPy's select_initial_step)
+        d0 = 0.0
+        d1 = 0.0
+        for i in range(ny):
+            sc_i = atol + abs(y[i]) * rtol
+            d0 += (y[i] / sc_i) ** 2
+            d1 += (f[i] / sc_i) ** 2
+        d0 = math.sqrt(d0 / ny)
+        d1 = math.sqrt(d1 / ny)
+        h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+        for i in range(ny):
+            ytmp[i] = y[i] + h0 * f[i]
+        _rhs2(t + h0, ytmp, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+        nfev += 1
+        d2 = 0.0
+        for i in range(ny):
+            sc_i = atol + abs(y[i]) * rtol
+            d2 += ((f_new[i] - f[i]) / sc_i) ** 2
+        d2 = math.sqrt(d2 / ny) / h0
+        if d1 <= 1e-15 and d2 <= 1e-15:
+            h1 = max(1e-6, h0 * 1e-3)
+        else:
+            h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+        h_abs = min(100 * h0, h1)
+        _rhs2(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+    t_end = t_out[n_out - 1]
+    g_prev = _events(t, y, sc, vecs, dkind, dpar, n)
+    status = 0
+    code = -1
+    while i_out < n_out:
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        if h_abs > max_step:
+            h_abs = max_step
+        target = t_out[i_out]
+        accepted = False
+        rejected = False
+        while not accepted:
+            if h_abs < min_step:
+                return i_out, -1, -1, t, nfev, h_abs
+            h = h_abs
+            clamped = False
+            if t + h >= target - 1e-14 * max(1.0, abs(target)):
+                h = target - t
+                clamped = True
+            ok = _rk_step2(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_,
+                           y_new, f_new)
+            nfev += ns
+            err = _err_norm(K, h, y, y_new, rtol, atol, E3, E5) if ok else 2.0
+            if err < 1.0:
+                factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
+                if rejected:
+                    factor = min(1.0, factor)
+                h_next = h * factor
+                if clamped:
+                    h_next = max(h_next, h_abs)
+                accepted = True
+            else:
+                if not ok:
+                    h_abs *= 0.25
+                else:
+                    h_abs *= max(0.2, 0.9 * err ** (-1.0 / 8.0))
+                rejected = True
+        # events at the end of the step?
+        g = _events(t + h, y_new, sc, vecs, dkind, dpar, n)
+        hit = -1
+        for e in range(3):
+            if g_prev[e] > 0.0 and g[e] <= 0.0:
+                hit = e
+                break
+        if hit >= 0:
+            # bisect the step size from the step start
+            lo = 0.0
+            hi = h
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                _rk_step2(t, y, f, mid, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_,
+                          y_new, f_new)
+                nfev += ns
+                gm = _events(t + mid, y_new, sc, vecs, dkind, dpar, n)
+                gval = gm[0] if hit == 0 else (gm[1] if hit == 1 else gm[2])
+                if gval > 0.0:
+                    lo = mid
+                else:
+                    hi = mid
+                if hi - lo < 1e-12:
+                    break
+            _rk_step2(t, y, f, hi, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_,
+                      y_new, f_new)
+            nfev += ns
+            t = t + hi
+            for i in range(ny):
+                y[i] = y_new[i]
+            _record(t, y, Q, Y, QF, i_out, dkind, dpar, n)
+            return i_out + 1, 1, hit, t, nfev, h_abs
+        t = t + h
+        for i in range(ny):
+            y[i] = y_new[i]
+            f[i] = f_new[i]
+        g_prev = g
+        if not ok:
+            return i_out, 1, 3, t, nfev, h_abs
+        if clamped:
+            _record(t, y, Q, Y, QF, i_out, dkind, dpar, n)
+            i_out += 1
+        h_abs = h_next
+    return i_out, status, code, t, nfev, h_abs
+
+
+@njit(cache=True)
+def _rhs2(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q):
+    return _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+
+
+@njit(cache=True)
+def _rk_step2(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_, y_new, f_new):
+    ns = B_.shape[0]
+    ny = y.shape[0]
+    for i in range(ny):
+        K[0, i] = f[i]
+    ok = True
+    for st in range(1, ns):
+        for i in range(ny):
+            acc = 0.0
+            for m in range(st):
+                acc += A_[st, m] * K[m, i]
+            ytmp[i] = y[i] + h * acc
+        ok &= _rhs_impl(t + C_[st] * h, ytmp, K[st], sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+    for i in range(ny):
+        acc = 0.0
+        for m in range(ns):
+            acc += B_[m] * K[m, i]
+        y_new[i] = y[i] + h * acc
+    ok &= _rhs_impl(t + h, y_new, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+    for i in range(ny):
+        K[ns, i] = f_new[i]
+    return ok
+
+
+@njit(cache=True)
+def _record(t, y, Q, Y, QF, i, dkind, dpar, n):
+    for j in range(y.shape[0]):
+        Y[i, j] = y[j]
+    for jnt in range(2):
+        if dkind[jnt] != 5:
+            p, v, a = _drive_eval(dkind[jnt], dpar[jnt], t)
+            Y[i, jnt] = p
+            Y[i, n + jnt] = v
+    QF[i, 0] = Q[0]
+    QF[i, 1] = Q[1]
+
+
+# ============================================================================ Python side
+_EVENT_TEXT = (
+    "free length reached min_length = {:.6g} m at t = {:.6g} s",
+    "free length reached total_length = {:.6g} m at t = {:.6g} s (beam fully deployed)",
+    "tip deflection exceeded max_deflection_ratio = {:.6g} of L at t = {:.6g} s (small-deflection limit)",
+    "mass matrix lost positive definiteness at t = {1:.6g} s (the second-order model left its validity domain)",
+)
+
+
+def _pack_drives(length, angle):
+    dk = np.empty(2, dtype=np.int64)
+    dp = np.zeros((2, 5))
+    for j, d in enumerate((length, angle)):
+        kind, par = encode_drive(d)
+        dk[j], dp[j] = kind, par
+    return dk, dp
+
+
+def simulate_fast(model, length, angle, y0, t0, t_eval, rtol, atol, max_step, min_length, max_deflection_ratio,
+                  chunk=400):
+    """Compiled integration on the output grid ``t_eval``; returns the fields of a
+    SimulationResult as a dict (see :func:`flexarm.simulate`, which calls this)."""
+    import time
+
+    A_, B_, C_, E3, E5 = _tableau()
+    sc, mats, vecs, zeta = model_arrays(model)
+    sc[_LMIN], sc[_RATIO] = min_length, max_deflection_ratio
+    dk, dp = _pack_drives(length, angle)
+    n = model.n_dof
+    ny = y0.size
+    Y = np.empty((t_eval.size, ny))
+    QF = np.empty((t_eval.size, 2))
+    y = np.array(y0, dtype=float)
+    t = float(t0)
+    written = 0
+    nfev = 0
+    h = 0.0
+    status, message = 0, "The solver successfully reached the end of the integration interval."
+    t_event = None
+    wall0 = time.perf_counter()
+    try:
+        start = 0
+        while start < t_eval.size:
+            stop = min(start + chunk, t_eval.size)
+            Yc = Y[start:stop]
+            Qc = QF[start:stop]
+            nw, st, code, t_last, nf, h = _integrate(y, t, t_eval[start:stop], rtol, atol, max_step, sc, mats, vecs,
+                                                   zeta, dk, dp, A_, B_, C_, E3, E5, Yc, Qc, h)
+            nfev += nf
+            written = start + nw
+            if st != 0:
+                status = st
+                if st == 1:
+                    t_event = float(t_last)
+                    param = (min_length, model.total_length, max_deflection_ratio, 0.0)[code]
+                    message = _EVENT_TEXT[code].format(param, t_last)
+                else:
+                    message = f"integration failed at t = {t_last:.6g} s: required step size is less than spacing " \
+                              "between numbers"
+                break
+            y = Y[stop - 1].copy()
+            t = float(t_eval[stop - 1])
+            start = stop
+            if start < t_eval.size and t_eval[start] <= t:
+                start += 1
+    except KeyboardInterrupt:
+        status, message = 2, f"interrupted at t = {t:.6g} s; the result holds everything computed so far"
+    wall = time.perf_counter() - wall0
+    ts = t_eval[:written].copy()
+    if status == 1 and written:
+        ts[-1] = t_event  # the event row holds the state at the event time
+    Yw = Y[:written]
+    return dict(t=ts, s=Yw[:, :n], sdot=Yw[:, n:2 * n], work=Yw[:, 2 * n], dissipated=Yw[:, 2 * n + 1],
+                force=QF[:written, 0].copy(), torque=QF[:written, 1].copy(), status=status, message=message,
+                nfev=nfev, njev=0, nlu=0, wall_time=wall, t_event=t_event)
