@@ -32,6 +32,7 @@ __all__ = [
     "SpinUp",
     "UserProfile",
     "Free",
+    "simulate_batch",
     "load_scenario",
     "run_scenario",
     "Scenario",
@@ -43,6 +44,10 @@ __all__ = [
 
 def __getattr__(name):
     # scenario loading pulls in tomllib only when used
+    if name == "simulate_batch":
+        from .fast import simulate_batch
+
+        return simulate_batch
     if name in ("load_scenario", "run_scenario", "Scenario", "ScenarioError", "default_scenario"):
         from . import scenario
 

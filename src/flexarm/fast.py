@@ -687,3 +687,143 @@ def simulate_fast(model, length, angle, y0, t0, t_eval, rtol, atol, max_step, mi
     return dict(t=ts, s=Yw[:, :n], sdot=Yw[:, n:2 * n], work=Yw[:, 2 * n], dissipated=Yw[:, 2 * n + 1],
                 force=QF[:written, 0].copy(), torque=QF[:written, 1].copy(), status=status, message=message,
                 nfev=nfev, njev=0, nlu=0, wall_time=wall, t_event=t_event)
+
+
+@njit(parallel=True, cache=True)
+def _batch(Y0, T0, t_outs, n_outs, rtol, atol, max_step, SC, mats, vecs, ZETA, DK, DP, A_, B_, C_, E3, E5, Yall,
+           Qall, info):
+    ncase = Y0.shape[0]
+    for c in prange(ncase):
+        nw, st, code, tl, nf, h = _integrate(Y0[c], T0[c], t_outs[c, :n_outs[c]], rtol, atol, max_step, SC[c], mats,
+                                             vecs, ZETA[c], DK[c], DP[c], A_, B_, C_, E3, E5, Yall[c], Qall[c], 0.0)
+        info[c, 0] = nw
+        info[c, 1] = st
+        info[c, 2] = code
+        info[c, 3] = tl
+        info[c, 4] = nf
+
+
+def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflection=None, q0=None, q_rate0=None,
+                   output_step=None, rtol=1e-9, atol=1e-12, max_step=np.inf, min_length=None,
+                   max_deflection_ratio=None):
+    """Integrate many cases together on the compiled path, in parallel over the cores.
+
+    Parameters
+    ----------
+    models : Model or sequence of Model
+        One model for all cases or one per case; all with the same ``n_modes``.
+    lengths, angles : drive or sequence of drives
+        Built-in drives (see :func:`eligible`), one for all cases or one per case.
+    t_end : float or sequence of float
+        Final time per case [s].
+    tip_deflection, q0, q_rate0 : per case or shared, as in :func:`flexarm.simulate`.
+    output_step : float, optional
+        Output spacing [s] shared by all cases (default: (max t_end - t_start)/1000).
+    rtol, atol, max_step, min_length, max_deflection_ratio : as in :func:`flexarm.simulate`
+        (``min_length`` as a fraction-free length [m] per case or shared).
+
+    Returns
+    -------
+    list of SimulationResult
+        One per case, identical (to the tolerance) to running each case with
+        :func:`flexarm.simulate`. No Python work is done per case per step: the cases run in a
+        numba ``prange`` loop over the cores (``NUMBA_NUM_THREADS``).
+    """
+    import time
+
+    from .model import Model
+    from .results import SimulationResult
+    from .simulate import DEFAULT_MAX_DEFLECTION_RATIO, DEFAULT_MIN_LENGTH_RATIO, initial_state
+
+    if not AVAILABLE:
+        raise RuntimeError("simulate_batch needs numba (pip install numba)")
+    lens = [len(x) for x in (models, lengths, angles, t_end) if isinstance(x, (list, tuple, np.ndarray))]
+    ncase = max(lens) if lens else 1
+    if any(n != ncase for n in lens):
+        raise ValueError(f"per-case arguments must all have the same length, got {sorted(set(lens))}")
+
+    def per_case(x):
+        return list(x) if isinstance(x, (list, tuple, np.ndarray)) else [x] * ncase
+
+    models, lengths, angles = per_case(models), per_case(lengths), per_case(angles)
+    t_ends = np.array(per_case(t_end), dtype=float)
+    tips = per_case(tip_deflection) if np.ndim(tip_deflection) <= 1 and not (
+        q0 is not None and tip_deflection is None) else per_case(tip_deflection)
+    if isinstance(tip_deflection, (list, tuple, np.ndarray)):
+        tips = list(tip_deflection)
+    q0s = [None] * ncase if q0 is None else (list(q0) if np.ndim(q0) == 2 else [q0] * ncase)
+    qd0s = [None] * ncase if q_rate0 is None else (list(q_rate0) if np.ndim(q_rate0) == 2 else [q_rate0] * ncase)
+    k = models[0].n_modes
+    for i, m in enumerate(models):
+        if not isinstance(m, Model):
+            raise ValueError(f"models[{i}] must be a flexarm.Model")
+        if m.n_modes != k:
+            raise ValueError(f"all models must have the same n_modes; models[{i}] has {m.n_modes}, models[0] {k}")
+    for i, (a, b) in enumerate(zip(lengths, angles)):
+        if encode_drive(a) is None or encode_drive(b) is None:
+            raise ValueError(f"case {i}: simulate_batch takes built-in drives only (use flexarm.simulate otherwise)")
+    if not np.all(np.isfinite(t_ends)) or np.any(t_ends <= t_start):
+        raise ValueError("t_end must be finite and > t_start for every case")
+    step = (t_ends.max() - t_start) / 1000.0 if output_step is None else float(output_step)
+    if not step > 0:
+        raise ValueError(f"output_step must be > 0, got {output_step!r}")
+    n_out = np.floor((t_ends - t_start) / step + 1e-9).astype(np.int64) + 1
+    extra = (t_start + (n_out - 1) * step) < t_ends - 1e-12 * np.maximum(1.0, np.abs(t_ends))
+    n_out = n_out + extra
+    nmax = int(n_out.max())
+    t_outs = np.empty((ncase, nmax))
+    for c in range(ncase):
+        grid = np.minimum(t_start + step * np.arange(n_out[c]), t_ends[c])
+        grid[-1] = t_ends[c]
+        t_outs[c, :n_out[c]] = grid
+        t_outs[c, n_out[c]:] = t_ends[c]
+    ny = 2 * (k + 2) + 2
+    Y0 = np.empty((ncase, ny))
+    SC = np.empty((ncase, N_SCALARS))
+    ZETA = np.empty((ncase, k))
+    DK = np.empty((ncase, 2), dtype=np.int64)
+    DP = np.empty((ncase, 2, 5))
+    ratio = DEFAULT_MAX_DEFLECTION_RATIO if max_deflection_ratio is None else float(max_deflection_ratio)
+    mins = per_case(min_length)
+    mats = vecs = None
+    for c in range(ncase):
+        m = models[c]
+        Y0[c] = initial_state(m, lengths[c], angles[c], q0=q0s[c], q_rate0=qd0s[c], tip_deflection=tips[c],
+                              t0=t_start)
+        sc, mats_c, vecs_c, zeta = model_arrays(m)
+        if mats is None:
+            mats, vecs = mats_c, vecs_c
+        lmin = DEFAULT_MIN_LENGTH_RATIO * m.total_length if mins[c] is None else float(mins[c])
+        sc[_LMIN], sc[_RATIO] = lmin, ratio
+        SC[c], ZETA[c] = sc, zeta
+        DK[c], DP[c] = _pack_drives(lengths[c], angles[c])
+    A_, B_, C_, E3, E5 = _tableau()
+    Yall = np.empty((ncase, nmax, ny))
+    Qall = np.empty((ncase, nmax, 2))
+    info = np.zeros((ncase, 5))
+    T0 = np.full(ncase, float(t_start))
+    wall0 = time.perf_counter()
+    _batch(Y0, T0, t_outs, n_out, float(rtol), float(atol), float(max_step), SC, mats, vecs, ZETA, DK, DP, A_, B_, C_,
+           E3, E5, Yall, Qall, info)
+    wall = time.perf_counter() - wall0
+    n = k + 2
+    results = []
+    for c in range(ncase):
+        nw, st, code, tl, nf = int(info[c, 0]), int(info[c, 1]), int(info[c, 2]), info[c, 3], int(info[c, 4])
+        ts = t_outs[c, :nw].copy()
+        if st == 1:
+            param = (SC[c, _LMIN], models[c].total_length, ratio, 0.0)[code]
+            msg = _EVENT_TEXT[code].format(param, tl)
+            if nw:
+                ts[-1] = tl
+        elif st == -1:
+            msg = f"integration failed at t = {tl:.6g} s: required step size is less than spacing between numbers"
+        else:
+            msg = "The solver successfully reached the end of the integration interval."
+        Yw = Yall[c, :nw]
+        results.append(SimulationResult(
+            model=models[c], t=ts, s=Yw[:, :n], sdot=Yw[:, n:2 * n], work=Yw[:, 2 * n], dissipated=Yw[:, 2 * n + 1],
+            force=Qall[c, :nw, 0].copy(), torque=Qall[c, :nw, 1].copy(), status=st, message=msg, nfev=nf, njev=0,
+            nlu=0, method="DOP853", rtol=rtol, atol=atol, wall_time=wall / ncase, t_event=tl if st == 1 else None,
+            backend="fast-batch"))
+    return results
