@@ -745,7 +745,11 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
     def per_case(x):
         return list(x) if isinstance(x, (list, tuple, np.ndarray)) else [x] * ncase
 
-    models, lengths, angles = per_case(models), per_case(lengths), per_case(angles)
+    from .simulate import _as_drive
+
+    models = per_case(models)
+    lengths = [_as_drive(d, "lengths") for d in per_case(lengths)]
+    angles = [_as_drive(d, "angles") for d in per_case(angles)]
     t_ends = np.array(per_case(t_end), dtype=float)
     tips = per_case(tip_deflection) if np.ndim(tip_deflection) <= 1 and not (
         q0 is not None and tip_deflection is None) else per_case(tip_deflection)
