@@ -53,6 +53,7 @@ tip mass is zero: the matrix is then exactly I).
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import sys
@@ -74,7 +75,10 @@ def import_flexarm():
 
 
 flexarm = import_flexarm()
-from flexarm.integrals import modal_integrals  # noqa: E402  (data: the dimensionless integrals)
+from flexarm.integrals import modal_integrals as _modal_integrals  # noqa: E402  (data: the dimensionless numbers)
+
+# computed once per number of modes, as a user would precompute them
+modal_integrals = functools.lru_cache(maxsize=None)(_modal_integrals)
 
 __all__ = ["BaselineProblem", "simulate_baseline", "check"]
 

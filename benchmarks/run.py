@@ -346,8 +346,12 @@ class Bench:
         self.cap = args.cap if args.cap else (12.0 if self.quick else 120.0)
         self.budget = 6.0 if self.quick else 15.0       # timed seconds per (case, implementation)
         self.probe_s = 0.4 if self.quick else 0.8       # plain-path warm-up/probe length [s]
-        self.fast_ok, self.fast_status = detect_fast()
-        self.batch_fn, self.batch_status = detect_batch()
+        if args.no_fast:
+            self.fast_ok, self.fast_status = False, "not available (disabled by --no-fast)"
+            self.batch_fn, self.batch_status = None, "not available (disabled by --no-fast)"
+        else:
+            self.fast_ok, self.fast_status = detect_fast()
+            self.batch_fn, self.batch_status = detect_batch()
         if not self.fast_ok and self.batch_fn is not None:
             self.batch_status = "available (but backend='fast' is not)"
         self.ref_backend = "plain"
@@ -841,6 +845,8 @@ def main(argv=None):
                                     "fig2_k40,ensemble); default all")
     ap.add_argument("--cap", type=float, help="wall-time cap of one run [s] (default 120; --quick 12)")
     ap.add_argument("--ref-plain", action="store_true", help="compute the references on the plain path")
+    ap.add_argument("--no-fast", action="store_true", help="act as if flexarm.fast and simulate_batch did not exist "
+                                                           "(tests the fallbacks)")
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
 

@@ -66,3 +66,26 @@ def test_rotating_retraction_matches_fe(variant):
         ours = measure_window(res.t, res.tip_deflection, t0, t1).peak
         theirs = measure_window(ref["t_s"], fe, t0, t1).peak
         assert ours == pytest.approx(theirs, rel=0.02)
+
+
+def test_default_zero_modal_rates_match_fe_with_the_implied_velocity_field():
+    # flexarm's default qdot0 = 0 (docs/theory.md) means a non-zero material deflection rate
+    # while deploying; the FE run sliding_deploy_ic_ak96 starts from that velocity field.
+    ref, meta = load("sliding_deploy_ic_ak96")
+    model = flexarm.Model(**PAPER_BEAM, n_modes=3, variant="paper")
+    res = flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.0, 3.6, tip_deflection=-0.005, t_eval=ref["t_s"])
+    fe = ref["v_tip_extrap_m"]
+    assert np.max(np.abs(res.tip_deflection - fe)) < 0.01 * np.max(np.abs(fe))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("script", ["exudyn_spinup.py", "exudyn_sliding.py"])
+def test_exudyn_reference_scripts_run(script):
+    """The FE references are reproducible from their scripts (quick variants; -m slow, needs exudyn)."""
+    pytest.importorskip("exudyn")
+    import subprocess
+    import sys
+
+    root = Path(__file__).parents[2]
+    subprocess.run([sys.executable, str(root / "tests" / "reference" / script), "--quick"], check=True, cwd=root,
+                   timeout=1200)
