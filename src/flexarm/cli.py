@@ -5,6 +5,7 @@
     flexarm modes SCENARIO.toml [--length L] [--rate W]   frozen-time natural frequencies
     flexarm animate SCENARIO.toml [--out FILE.gif] [--scale S]
     flexarm campbell SCENARIO.toml [--out DIR] [--hub locked|free]
+    flexarm bench [--quick] [--json FILE]                 the benchmark suite (repository checkout)
 
 Exit codes: 0 success; 1 the simulation stopped early (left its valid domain, failed or was
 interrupted: the data computed so far are still written); 2 invalid input (scenario file,
@@ -214,6 +215,26 @@ def cmd_campbell(args) -> int:
     return EXIT_OK
 
 
+def cmd_bench(args) -> int:
+    import runpy
+
+    here = Path(__file__).resolve()
+    candidates = [Path.cwd() / "benchmarks" / "run.py"] + [p / "benchmarks" / "run.py" for p in here.parents]
+    script = next((c for c in candidates if c.is_file()), None)
+    if script is None:
+        raise _UserError("benchmarks/run.py not found: run `flexarm bench` from a checkout of the flexarm repository")
+    argv = [str(script)] + (["--quick"] if args.quick else []) + (["--json", args.json] if args.json else [])
+    saved = sys.argv
+    try:
+        sys.argv = argv
+        runpy.run_path(str(script), run_name="__main__")
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    finally:
+        sys.argv = saved
+    return EXIT_OK
+
+
 def cmd_animate(args) -> int:
     from .plots import animate
 
@@ -305,6 +326,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--hub", choices=("locked", "free"), default="locked", help="hub locked on its motion or free")
     r.add_argument("--points", type=int, default=40, help="points per sweep (default 40)")
     r.set_defaults(func=cmd_campbell)
+
+    r = sub.add_parser("bench", help="run the benchmark suite (benchmarks/run.py of a repository checkout)",
+                       description="Time the compiled and plain paths against a plain SciPy baseline, stored "
+                                   "Exudyn timings and a flop floor; prints a table (see docs/performance.md).")
+    r.add_argument("--quick", action="store_true", help="fewer repeats and cases (about a minute)")
+    r.add_argument("--json", help="also write the table as JSON to this file")
+    r.set_defaults(func=cmd_bench)
 
     r = sub.add_parser("animate", parents=[quiet], help="animate a scenario (GIF, or MP4 with ffmpeg)",
                        description="Animate the arm in the inertial frame: hub, the part behind the hub, the "
