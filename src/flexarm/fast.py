@@ -118,14 +118,15 @@ def model_arrays(model):
 
 
 # ============================================================================ kernel
-@njit(cache=True)
-def _drive_eval(kind, p, t):
+@njit(cache=True, error_model="numpy")
+def _drive_eval(kind, P, j, t):
+    p0, p1, p2, p3 = P[j, 0], P[j, 1], P[j, 2], P[j, 3]
     if kind == 0:
-        return p[0], 0.0, 0.0
+        return p0, 0.0, 0.0
     if kind == 1:
-        return p[0] + p[1] * t, p[1], 0.0
+        return p0 + p1 * t, p1, 0.0
     if kind == 2:
-        x0, x1, dur, st = p[0], p[1], p[2], p[3]
+        x0, x1, dur, st = p0, p1, p2, p3
         tau = (t - st) / dur
         if tau <= 0.0:
             return x0, 0.0, 0.0
@@ -136,12 +137,12 @@ def _drive_eval(kind, p, t):
         return (x0 + dx * (tau - math.sin(a) / (2.0 * math.pi)), dx / dur * (1.0 - math.cos(a)),
                 dx / (dur * dur) * 2.0 * math.pi * math.sin(a))
     if kind == 3:
-        w = 2.0 * math.pi * p[2]
-        a = w * t + p[3]
-        A = p[1]
-        return p[0] + A * (math.sin(a) - math.sin(p[3])), A * w * math.cos(a), -A * w * w * math.sin(a)
+        w = 2.0 * math.pi * p2
+        a = w * t + p3
+        A = p1
+        return p0 + A * (math.sin(a) - math.sin(p3)), A * w * math.cos(a), -A * w * w * math.sin(a)
     if kind == 4:
-        Ws, Ts, x0 = p[0], p[1], p[2]
+        Ws, Ts, x0 = p0, p1, p2
         c = Ts / (2.0 * math.pi)
         if t <= Ts:
             a = t / c
@@ -151,35 +152,31 @@ def _drive_eval(kind, p, t):
     return 0.0, 0.0, 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
     """dy = f(t, y); Q[0:2] = joint loads (F, T); returns False if the solved block of Mt is
     not positive definite. y = [s, sdot, W, D] (n = k + 2)."""
     k = mats.shape[1]
     n = k + 2
-    s = w[0]
-    sd = w[1]
     for i in range(n):
-        s[i] = y[i]
-        sd[i] = y[n + i]
+        w[0, i] = y[i]
+        w[1, i] = y[n + i]
     acc0 = 0.0
     acc1 = 0.0
     if dkind[0] != 5:
-        s[0], sd[0], acc0 = _drive_eval(dkind[0], dpar[0], t)
+        w[0, 0], w[1, 0], acc0 = _drive_eval(dkind[0], dpar, 0, t)
     if dkind[1] != 5:
-        s[1], sd[1], acc1 = _drive_eval(dkind[1], dpar[1], t)
-    L = s[0]
+        w[0, 1], w[1, 1], acc1 = _drive_eval(dkind[1], dpar, 1, t)
+    L = w[0, 0]
     if L < 1e-6 * sc[1]:
         L = 1e-6 * sc[1]
-        s[0] = L
-    th = s[1]
-    l = sd[0]
-    om = sd[1]
+        w[0, 0] = L
+    th = w[0, 1]
+    l = w[1, 0]
+    om = w[1, 1]
     rho, Lt, me = sc[0], sc[1], sc[2]
     cf, cp, ax, ga, gt = sc[8], sc[9], sc[10], sc[11], sc[12]
     # modal products
-    Mq, Sq, Nq, Pq, Hq = w[2], w[3], w[4], w[5], w[6]
-    Nv, Hv, Pv = w[7], w[8], w[9]
     for i in range(k):
         a0 = 0.0
         a1 = 0.0
@@ -190,8 +187,8 @@ def _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
         b3 = 0.0
         b4 = 0.0
         for j in range(k):
-            qj = s[2 + j]
-            vj = sd[2 + j]
+            qj = w[0, 2 + j]
+            vj = w[1, 2 + j]
             a0 += mats[0, i, j] * qj
             a1 += mats[1, i, j] * qj
             a2 += mats[2, i, j] * qj
@@ -200,8 +197,14 @@ def _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
             b2 += mats[2, i, j] * vj
             b3 += mats[3, i, j] * vj
             b4 += mats[4, i, j] * vj
-        Mq[i], Sq[i], Nq[i], Pq[i], Hq[i] = a0, a1, a2, a3, a4
-        Nv[i], Pv[i], Hv[i] = b2, b3, b4
+        w[2, i] = a0
+        w[3, i] = a1
+        w[4, i] = a2
+        w[5, i] = a3
+        w[6, i] = a4
+        w[7, i] = b2
+        w[9, i] = b3
+        w[8, i] = b4
     dq = 0.0
     pq = 0.0
     sq = 0.0
@@ -215,20 +218,20 @@ def _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
     vHv = 0.0
     vPv = 0.0
     for i in range(k):
-        qi = s[2 + i]
-        vi = sd[2 + i]
+        qi = w[0, 2 + i]
+        vi = w[1, 2 + i]
         dq += vecs[0, i] * qi
         pq += vecs[1, i] * qi
         sq += vecs[2, i] * qi
         cq += vecs[3, i] * qi
-        qMq += qi * Mq[i]
+        qMq += qi * w[2, i]
         qq += qi * qi
-        qSq += qi * Sq[i]
-        qHq += qi * Hq[i]
-        qPq += qi * Pq[i]
+        qSq += qi * w[3, i]
+        qHq += qi * w[6, i]
+        qPq += qi * w[5, i]
         pv += vecs[1, i] * vi
-        vHv += vi * Hv[i]
-        vPv += vi * Pv[i]
+        vHv += vi * w[8, i]
+        vPv += vi * w[9, i]
     beta = me / (rho * L)
     if sc[7] > 0.5:
         ctip = 2.0 * beta * sq * sq
@@ -245,7 +248,7 @@ def _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
                - cf * (0.5 * qSq + ctip))
     for i in range(k):
         p_i = vecs[1, i]
-        row = (Nq[i] - 0.5 * beta * pq * p_i - ax * (Hq[i] + beta * Pq[i])) / L
+        row = (w[4, i] - 0.5 * beta * pq * p_i - ax * (w[6, i] + beta * w[5, i])) / L
         M[0, 2 + i] = row
         M[2 + i, 0] = row
         E = r * L * (vecs[4, i] + beta * p_i)
@@ -266,17 +269,17 @@ def _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
     EIr = sc[5] / (rho * L2 * L2)
     for i in range(k):
         p_i = vecs[1, i]
-        vi = sd[2 + i]
-        qi = s[2 + i]
-        gA = (2.0 * Mq[i] + 0.5 * beta * pq * p_i + ax * (2.0 * Hq[i] + 4.0 * beta * Pq[i])) / L2
+        vi = w[1, 2 + i]
+        qi = w[0, 2 + i]
+        gA = (2.0 * w[2, i] + 0.5 * beta * pq * p_i + ax * (2.0 * w[6, i] + 4.0 * beta * w[5, i])) / L2
         gB = r * (vecs[0, i] - 1.5 * beta * p_i)
         if sc[7] > 0.5:
             gct = 4.0 * beta * sq * vecs[2, i]
         else:
-            gct = 2.0 * beta * Pq[i]
-        gD = cp * (2.0 * qi + 2.0 * beta * pq * p_i) - cf * (Sq[i] + gct)
+            gct = 2.0 * beta * w[5, i]
+        gD = cp * (2.0 * qi + 2.0 * beta * pq * p_i) - cf * (w[3, i] + gct)
         EL = r * (1.5 * vecs[4, i] + 0.5 * beta * p_i)
-        CL = (beta * pq * p_i - Nq[i] + ax * (Hq[i] + 2.0 * beta * Pq[i])) / L2
+        CL = (beta * pq * p_i - w[4, i] + ax * (w[6, i] + 2.0 * beta * w[5, i])) / L2
         e2 = vecs[5, i]
         om2 = e2 * e2 * EIr
         gAv += gA * vi
@@ -284,7 +287,7 @@ def _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
         ELv += EL * vi
         gDv += gD * vi
         om2q2 += om2 * qi * qi
-        bq = (l * l * (CL - 0.5 * gA) + l * om * (EL - gB) + (2.0 * l / L) * Nv[i]
+        bq = (l * l * (CL - 0.5 * gA) + l * om * (EL - gB) + (2.0 * l / L) * w[7, i]
               - (beta / L) * l * pv * p_i - 0.5 * om * om * gD + om2 * qi)
         if sc[14] > 0.5:
             omi = e2 * math.sqrt(EIr)
@@ -308,31 +311,29 @@ def _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
             b[0] += g * sn / (2.0 * L2) * (qHq + 2.0 * beta * qPq)
             b[1] -= g * cs / (2.0 * L) * (qHq + beta * qPq)
             for i in range(k):
-                b[2 + i] -= (g * sn / L) * (Hq[i] + beta * Pq[i])
+                b[2 + i] -= (g * sn / L) * (w[6, i] + beta * w[5, i])
     # loads and unknown accelerations
     Q[0] = dpar[0, 2] if dkind[0] == 5 else 0.0
     Q[1] = dpar[1, 2] if dkind[1] == 5 else 0.0
-    acc = w[10]
-    acc[0] = acc0
-    acc[1] = acc1
+    w[10, 0] = acc0
+    w[10, 1] = acc1
     free0 = dkind[0] == 5
     free1 = dkind[1] == 5
     # unknown index list
-    idx = w[11]
     nu = 0
     if free0:
-        idx[nu] = 0
+        w[11, nu] = 0
         nu += 1
     if free1:
-        idx[nu] = 1
+        w[11, nu] = 1
         nu += 1
     for i in range(k):
-        idx[nu] = 2 + i
+        w[11, nu] = 2 + i
         nu += 1
     A = Amat
-    rhs = w[13]
+
     for a in range(nu):
-        ia = int(idx[a])
+        ia = int(w[11, a])
         val = -b[ia]
         if ia < 2:
             val += Q[ia]
@@ -340,9 +341,9 @@ def _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
             val -= M[ia, 0] * acc0
         if not free1:
             val -= M[ia, 1] * acc1
-        rhs[a] = val
+        w[13, a] = val
         for c in range(nu):
-            A[a, c] = M[ia, int(idx[c])]
+            A[a, c] = M[ia, int(w[11, c])]
     # Cholesky in place (lower), then solve
     for j in range(nu):
         d = A[j, j]
@@ -358,44 +359,44 @@ def _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
                 x -= A[i, m] * A[j, m]
             A[i, j] = x / d
     for i in range(nu):
-        x = rhs[i]
+        x = w[13, i]
         for m in range(i):
-            x -= A[i, m] * rhs[m]
-        rhs[i] = x / A[i, i]
+            x -= A[i, m] * w[13, m]
+        w[13, i] = x / A[i, i]
     for i in range(nu - 1, -1, -1):
-        x = rhs[i]
+        x = w[13, i]
         for m in range(i + 1, nu):
-            x -= A[m, i] * rhs[m]
-        rhs[i] = x / A[i, i]
+            x -= A[m, i] * w[13, m]
+        w[13, i] = x / A[i, i]
     for a in range(nu):
-        acc[int(idx[a])] = rhs[a]
+        w[10, int(w[11, a])] = w[13, a]
     # drive loads of prescribed joints: Q = Mt sddot + b
     for jnt in range(2):
         if dkind[jnt] != 5:
             x = b[jnt]
             for c in range(n):
-                x += M[jnt, c] * acc[c]
+                x += M[jnt, c] * w[10, c]
             Q[jnt] = x
     for i in range(n):
-        dy[i] = sd[i]
-        dy[n + i] = acc[i]
-    dy[2 * n] = Q[0] * sd[0] + Q[1] * sd[1]
+        dy[i] = w[1, i]
+        dy[n + i] = w[10, i]
+    dy[2 * n] = Q[0] * w[1, 0] + Q[1] * w[1, 1]
     diss = 0.0
     if sc[14] > 0.5:
         for i in range(k):
             omi = vecs[5, i] * math.sqrt(EIr)
-            vi = sd[2 + i]
+            vi = w[1, 2 + i]
             diss += (2.0 * zeta[i] * omi + sc[13] * omi * omi) * vi * vi
     dy[2 * n + 1] = diss
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _events(t, y, sc, vecs, dkind, dpar, n):
     """Signed distances to the domain limits: L - min_length, Lt - L, ratio*L - |u(L)|."""
     L = y[0]
     if dkind[0] != 5:
-        L = _drive_eval(dkind[0], dpar[0], t)[0]
+        L = _drive_eval(dkind[0], dpar, 0, t)[0]
     k = n - 2
     u = 0.0
     for i in range(k):
@@ -404,7 +405,7 @@ def _events(t, y, sc, vecs, dkind, dpar, n):
     return L - sc[15], sc[1] - L, sc[16] * L - abs(u)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _err_norm(K, h, y, y_new, rtol, atol, E3, E5):
     ny = y.shape[0]
     e5 = 0.0
@@ -425,7 +426,7 @@ def _err_norm(K, h, y, y_new, rtol, atol, E3, E5):
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * ny)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind, dpar, A_, B_, C_, E3, E5,
                Y, QF, h_init):
     """Integrate from t0 through the output times t_out (t_out[0] may equal t0).
@@ -569,12 +570,12 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
     return i_out, status, code, t, nfev, h_abs
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rhs2(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q):
     return _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rk_step2(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_, y_new, f_new):
     ns = B_.shape[0]
     ny = y.shape[0]
@@ -599,13 +600,13 @@ def _rk_step2(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, 
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _record(t, y, Q, Y, QF, i, dkind, dpar, n):
     for j in range(y.shape[0]):
         Y[i, j] = y[j]
     for jnt in range(2):
         if dkind[jnt] != 5:
-            p, v, a = _drive_eval(dkind[jnt], dpar[jnt], t)
+            p, v, a = _drive_eval(dkind[jnt], dpar, jnt, t)
             Y[i, jnt] = p
             Y[i, n + jnt] = v
     QF[i, 0] = Q[0]
