@@ -88,7 +88,7 @@ def test_sympy_reference_regenerates(ref, script):
 def _kinetic_energy_by_quadrature(model, s, sd):
     """U from the velocity field of eqs (9)-(14) and (18)-(20), integrated point by point."""
     rho, Lt, me = model.mass_per_length, model.total_length, model.tip_mass
-    L, th, q = s[0], s[1], s[2:]
+    L, q = s[0], s[2:]
     Ld, thd, qd = sd[0], sd[1], sd[2:]
     eps = model.integrals.eps
     xi, w = quadrature_rule(model.n_modes)

@@ -451,7 +451,7 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
     Q = np.zeros(2)
     nfev = 0
     t = t0
-    ok = _rhs2(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+    ok = _rhs_impl(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
     nfev += 1
     i_out = 0
     n_out = t_out.shape[0]
@@ -474,7 +474,7 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
         h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
         for i in range(ny):
             ytmp[i] = y[i] + h0 * f[i]
-        _rhs2(t + h0, ytmp, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+        _rhs_impl(t + h0, ytmp, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
         nfev += 1
         d2 = 0.0
         for i in range(ny):
@@ -486,8 +486,7 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
         else:
             h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
         h_abs = min(100 * h0, h1)
-        _rhs2(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
-    t_end = t_out[n_out - 1]
+        _rhs_impl(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
     g_prev = _events(t, y, sc, vecs, dkind, dpar, n)
     status = 0
     code = -1
@@ -506,7 +505,7 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
             if t + h >= target - 1e-14 * max(1.0, abs(target)):
                 h = target - t
                 clamped = True
-            ok = _rk_step2(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_,
+            ok = _rk_step(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_,
                            y_new, f_new)
             nfev += ns
             err = _err_norm(K, h, y, y_new, rtol, atol, E3, E5) if ok else 2.0
@@ -537,7 +536,7 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
             hi = h
             for _ in range(60):
                 mid = 0.5 * (lo + hi)
-                _rk_step2(t, y, f, mid, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_,
+                _rk_step(t, y, f, mid, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_,
                           y_new, f_new)
                 nfev += ns
                 gm = _events(t + mid, y_new, sc, vecs, dkind, dpar, n)
@@ -548,7 +547,7 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
                     hi = mid
                 if hi - lo < 1e-12:
                     break
-            _rk_step2(t, y, f, hi, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_,
+            _rk_step(t, y, f, hi, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_,
                       y_new, f_new)
             nfev += ns
             t = t + hi
@@ -571,12 +570,7 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
 
 
 @njit(cache=True, error_model="numpy")
-def _rhs2(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q):
-    return _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
-
-
-@njit(cache=True, error_model="numpy")
-def _rk_step2(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_, y_new, f_new):
+def _rk_step(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_, y_new, f_new):
     ns = B_.shape[0]
     ny = y.shape[0]
     for i in range(ny):

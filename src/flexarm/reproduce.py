@@ -65,7 +65,7 @@ def write_report(outcomes: dict, path) -> Path:
             lines += [f"> {f.statement}", "", f"Measure: {f.measure}.", "",
                       _table(f.table, _HEADERS.get(name, [f"c{i}" for i in range(len(f.table[0]))])), "",
                       f"Verdict: {verdict}. {f.detail}", ""]
-        lines += [f"Runs: " + ", ".join(f"{k} {v['wall']:.1f} s ({v['nfev']} evaluations, status {v['status']})"
+        lines += ["Runs: " + ", ".join(f"{k} {v['wall']:.1f} s ({v['nfev']} evaluations, status {v['status']})"
                                         for k, v in oc["runs"].items()), ""]
     path = Path(path)
     path.write_text("\n".join(lines))
