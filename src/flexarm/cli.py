@@ -262,26 +262,24 @@ def cmd_animate(args) -> int:
     return EXIT_OK
 
 
-def _positive(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return v
-
-
-def _finite(text):
+def _number(text, positive=False):
     import math
 
     try:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"must be finite, got {text}")
+    if not math.isfinite(v) or (positive and not v > 0):
+        raise argparse.ArgumentTypeError(f"must be {'> 0' if positive else 'finite'}, got {text}")
     return v
+
+
+def _positive(text):
+    return _number(text, positive=True)
+
+
+def _finite(text):
+    return _number(text)
 
 
 def build_parser() -> argparse.ArgumentParser:
