@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dynamics import Assembler
+from .dynamics import _assembler
 from .model import Model
 
 __all__ = ["frozen_frequencies", "linearized_modal_matrices", "exact_cantilever_frequencies", "static_equilibrium",
@@ -43,7 +43,7 @@ def linearized_modal_matrices(model: Model, length: float, angle_rate: float = 0
     s0[0], s0[1] = L, angle
     sd0 = np.zeros(k + 2)
     sd0[1] = angle_rate
-    asm = Assembler(model)
+    asm = _assembler(model)
     _bias = lambda m, s, sd: asm(s, sd)[1].copy()  # noqa: E731
     M = asm(s0, sd0)[0][2:, 2:].copy()
     K = np.empty((k, k))
@@ -112,7 +112,7 @@ def static_equilibrium(model: Model, length: float, angle: float = 0.0, angle_ra
     equations are linear in q at fixed joints). With gravity on the deflection (consistent
     model) this is the sag; without any load it is zero."""
     L = model.check_length(length)
-    asm = Assembler(model)
+    asm = _assembler(model)
     k = model.n_modes
     s0 = np.zeros(k + 2)
     s0[0], s0[1] = L, angle
@@ -206,7 +206,7 @@ def modal_analysis(model: Model, length: float, angle_rate: float = 0.0, angle: 
         s0 = np.r_[L, angle, qs]
         sd0 = np.zeros(k + 2)
         sd0[1] = angle_rate
-        T_hold = float(Assembler(model)(s0, sd0)[1][1])
+        T_hold = float(_assembler(model)(s0, sd0)[1][1])
         th_drive = drives.Free(angle, angle_rate, T_hold)
         ss = _System(model, L_drive, th_drive)
         y0 = initial_state(model, L_drive, th_drive, q0=qs)
@@ -223,8 +223,11 @@ def modal_analysis(model: Model, length: float, angle_rate: float = 0.0, angle: 
         # frozen time t = 0: the steady motion's angle drifts but only gravity depends on it
         A[:, j] = (ss.rhs(0.0, y0 + e)[idx] - ss.rhs(0.0, y0 - e)[idx]) / (2 * h)
     lam, vec = np.linalg.eig(A)
-    keep = (lam.imag > 0) | (np.abs(lam) > 1e-6 * max(1.0, np.abs(lam).max())) & (lam.imag == 0) & (lam.real > 0)
-    keep &= np.abs(lam) > 1e-5 * max(1.0, np.abs(lam).max())
+    # one eigenvalue per oscillatory pair (Im > 0) plus real unstable roots; drop the
+    # rigid-body rotation of a free hub (|lambda| ~ 0)
+    oscillatory = lam.imag > 0
+    divergent = (lam.imag == 0) & (lam.real > 0)
+    keep = (oscillatory | divergent) & (np.abs(lam) > 1e-5 * max(1.0, np.abs(lam).max()))
     lam, vec = lam[keep], vec[:, keep]
     order = np.argsort(np.abs(lam.imag) + 1e-9 * np.abs(lam))
     lam, vec = lam[order], vec[:, order]

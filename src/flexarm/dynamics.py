@@ -242,14 +242,14 @@ def mass_matrix(model: Model, s) -> np.ndarray:
     (kg, kg m, kg m^2, ...) as the coordinates are.
     """
     s = np.asarray(s, dtype=float)
-    return Assembler(model)(s, np.zeros_like(s))[0].copy()
+    return _assembler(model)(s, np.zeros_like(s))[0].copy()
 
 
 def kinetic_mass_matrix(model: Model, s) -> np.ndarray:
     """Mass matrix of the kinetic energy without the centrifugal term: Mt + c e_theta e_theta^T
     (for the paper's model exactly T = 1/2 sdot^T M sdot of eqs 14, 20, 40)."""
     s = np.asarray(s, dtype=float)
-    asm = Assembler(model)
+    asm = _assembler(model)
     M = asm(s, np.zeros_like(s))[0].copy()
     M[1, 1] += asm.centrifugal_coefficient(s)
     return M
@@ -260,12 +260,12 @@ def bias_forces(model: Model, s, sdot) -> np.ndarray:
 
     Returns a (k+2,) array [N, N m, N kg^-1/2 ...] such that Mt sddot + bias = Q.
     """
-    return Assembler(model)(np.asarray(s, dtype=float), np.asarray(sdot, dtype=float))[1].copy()
+    return _assembler(model)(np.asarray(s, dtype=float), np.asarray(sdot, dtype=float))[1].copy()
 
 
 def equations(model: Model, s, sdot):
     """(Mt, bias): the equations of motion Mt sddot + bias = Q at one state (copies)."""
-    M, b = Assembler(model)(np.asarray(s, dtype=float), np.asarray(sdot, dtype=float))
+    M, b = _assembler(model)(np.asarray(s, dtype=float), np.asarray(sdot, dtype=float))
     return M.copy(), b.copy()
 
 

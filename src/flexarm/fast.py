@@ -746,10 +746,7 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
     lengths = [_as_drive(d, "lengths") for d in per_case(lengths)]
     angles = [_as_drive(d, "angles") for d in per_case(angles)]
     t_ends = np.array(per_case(t_end), dtype=float)
-    tips = per_case(tip_deflection) if np.ndim(tip_deflection) <= 1 and not (
-        q0 is not None and tip_deflection is None) else per_case(tip_deflection)
-    if isinstance(tip_deflection, (list, tuple, np.ndarray)):
-        tips = list(tip_deflection)
+    tips = per_case(tip_deflection)
     q0s = [None] * ncase if q0 is None else (list(q0) if np.ndim(q0) == 2 else [q0] * ncase)
     qd0s = [None] * ncase if q_rate0 is None else (list(q_rate0) if np.ndim(q_rate0) == 2 else [q_rate0] * ncase)
     k = models[0].n_modes

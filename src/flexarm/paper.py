@@ -149,7 +149,7 @@ def _check_fig5(res):
         vals[key] = _rms_diff(r, base)
         m = measure_window(r.t, r.tip_deflection, 6.0, 10.0)
         rows.append((label, _mm(vals[key]), _mm(m.offset), _mm(m.amplitude), f"{m.period:.4f}"))
-        mb = measure_window(base.t, base.tip_deflection, 6.0, 10.0)
+    mb = measure_window(base.t, base.tip_deflection, 6.0, 10.0)
     rows.append(("no rotation (reference)", "0", _mm(mb.offset), _mm(mb.amplitude), f"{mb.period:.4f}"))
     ok = vals["fig5_fast"] > vals["fig5_slow"]
     return [Finding(

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import drives as _drives
 from .dynamics import Assembler
-from .model import Model
+from .model import Model, _check_real
 from .results import SimulationResult
 
 __all__ = ["simulate", "METHODS", "initial_state", "DEFAULT_MIN_LENGTH_RATIO", "DEFAULT_MAX_DEFLECTION_RATIO"]
@@ -173,15 +173,7 @@ def _vector(name, value, k):
     return arr
 
 
-def _positive(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-    return float(value)
-
-
-def _text_progress(t, t0, t_end, state={}):
+def _text_progress(t, t0, t_end):
     frac = (t - t0) / (t_end - t0) if t_end > t0 else 1.0
     bar = int(30 * frac)
     sys.stderr.write(f"\r[{'#' * bar}{'.' * (30 - bar)}] {100 * frac:5.1f}%  t = {t:.4g} s")
@@ -252,24 +244,28 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
     angle = _as_drive(angle, "angle")
     if method not in METHODS:
         raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
-    rtol = _positive("rtol", rtol)
+    rtol = _check_real("rtol", rtol, positive=True)
     if np.ndim(atol) == 0:
-        atol = _positive("atol", atol)
+        atol = _check_real("atol", atol, positive=True)
     t0 = float(t_start)
     t_end = float(t_end)
     if not (math.isfinite(t0) and math.isfinite(t_end) and t_end > t0):
         raise ValueError(f"t_end must be finite and > t_start = {t0}, got {t_end!r}")
     Lt = model.total_length
-    min_length = DEFAULT_MIN_LENGTH_RATIO * Lt if min_length is None else _positive("min_length", min_length)
+    if min_length is None:
+        min_length = DEFAULT_MIN_LENGTH_RATIO * Lt
+    else:
+        min_length = _check_real("min_length", min_length, positive=True)
     if min_length >= Lt:
         raise ValueError(f"min_length must be < total_length = {Lt}, got {min_length}")
-    max_deflection_ratio = _positive("max_deflection_ratio", max_deflection_ratio)
+    max_deflection_ratio = _check_real("max_deflection_ratio", max_deflection_ratio, positive=True)
 
     y0 = initial_state(model, length, angle, q0=q0, q_rate0=q_rate0, tip_deflection=tip_deflection, t0=t0)
     if not (min_length <= y0[0] <= Lt):
         raise ValueError(f"initial length {y0[0]:g} m is outside [min_length={min_length:g}, total_length={Lt:g}] m")
     if t_eval is None:
-        step = (t_end - t0) / 1000.0 if output_step is None else _positive("output_step", output_step)
+        step = ((t_end - t0) / 1000.0 if output_step is None
+                else _check_real("output_step", output_step, positive=True))
         n_out = int(math.floor((t_end - t0) / step + 1e-9))
         t_eval = np.minimum(t0 + step * np.arange(n_out + 1), t_end)  # round-off may overshoot t_end
         if t_eval[-1] < t_end - 1e-12 * max(1.0, abs(t_end)):
