@@ -50,10 +50,13 @@ __all__ = ["AVAILABLE", "eligible", "simulate_fast", "simulate_batch"]
 # drive kinds for the kernel
 _CONST, _RATE, _SMOOTH, _SINE, _SPIN, _FREE = 0, 1, 2, 3, 4, 5
 # scalar parameter slots
-(_RHO, _LT, _ME, _JH, _MB, _EI, _G, _PTIP, _CF, _CP, _AX, _GA, _GT, _BK, _DAMPED, _LMIN, _RATIO) = range(17)
-N_SCALARS = 17
+(_RHO, _LT, _ME, _JH, _MB, _EI, _G, _PTIP, _CF, _CP, _AX, _GA, _GT, _BK, _DAMPED, _LMIN, _RATIO, _ND, _QSTOL) = range(19)
+N_SCALARS = 19
 
 _TABLEAU = None
+#: the quasi-static modes' coordinates are iterated to QS_TOL_FACTOR * rtol of the largest
+#: modal coordinate (their last correction below it is dropped)
+QS_TOL_FACTOR = 1e-2
 
 
 def _tableau():
@@ -111,7 +114,10 @@ def model_arrays(model):
     sc[_GT] = float(e["gravity_transverse"])
     sc[_BK] = model.stiffness_damping
     sc[_DAMPED] = 1.0 if model.damped else 0.0
-    mats = np.ascontiguousarray(np.stack([I.M, I.S, I.N, I.P, I.H]))           # (5, k, k)
+    sc[_ND] = model.n_modes  # dynamic modes (all unless simulate chooses quasi-static ones)
+    sc[_QSTOL] = QS_TOL_FACTOR * 1e-9
+    # transposed, so that the kernel's products run down contiguous rows (axpy form, SIMD)
+    mats = np.ascontiguousarray(np.stack([I.M.T, I.S.T, I.N.T, I.P.T, I.H.T]))  # (5, k, k)
     vecs = np.ascontiguousarray(np.stack([I.d, I.tip, I.tip_slope, I.c, I.a, I.eps**2]))  # (6, k)
     zeta = np.asarray(model.modal_damping, dtype=float)
     return sc, mats, vecs, zeta
@@ -155,240 +161,330 @@ def _drive_eval(kind, P, j, t):
 @njit(cache=True, error_model="numpy")
 def _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
     """dy = f(t, y); Q[0:2] = joint loads (F, T); returns False if the solved block of Mt is
-    not positive definite. y = [s, sdot, W, D] (n = k + 2)."""
+    not positive definite (or the quasi-static modes do not converge).
+
+    y = [s_r, sdot_r, W, D] with s_r = [L, theta, q_1..q_nd] (nd = sc[_ND]; n = k + 2). On
+    return w[0, :n], w[1, :n] hold the full coordinates and rates at (t, y).
+
+    Each pass assembles Mt and the bias at the full state in w[0], w[1] (modes >= nd with
+    zero rate; modes >= jq at zero), solves the unknown accelerations (free joints, modes <
+    nd; the other modes' accelerations are zero) into w[10], the prescribed joints' loads into
+    Q and the residuals (Q - b - Mt sddot) of the rows of modes >= nd into w[12]. With
+    quasi-static modes (nd < k) their coordinates are then corrected, q_h <- q_h + r_h /
+    kappa_h with kappa_h the diagonal of d(b_h + Mt_h0 L_ddot)/dq_h (eq 43 frequencies plus
+    the diagonal of the stiffening terms), and the pass repeats until the correction is below
+    sc[_QSTOL] of the largest modal coordinate (simulate._System is the plain-path
+    reference of the same iteration). One pass when all modes are dynamic.
+    """
     k = mats.shape[1]
     n = k + 2
-    for i in range(n):
+    nd = int(sc[17])
+    nr = nd + 2
+    for i in range(nr):
         w[0, i] = y[i]
-        w[1, i] = y[n + i]
+        w[1, i] = y[nr + i]
+    for i in range(nr, n):
+        w[0, i] = 0.0
+        w[1, i] = 0.0
     acc0 = 0.0
     acc1 = 0.0
     if dkind[0] != 5:
         w[0, 0], w[1, 0], acc0 = _drive_eval(dkind[0], dpar, 0, t)
     if dkind[1] != 5:
         w[0, 1], w[1, 1], acc1 = _drive_eval(dkind[1], dpar, 1, t)
-    L = w[0, 0]
-    if L < 1e-6 * sc[1]:
-        L = 1e-6 * sc[1]
-        w[0, 0] = L
-    th = w[0, 1]
-    l = w[1, 0]
-    om = w[1, 1]
-    rho, Lt, me = sc[0], sc[1], sc[2]
-    cf, cp, ax, ga, gt = sc[8], sc[9], sc[10], sc[11], sc[12]
-    # modal products
-    for i in range(k):
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
-        a3 = 0.0
-        a4 = 0.0
-        b2 = 0.0
-        b3 = 0.0
-        b4 = 0.0
-        for j in range(k):
-            qj = w[0, 2 + j]
-            vj = w[1, 2 + j]
-            a0 += mats[0, i, j] * qj
-            a1 += mats[1, i, j] * qj
-            a2 += mats[2, i, j] * qj
-            a3 += mats[3, i, j] * qj
-            a4 += mats[4, i, j] * qj
-            b2 += mats[2, i, j] * vj
-            b3 += mats[3, i, j] * vj
-            b4 += mats[4, i, j] * vj
-        w[2, i] = a0
-        w[3, i] = a1
-        w[4, i] = a2
-        w[5, i] = a3
-        w[6, i] = a4
-        w[7, i] = b2
-        w[9, i] = b3
-        w[8, i] = b4
-    dq = 0.0
-    pq = 0.0
-    sq = 0.0
-    cq = 0.0
-    qMq = 0.0
-    qq = 0.0
-    qSq = 0.0
-    qHq = 0.0
-    qPq = 0.0
-    pv = 0.0
-    vHv = 0.0
-    vPv = 0.0
-    for i in range(k):
-        qi = w[0, 2 + i]
-        vi = w[1, 2 + i]
-        dq += vecs[0, i] * qi
-        pq += vecs[1, i] * qi
-        sq += vecs[2, i] * qi
-        cq += vecs[3, i] * qi
-        qMq += qi * w[2, i]
-        qq += qi * qi
-        qSq += qi * w[3, i]
-        qHq += qi * w[6, i]
-        qPq += qi * w[5, i]
-        pv += vecs[1, i] * vi
-        vHv += vi * w[8, i]
-        vPv += vi * w[9, i]
-    beta = me / (rho * L)
-    if sc[7] > 0.5:
-        ctip = 2.0 * beta * sq * sq
-    else:
-        ctip = beta * qPq
-    r = math.sqrt(rho * L)
-    L2 = L * L
-    tail = Lt - L
-    # mass matrix
-    M[0, 0] = sc[4] + me + (qMq + 0.25 * beta * pq * pq + ax * (qHq + 2.0 * beta * qPq)) / L2
-    M[0, 1] = r * (dq - 1.5 * beta * pq)
-    M[1, 0] = M[0, 1]
-    M[1, 1] = (sc[3] + rho * (L2 * L + tail * tail * tail) / 3.0 + me * L2 + cp * (qq + beta * pq * pq)
-               - cf * (0.5 * qSq + ctip))
-    for i in range(k):
-        p_i = vecs[1, i]
-        row = (w[4, i] - 0.5 * beta * pq * p_i - ax * (w[6, i] + beta * w[5, i])) / L
-        M[0, 2 + i] = row
-        M[2 + i, 0] = row
-        E = r * L * (vecs[4, i] + beta * p_i)
-        M[1, 2 + i] = E
-        M[2 + i, 1] = E
-        for j in range(k):
-            M[2 + i, 2 + j] = beta * p_i * vecs[1, j]
-        M[2 + i, 2 + i] += 1.0
-    # bias
-    A_L = -(2.0 * qMq + 0.75 * beta * pq * pq + ax * (2.0 * qHq + 6.0 * beta * qPq)) / (L2 * L)
-    B_L = r / (2.0 * L) * (dq + 1.5 * beta * pq)
-    D_L = rho * (L2 - tail * tail) + 2.0 * me * L - (cp * beta * pq * pq - cf * ctip) / L
-    gAv = 0.0
-    gBv = 0.0
-    ELv = 0.0
-    gDv = 0.0
-    om2q2 = 0.0
-    EIr = sc[5] / (rho * L2 * L2)
-    for i in range(k):
-        p_i = vecs[1, i]
-        vi = w[1, 2 + i]
-        qi = w[0, 2 + i]
-        gA = (2.0 * w[2, i] + 0.5 * beta * pq * p_i + ax * (2.0 * w[6, i] + 4.0 * beta * w[5, i])) / L2
-        gB = r * (vecs[0, i] - 1.5 * beta * p_i)
-        if sc[7] > 0.5:
-            gct = 4.0 * beta * sq * vecs[2, i]
+    if w[0, 0] < 1e-6 * sc[1]:
+        w[0, 0] = 1e-6 * sc[1]
+    ok = True
+    converged = nd == k
+    jq = nd
+    for _ in range(41):
+        L = w[0, 0]
+        th = w[0, 1]
+        l = w[1, 0]
+        om = w[1, 1]
+        rho, Lt, me = sc[0], sc[1], sc[2]
+        cf, cp, ax, ga, gt = sc[8], sc[9], sc[10], sc[11], sc[12]
+        # modal products (mats holds the transposed matrices: column j of M is mats[0, j])
+        if k <= 8:
+            # dot products: fastest for a few modes
+            for i in range(k):
+                a0 = 0.0
+                a1 = 0.0
+                a2 = 0.0
+                a3 = 0.0
+                a4 = 0.0
+                for j in range(jq):
+                    qj = w[0, 2 + j]
+                    a0 += mats[0, j, i] * qj
+                    a1 += mats[1, j, i] * qj
+                    a2 += mats[2, j, i] * qj
+                    a3 += mats[3, j, i] * qj
+                    a4 += mats[4, j, i] * qj
+                b2 = 0.0
+                b3 = 0.0
+                b4 = 0.0
+                for j in range(nd):
+                    vj = w[1, 2 + j]
+                    b2 += mats[2, j, i] * vj
+                    b3 += mats[3, j, i] * vj
+                    b4 += mats[4, j, i] * vj
+                w[2, i] = a0
+                w[3, i] = a1
+                w[4, i] = a2
+                w[5, i] = a3
+                w[6, i] = a4
+                w[7, i] = b2
+                w[9, i] = b3
+                w[8, i] = b4
         else:
-            gct = 2.0 * beta * w[5, i]
-        gD = cp * (2.0 * qi + 2.0 * beta * pq * p_i) - cf * (w[3, i] + gct)
-        EL = r * (1.5 * vecs[4, i] + 0.5 * beta * p_i)
-        CL = (beta * pq * p_i - w[4, i] + ax * (w[6, i] + 2.0 * beta * w[5, i])) / L2
-        e2 = vecs[5, i]
-        om2 = e2 * e2 * EIr
-        gAv += gA * vi
-        gBv += gB * vi
-        ELv += EL * vi
-        gDv += gD * vi
-        om2q2 += om2 * qi * qi
-        bq = (l * l * (CL - 0.5 * gA) + l * om * (EL - gB) + (2.0 * l / L) * w[7, i]
-              - (beta / L) * l * pv * p_i - 0.5 * om * om * gD + om2 * qi)
-        if sc[14] > 0.5:
-            omi = e2 * math.sqrt(EIr)
-            bq += (2.0 * zeta[i] * omi + sc[13] * omi * omi) * vi
-        b[2 + i] = bq
-    b[0] = (0.5 * A_L * l * l + l * gAv + om * gBv - 0.5 * D_L * om * om - om * ELv
-            - ax * (vHv + beta * vPv) / L - 2.0 * om2q2 / L)
-    b[1] = l * (B_L * l + gBv) + om * (D_L * l + gDv) + l * ELv
-    g = sc[6]
-    if g != 0.0:
-        sn = math.sin(th)
-        cs = math.cos(th)
-        b[0] += g * sn * (sc[4] + me)
-        b[1] += g * cs * (rho * (L * Lt - 0.5 * Lt * Lt) + me * L)
-        if gt > 0.5:
-            b[0] += g * cs * (r / (2.0 * L)) * (cq - beta * pq)
-            b[1] -= g * sn * r * (cq + beta * pq)
+            # axpy down contiguous columns: vectorizes for many modes
             for i in range(k):
-                b[2 + i] += g * cs * r * (vecs[3, i] + beta * vecs[1, i])
-        if ga > 0.5:
-            b[0] += g * sn / (2.0 * L2) * (qHq + 2.0 * beta * qPq)
-            b[1] -= g * cs / (2.0 * L) * (qHq + beta * qPq)
-            for i in range(k):
-                b[2 + i] -= (g * sn / L) * (w[6, i] + beta * w[5, i])
-    # loads and unknown accelerations
-    Q[0] = dpar[0, 2] if dkind[0] == 5 else 0.0
-    Q[1] = dpar[1, 2] if dkind[1] == 5 else 0.0
-    w[10, 0] = acc0
-    w[10, 1] = acc1
-    free0 = dkind[0] == 5
-    free1 = dkind[1] == 5
-    # unknown index list
-    nu = 0
-    if free0:
-        w[11, nu] = 0
-        nu += 1
-    if free1:
-        w[11, nu] = 1
-        nu += 1
-    for i in range(k):
-        w[11, nu] = 2 + i
-        nu += 1
-    A = Amat
+                for m in range(2, 10):
+                    w[m, i] = 0.0
+            for j in range(jq):
+                qj = w[0, 2 + j]
+                for i in range(k):
+                    w[2, i] += mats[0, j, i] * qj
+                    w[3, i] += mats[1, j, i] * qj
+                    w[4, i] += mats[2, j, i] * qj
+                    w[5, i] += mats[3, j, i] * qj
+                    w[6, i] += mats[4, j, i] * qj
+            for j in range(nd):
+                vj = w[1, 2 + j]
+                for i in range(k):
+                    w[7, i] += mats[2, j, i] * vj
+                    w[9, i] += mats[3, j, i] * vj
+                    w[8, i] += mats[4, j, i] * vj
+        dq = 0.0
+        pq = 0.0
+        sq = 0.0
+        cq = 0.0
+        qMq = 0.0
+        qq = 0.0
+        qSq = 0.0
+        qHq = 0.0
+        qPq = 0.0
+        pv = 0.0
+        vHv = 0.0
+        vPv = 0.0
+        for i in range(k):
+            qi = w[0, 2 + i]
+            vi = w[1, 2 + i]
+            dq += vecs[0, i] * qi
+            pq += vecs[1, i] * qi
+            sq += vecs[2, i] * qi
+            cq += vecs[3, i] * qi
+            qMq += qi * w[2, i]
+            qq += qi * qi
+            qSq += qi * w[3, i]
+            qHq += qi * w[6, i]
+            qPq += qi * w[5, i]
+            pv += vecs[1, i] * vi
+            vHv += vi * w[8, i]
+            vPv += vi * w[9, i]
+        beta = me / (rho * L)
+        if sc[7] > 0.5:
+            ctip = 2.0 * beta * sq * sq
+        else:
+            ctip = beta * qPq
+        r = math.sqrt(rho * L)
+        L2 = L * L
+        tail = Lt - L
+        # mass matrix
+        M[0, 0] = sc[4] + me + (qMq + 0.25 * beta * pq * pq + ax * (qHq + 2.0 * beta * qPq)) / L2
+        M[0, 1] = r * (dq - 1.5 * beta * pq)
+        M[1, 0] = M[0, 1]
+        M[1, 1] = (sc[3] + rho * (L2 * L + tail * tail * tail) / 3.0 + me * L2 + cp * (qq + beta * pq * pq)
+                   - cf * (0.5 * qSq + ctip))
+        for i in range(k):
+            p_i = vecs[1, i]
+            row = (w[4, i] - 0.5 * beta * pq * p_i - ax * (w[6, i] + beta * w[5, i])) / L
+            M[0, 2 + i] = row
+            M[2 + i, 0] = row
+            E = r * L * (vecs[4, i] + beta * p_i)
+            M[1, 2 + i] = E
+            M[2 + i, 1] = E
+            for j in range(nd):
+                M[2 + i, 2 + j] = beta * p_i * vecs[1, j]
+            if i < nd:
+                M[2 + i, 2 + i] += 1.0
+        # bias
+        A_L = -(2.0 * qMq + 0.75 * beta * pq * pq + ax * (2.0 * qHq + 6.0 * beta * qPq)) / (L2 * L)
+        B_L = r / (2.0 * L) * (dq + 1.5 * beta * pq)
+        D_L = rho * (L2 - tail * tail) + 2.0 * me * L - (cp * beta * pq * pq - cf * ctip) / L
+        gAv = 0.0
+        gBv = 0.0
+        ELv = 0.0
+        gDv = 0.0
+        om2q2 = 0.0
+        EIr = sc[5] / (rho * L2 * L2)
+        for i in range(k):
+            p_i = vecs[1, i]
+            vi = w[1, 2 + i]
+            qi = w[0, 2 + i]
+            gA = (2.0 * w[2, i] + 0.5 * beta * pq * p_i + ax * (2.0 * w[6, i] + 4.0 * beta * w[5, i])) / L2
+            gB = r * (vecs[0, i] - 1.5 * beta * p_i)
+            if sc[7] > 0.5:
+                gct = 4.0 * beta * sq * vecs[2, i]
+            else:
+                gct = 2.0 * beta * w[5, i]
+            gD = cp * (2.0 * qi + 2.0 * beta * pq * p_i) - cf * (w[3, i] + gct)
+            EL = r * (1.5 * vecs[4, i] + 0.5 * beta * p_i)
+            CL = (beta * pq * p_i - w[4, i] + ax * (w[6, i] + 2.0 * beta * w[5, i])) / L2
+            e2 = vecs[5, i]
+            om2 = e2 * e2 * EIr
+            gAv += gA * vi
+            gBv += gB * vi
+            ELv += EL * vi
+            gDv += gD * vi
+            om2q2 += om2 * qi * qi
+            bq = (l * l * (CL - 0.5 * gA) + l * om * (EL - gB) + (2.0 * l / L) * w[7, i]
+                  - (beta / L) * l * pv * p_i - 0.5 * om * om * gD + om2 * qi)
+            if sc[14] > 0.5:
+                omi = e2 * math.sqrt(EIr)
+                bq += (2.0 * zeta[i] * omi + sc[13] * omi * omi) * vi
+            b[2 + i] = bq
+        b[0] = (0.5 * A_L * l * l + l * gAv + om * gBv - 0.5 * D_L * om * om - om * ELv
+                - ax * (vHv + beta * vPv) / L - 2.0 * om2q2 / L)
+        b[1] = l * (B_L * l + gBv) + om * (D_L * l + gDv) + l * ELv
+        g = sc[6]
+        if g != 0.0:
+            sn = math.sin(th)
+            cs = math.cos(th)
+            b[0] += g * sn * (sc[4] + me)
+            b[1] += g * cs * (rho * (L * Lt - 0.5 * Lt * Lt) + me * L)
+            if gt > 0.5:
+                b[0] += g * cs * (r / (2.0 * L)) * (cq - beta * pq)
+                b[1] -= g * sn * r * (cq + beta * pq)
+                for i in range(k):
+                    b[2 + i] += g * cs * r * (vecs[3, i] + beta * vecs[1, i])
+            if ga > 0.5:
+                b[0] += g * sn / (2.0 * L2) * (qHq + 2.0 * beta * qPq)
+                b[1] -= g * cs / (2.0 * L) * (qHq + beta * qPq)
+                for i in range(k):
+                    b[2 + i] -= (g * sn / L) * (w[6, i] + beta * w[5, i])
+        # loads and unknown accelerations
+        Q[0] = dpar[0, 2] if dkind[0] == 5 else 0.0
+        Q[1] = dpar[1, 2] if dkind[1] == 5 else 0.0
+        w[10, 0] = acc0
+        w[10, 1] = acc1
+        free0 = dkind[0] == 5
+        free1 = dkind[1] == 5
+        # unknown index list
+        nu = 0
+        if free0:
+            w[11, nu] = 0
+            nu += 1
+        if free1:
+            w[11, nu] = 1
+            nu += 1
+        for i in range(nd):
+            w[11, nu] = 2 + i
+            nu += 1
+        A = Amat
 
-    for a in range(nu):
-        ia = int(w[11, a])
-        val = -b[ia]
-        if ia < 2:
-            val += Q[ia]
-        if not free0:
-            val -= M[ia, 0] * acc0
-        if not free1:
-            val -= M[ia, 1] * acc1
-        w[13, a] = val
-        for c in range(nu):
-            A[a, c] = M[ia, int(w[11, c])]
-    # Cholesky in place (lower), then solve
-    for j in range(nu):
-        d = A[j, j]
-        for m in range(j):
-            d -= A[j, m] * A[j, m]
-        if not d > 0.0:
-            return False
-        d = math.sqrt(d)
-        A[j, j] = d
-        for i in range(j + 1, nu):
-            x = A[i, j]
+        for a in range(nu):
+            ia = int(w[11, a])
+            val = -b[ia]
+            if ia < 2:
+                val += Q[ia]
+            if not free0:
+                val -= M[ia, 0] * acc0
+            if not free1:
+                val -= M[ia, 1] * acc1
+            w[13, a] = val
+            for c in range(nu):
+                A[a, c] = M[ia, int(w[11, c])]
+        # Cholesky in place (lower), then solve
+        for j in range(nu):
+            d = A[j, j]
             for m in range(j):
-                x -= A[i, m] * A[j, m]
-            A[i, j] = x / d
-    for i in range(nu):
-        x = w[13, i]
-        for m in range(i):
-            x -= A[i, m] * w[13, m]
-        w[13, i] = x / A[i, i]
-    for i in range(nu - 1, -1, -1):
-        x = w[13, i]
-        for m in range(i + 1, nu):
-            x -= A[m, i] * w[13, m]
-        w[13, i] = x / A[i, i]
-    for a in range(nu):
-        w[10, int(w[11, a])] = w[13, a]
-    # drive loads of prescribed joints: Q = Mt sddot + b
-    for jnt in range(2):
-        if dkind[jnt] != 5:
-            x = b[jnt]
-            for c in range(n):
-                x += M[jnt, c] * w[10, c]
-            Q[jnt] = x
-    for i in range(n):
+                d -= A[j, m] * A[j, m]
+            if not d > 0.0:
+                ok = False
+                break
+            d = math.sqrt(d)
+            A[j, j] = d
+            for i in range(j + 1, nu):
+                x = A[i, j]
+                for m in range(j):
+                    x -= A[i, m] * A[j, m]
+                A[i, j] = x / d
+        if not ok:
+            break
+        for i in range(nu):
+            x = w[13, i]
+            for m in range(i):
+                x -= A[i, m] * w[13, m]
+            w[13, i] = x / A[i, i]
+        for i in range(nu - 1, -1, -1):
+            x = w[13, i]
+            for m in range(i + 1, nu):
+                x -= A[m, i] * w[13, m]
+            w[13, i] = x / A[i, i]
+        for a in range(nu):
+            w[10, int(w[11, a])] = w[13, a]
+        for i in range(nd, k):
+            w[10, 2 + i] = 0.0
+        nr = nd + 2
+        for i in range(nd, k):
+            x = -b[2 + i]
+            for c in range(nr):
+                x -= M[2 + i, c] * w[10, c]
+            w[12, 2 + i] = x
+        # drive loads of prescribed joints: Q = Mt sddot + b
+        for jnt in range(2):
+            if dkind[jnt] != 5:
+                x = b[jnt]
+                for c in range(n):
+                    x += M[jnt, c] * w[10, c]
+                Q[jnt] = x
+        if converged or not ok:
+            break
+        # quasi-static modes: diagonal stiffness of their rows (the q-derivative of bq above)
+        Lacc = w[10, 0]  # L_ddot: prescribed, or the free joint's value of this pass
+        EIr = sc[5] / (rho * L2 * L2)
+        gsin = g * math.sin(th) if ga > 0.5 else 0.0
+        dmax = 0.0
+        qmax = 0.0
+        for i in range(nd, k):
+            p_i = vecs[1, i]
+            Mii, Sii, Nii, Pii, Hii = mats[0, i, i], mats[1, i, i], mats[2, i, i], mats[3, i, i], mats[4, i, i]
+            e2 = vecs[5, i]
+            dgA = (2.0 * Mii + 0.5 * beta * p_i * p_i + ax * (2.0 * Hii + 4.0 * beta * Pii)) / L2
+            dCL = (beta * p_i * p_i - Nii + ax * (Hii + 2.0 * beta * Pii)) / L2
+            if sc[7] > 0.5:
+                dct = 4.0 * beta * vecs[2, i] * vecs[2, i]
+            else:
+                dct = 2.0 * beta * Pii
+            dgD = cp * (2.0 + 2.0 * beta * p_i * p_i) - cf * (Sii + dct)
+            kap = (e2 * e2 * EIr + l * l * (dCL - 0.5 * dgA) - 0.5 * om * om * dgD - gsin / L * (Hii + beta * Pii)
+                   + Lacc * (Nii - 0.5 * beta * p_i * p_i - ax * (Hii + beta * Pii)) / L)
+            dqi = w[12, 2 + i] / kap
+            w[0, 2 + i] += dqi
+            if abs(dqi) > dmax:
+                dmax = abs(dqi)
+        for i in range(k):
+            if abs(w[0, 2 + i]) > qmax:
+                qmax = abs(w[0, 2 + i])
+        if dmax <= sc[18] * qmax:
+            # the last correction is below the tolerance: this pass's accelerations stand
+            converged = True
+            break
+        jq = k
+    for i in range(nr):
         dy[i] = w[1, i]
-        dy[n + i] = w[10, i]
-    dy[2 * n] = Q[0] * w[1, 0] + Q[1] * w[1, 1]
+        dy[nr + i] = w[10, i]
+    dy[2 * nr] = Q[0] * w[1, 0] + Q[1] * w[1, 1]
     diss = 0.0
     if sc[14] > 0.5:
-        for i in range(k):
+        EIr = sc[5] / (sc[0] * w[0, 0] ** 4)
+        for i in range(nd):
             omi = vecs[5, i] * math.sqrt(EIr)
             vi = w[1, 2 + i]
             diss += (2.0 * zeta[i] * omi + sc[13] * omi * omi) * vi * vi
-    dy[2 * n + 1] = diss
-    return True
+    dy[2 * nr + 1] = diss
+    return ok and converged
 
 
 @njit(cache=True, error_model="numpy")
@@ -397,9 +493,8 @@ def _events(t, y, sc, vecs, dkind, dpar, n):
     L = y[0]
     if dkind[0] != 5:
         L = _drive_eval(dkind[0], dpar, 0, t)[0]
-    k = n - 2
     u = 0.0
-    for i in range(k):
+    for i in range(int(sc[17])):  # the dynamic modes' tip deflection
         u += vecs[1, i] * y[2 + i]
     u /= math.sqrt(sc[0] * max(L, 1e-300))
     return L - sc[15], sc[1] - L, sc[16] * L - abs(u)
@@ -456,7 +551,7 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
     i_out = 0
     n_out = t_out.shape[0]
     if n_out > 0 and t_out[0] <= t0:
-        _record(t, y, Q, Y, QF, i_out, dkind, dpar, n)
+        _record(t, y, wv, Q, Y, QF, i_out, dkind, dpar, n)
         i_out += 1
     if not ok:
         return i_out, 1, 3, t, nfev, 0.0
@@ -553,7 +648,7 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
             t = t + hi
             for i in range(ny):
                 y[i] = y_new[i]
-            _record(t, y, Q, Y, QF, i_out, dkind, dpar, n)
+            _record(t, y, wv, Q, Y, QF, i_out, dkind, dpar, n)
             return i_out + 1, 1, hit, t, nfev, h_abs
         t = t + h
         for i in range(ny):
@@ -563,7 +658,7 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
         if not ok:
             return i_out, 1, 3, t, nfev, h_abs
         if clamped:
-            _record(t, y, Q, Y, QF, i_out, dkind, dpar, n)
+            _record(t, y, wv, Q, Y, QF, i_out, dkind, dpar, n)
             i_out += 1
         h_abs = h_next
     return i_out, status, code, t, nfev, h_abs
@@ -595,9 +690,16 @@ def _rk_step(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, A
 
 
 @njit(cache=True, error_model="numpy")
-def _record(t, y, Q, Y, QF, i, dkind, dpar, n):
-    for j in range(y.shape[0]):
-        Y[i, j] = y[j]
+def _record(t, y, w, Q, Y, QF, i, dkind, dpar, n):
+    """Output row i: the full [s, sdot, W, D] at (t, y); w holds the full coordinates from the
+    right-hand side's last evaluation, which is always at (t, y) when this is called."""
+    for j in range(n):
+        Y[i, j] = w[0, j]
+        Y[i, n + j] = w[1, j]
+    Y[i, 2 * n] = y[y.shape[0] - 2]
+    Y[i, 2 * n + 1] = y[y.shape[0] - 1]
+    if dkind[0] == 5:
+        Y[i, 0] = y[0]
     for jnt in range(2):
         if dkind[jnt] != 5:
             p, v, a = _drive_eval(dkind[jnt], dpar, jnt, t)
@@ -612,7 +714,8 @@ _EVENT_TEXT = (
     "free length reached min_length = {:.6g} m at t = {:.6g} s",
     "free length reached total_length = {:.6g} m at t = {:.6g} s (beam fully deployed)",
     "tip deflection exceeded max_deflection_ratio = {:.6g} of L at t = {:.6g} s (small-deflection limit)",
-    "mass matrix lost positive definiteness at t = {1:.6g} s (the second-order model left its validity domain)",
+    "mass matrix lost positive definiteness at t = {1:.6g} s (the second-order model left its validity domain; "
+    "with quasi-static modes: or they did not converge, raise dynamic_modes)",
 )
 
 
@@ -625,19 +728,29 @@ def _pack_drives(length, angle):
     return dk, dp
 
 
+def _reduce(y_full, n, nr):
+    return np.concatenate([y_full[:nr], y_full[n:n + nr], y_full[2 * n:]])
+
+
 def simulate_fast(model, length, angle, y0, t0, t_eval, rtol, atol, max_step, min_length, max_deflection_ratio,
-                  chunk=400):
+                  chunk=400, dynamic_modes=None):
     """Compiled integration on the output grid ``t_eval``; returns the fields of a
-    SimulationResult as a dict (see :func:`flexarm.simulate`, which calls this)."""
+    SimulationResult as a dict (see :func:`flexarm.simulate`, which calls this).
+
+    ``y0`` is the ODE state [s_r, sdot_r, W, D] of the ``dynamic_modes`` integrated modes
+    (default all); the outputs hold all k modes (the quasi-static ones with zero rates)."""
     import time
 
     A_, B_, C_, E3, E5 = _tableau()
     sc, mats, vecs, zeta = model_arrays(model)
     sc[_LMIN], sc[_RATIO] = min_length, max_deflection_ratio
-    dk, dp = _pack_drives(length, angle)
     n = model.n_dof
-    ny = y0.size
-    Y = np.empty((t_eval.size, ny))
+    nd = model.n_modes if dynamic_modes is None else int(dynamic_modes)
+    sc[_ND], sc[_QSTOL] = nd, QS_TOL_FACTOR * rtol
+    dk, dp = _pack_drives(length, angle)
+    if y0.size != 2 * (nd + 2) + 2:
+        raise ValueError(f"y0 must have 2 (dynamic_modes + 2) + 2 = {2 * (nd + 2) + 2} entries, got {y0.size}")
+    Y = np.empty((t_eval.size, 2 * n + 2))
     QF = np.empty((t_eval.size, 2))
     y = np.array(y0, dtype=float)
     t = float(t0)
@@ -667,7 +780,7 @@ def simulate_fast(model, length, angle, y0, t0, t_eval, rtol, atol, max_step, mi
                     message = f"integration failed at t = {t_last:.6g} s: required step size is less than spacing " \
                               "between numbers"
                 break
-            y = Y[stop - 1].copy()
+            y = _reduce(Y[stop - 1], n, nd + 2)
             t = float(t_eval[stop - 1])
             start = stop
             if start < t_eval.size and t_eval[start] <= t:
@@ -700,7 +813,7 @@ def _batch(Y0, T0, t_outs, n_outs, rtol, atol, max_step, SC, mats, vecs, ZETA, D
 
 def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflection=None, q0=None, q_rate0=None,
                    output_step=None, rtol=1e-9, atol=1e-12, max_step=np.inf, min_length=None,
-                   max_deflection_ratio=None):
+                   max_deflection_ratio=None, dynamic_modes="auto"):
     """Integrate many cases together on the compiled path, in parallel over the cores.
 
     Parameters
@@ -716,6 +829,8 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
         Output spacing [s] shared by all cases (default: (max t_end - t_start)/1000).
     rtol, atol, max_step, min_length, max_deflection_ratio : as in :func:`flexarm.simulate`
         (``min_length`` as a fraction-free length [m] per case or shared).
+    dynamic_modes : "auto", "all" or int
+        As in :func:`flexarm.simulate` (chosen from ``models[0]``, shared by all cases).
 
     Returns
     -------
@@ -728,7 +843,8 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
 
     from .model import Model
     from .results import SimulationResult
-    from .simulate import DEFAULT_MAX_DEFLECTION_RATIO, DEFAULT_MIN_LENGTH_RATIO, initial_state
+    from .simulate import (DEFAULT_MAX_DEFLECTION_RATIO, DEFAULT_MIN_LENGTH_RATIO, _quasi_static_rates, initial_state,
+                           select_dynamic_modes)
 
     if not AVAILABLE:
         raise RuntimeError("simulate_batch needs numba (pip install numba)")
@@ -773,8 +889,9 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
         grid[-1] = t_ends[c]
         t_outs[c, :n_out[c]] = grid
         t_outs[c, n_out[c]:] = t_ends[c]
+    nd = select_dynamic_modes(models[0], dynamic_modes)
     ny = 2 * (k + 2) + 2
-    Y0 = np.empty((ncase, ny))
+    Y0 = np.empty((ncase, 2 * (nd + 2) + 2))
     SC = np.empty((ncase, N_SCALARS))
     ZETA = np.empty((ncase, k))
     DK = np.empty((ncase, 2), dtype=np.int64)
@@ -784,13 +901,13 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
     mats = vecs = None
     for c in range(ncase):
         m = models[c]
-        Y0[c] = initial_state(m, lengths[c], angles[c], q0=q0s[c], q_rate0=qd0s[c], tip_deflection=tips[c],
-                              t0=t_start)
+        Y0[c] = _reduce(initial_state(m, lengths[c], angles[c], q0=q0s[c], q_rate0=qd0s[c],
+                                      tip_deflection=tips[c], t0=t_start), k + 2, nd + 2)
         sc, mats_c, vecs_c, zeta = model_arrays(m)
         if mats is None:
             mats, vecs = mats_c, vecs_c
         lmin = DEFAULT_MIN_LENGTH_RATIO * m.total_length if mins[c] is None else float(mins[c])
-        sc[_LMIN], sc[_RATIO] = lmin, ratio
+        sc[_LMIN], sc[_RATIO], sc[_ND], sc[_QSTOL] = lmin, ratio, nd, QS_TOL_FACTOR * rtol
         SC[c], ZETA[c] = sc, zeta
         DK[c], DP[c] = _pack_drives(lengths[c], angles[c])
     A_, B_, C_, E3, E5 = _tableau()
@@ -817,9 +934,13 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
         else:
             msg = "The solver successfully reached the end of the integration interval."
         Yw = Yall[c, :nw]
-        results.append(SimulationResult(
-            model=models[c], t=ts, s=Yw[:, :n], sdot=Yw[:, n:2 * n], work=Yw[:, 2 * n], dissipated=Yw[:, 2 * n + 1],
+        sdot = Yw[:, n:2 * n].copy()
+        _quasi_static_rates(ts, Yw[:, :n], sdot, nd)
+        res = SimulationResult(
+            model=models[c], t=ts, s=Yw[:, :n], sdot=sdot, work=Yw[:, 2 * n], dissipated=Yw[:, 2 * n + 1],
             force=Qall[c, :nw, 0].copy(), torque=Qall[c, :nw, 1].copy(), status=st, message=msg, nfev=nf, njev=0,
             nlu=0, method="DOP853", rtol=rtol, atol=atol, wall_time=wall / ncase, t_event=tl if st == 1 else None,
-            backend="fast-batch"))
+            backend="fast-batch")
+        res.dynamic_modes = nd
+        results.append(res)
     return results

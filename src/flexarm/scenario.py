@@ -55,6 +55,7 @@ File format (every key in SI units; "Al-Bedoor & Khulief 1996" equation numbers)
     method = "DOP853"            # one of flexarm.simulate.METHODS
     min_length = 0.2             # [m], in (0, total_length) (default 0.05 total_length)
     max_deflection_ratio = 0.25  # [-], > 0          (default 0.25)
+    dynamic_modes = "auto"       # "auto", "all" or 1..n_modes: the higher modes are quasi-static
 
 Profiles of ``[motion.length]`` / ``[motion.angle]`` (positions in m or rad, rates in m/s
 or rad/s; see :mod:`flexarm.drives`):
@@ -186,6 +187,8 @@ _TABLES: dict[str, dict[str, _Field]] = {
         "min_length": _F("number", "m", "smallest admissible free length", check="positive"),
         "max_deflection_ratio": _F("number", "-", "largest |u(L)|/L (small-deflection limit)",
                                    check="positive"),
+        "dynamic_modes": _F("modes", "", "modes integrated dynamically: \"auto\", \"all\" or an integer "
+                                         "(the others are quasi-static)"),
     },
 }
 _TOP_SCALARS = {
@@ -336,6 +339,14 @@ class _Validator:
                 raise self.error(key, f"unknown {what} {value!r} (expected one of "
                                       f"{', '.join(map(repr, field.choices))}{hint})")
             return value
+        if kind == "modes":
+            if isinstance(value, str):
+                if value not in ("auto", "all"):
+                    raise self.error(key, f"expected \"auto\", \"all\" or an integer >= 1, got {value!r}")
+                return value
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise self.error(key, f"expected \"auto\", \"all\" or an integer >= 1, got {_describe(value)}")
+            return int(value)
         if kind == "boolean":
             if not isinstance(value, (bool, np.bool_)):
                 raise self.error(key, f"expected true or false, got {_describe(value)}")
@@ -421,6 +432,10 @@ class _Validator:
         # cross-checks
         Lt = data["beam"]["total_length"]
         sim = data["simulation"]
+        nd = sim.get("dynamic_modes")
+        if isinstance(nd, int) and nd > data["model"]["n_modes"]:
+            raise self.error("simulation.dynamic_modes", f"must be <= model.n_modes = {data['model']['n_modes']}, "
+                                                         f"got {nd}")
         if "min_length" in sim and sim["min_length"] >= Lt:
             raise self.error("simulation.min_length",
                              f"must be < beam.total_length = {Lt:g} m, got {sim['min_length']!r}")

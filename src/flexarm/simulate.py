@@ -23,7 +23,7 @@ from .dynamics import Assembler
 from .model import Model, _check_real
 from .results import SimulationResult
 
-__all__ = ["simulate", "METHODS", "initial_state", "DEFAULT_MIN_LENGTH_RATIO", "DEFAULT_MAX_DEFLECTION_RATIO"]
+__all__ = ["simulate", "METHODS", "initial_state", "select_dynamic_modes", "DEFAULT_MIN_LENGTH_RATIO", "DEFAULT_MAX_DEFLECTION_RATIO"]
 
 #: default smallest free length as a fraction of Lt (the modal frequencies grow as L^-2)
 DEFAULT_MIN_LENGTH_RATIO = 0.05
@@ -53,21 +53,35 @@ def _as_drive(value, name):
 class _System:
     """Per-call data: the model, the two drives and index sets, the ODE right-hand side.
 
-    ODE state y = [s (k+2), sdot (k+2), W, D]; s = [L, theta, q_1..q_k], W = work of F and
-    T [J], D = energy dissipated by damping [J]. Both are integrated with the state so the
-    energy balance h(t) - h(0) = W - D closes to the integration tolerance.
+    ODE state y = [s_r, sdot_r, W, D] with s_r = [L, theta, q_1..q_nd] the integrated
+    coordinates (nd = ``dynamic_modes``, all k modes by default), W = work of F and T [J],
+    D = energy dissipated by damping [J]. W and D are integrated with the state so the energy
+    balance h(t) - h(0) = W - D closes to the integration tolerance.
     For a prescribed joint the profile's exact position/rate/acceleration replace the
     integrated components wherever the equations are evaluated.
+
+    Quasi-static modes (nd < k, :func:`select_dynamic_modes`): the modes nd+1..k keep their
+    stiffness but lose their inertia and rates (q_ddot_h = q_dot_h = 0). Their rows of the
+    equations of motion become algebraic, r_h(q_h) = (Q - b - Mt sddot)_h = 0, and are
+    solved at every evaluation by the fixed-point iteration q_h <- q_h + r_h / omega_h^2
+    (omega_h the clamped-free frequencies at the current L, eq 43) to a relative 1e-13:
+    the mode-acceleration method.
     """
 
-    def __init__(self, model: Model, length, angle):
+    def __init__(self, model: Model, length, angle, dynamic_modes=None):
         self.model = model
         self.drives = (length, angle)
         n = model.n_dof
+        k = model.n_modes
         self.n = n
+        nd = k if dynamic_modes is None else int(dynamic_modes)
+        self.nd = nd
+        self.nr = nr = 2 + nd
+        self.quasi_static = nd < k
         self.known = np.array([j for j in (0, 1) if self.drives[j].prescribed], dtype=int)
         self.free_joints = [j for j in (0, 1) if not self.drives[j].prescribed]
-        self.unknown = np.array(self.free_joints + list(range(2, n)), dtype=int)
+        self.unknown = np.array(self.free_joints + list(range(2, nr)), dtype=int)
+        self.hidden = np.arange(nr, n)
         self.ix_uu = np.ix_(self.unknown, self.unknown)
         self.ix_uk = np.ix_(self.unknown, self.known)
         self.L_floor = 1e-6 * model.total_length
@@ -75,10 +89,20 @@ class _System:
         self.free_drives = [(j, self.drives[j]) for j in self.free_joints]
         self.has_known = self.known.size > 0
         self.damped = model.damped
+        # omega_h^2 L^4 [m^4/s^2] of the quasi-static modes (eq 43)
+        self.stiffness_l4 = (model.integrals.eps[nd:] ** 4 * model.flexural_rigidity / model.mass_per_length)
+
+    def reduce(self, y_full):
+        """The ODE state of this system from a full state [s, sdot, W, D]."""
+        n, nr = self.n, self.nr
+        return np.concatenate([y_full[:nr], y_full[n:n + nr], y_full[2 * n:]])
 
     def joint_state(self, t, y):
-        s = y[: self.n].copy()
-        sdot = y[self.n: 2 * self.n].copy()
+        n, nr = self.n, self.nr
+        s = np.zeros(n)
+        sdot = np.zeros(n)
+        s[:nr] = y[:nr]
+        sdot[:nr] = y[nr:2 * nr]
         acc = np.zeros(2)
         for j in self.known:
             s[j], sdot[j], acc[j] = self.drives[j].evaluate(t)
@@ -87,23 +111,44 @@ class _System:
             s[0] = self.L_floor
         return s, sdot, acc
 
-    def accelerations(self, t, s, sdot, acc):
-        """sddot and joint loads Q = (F, T) at one state."""
+    def _solve(self, t, s, sdot, acc):
         Mt, b = self.assemble(s, sdot)
         Q = np.zeros(2)
         for j, d in self.free_drives:
             Q[j] = d.value(t, s, sdot)
         rhs = -b
         rhs[:2] += Q
-        sddot = np.empty(self.n)
+        sddot = np.zeros(self.n)
         U = self.unknown
-        if self.has_known:
+        if self.has_known or self.quasi_static:
             K = self.known
             sddot[K] = acc[K]
             sddot[U] = np.linalg.solve(Mt[self.ix_uu], rhs[U] - Mt[self.ix_uk] @ acc[K])
-            Q[K] = Mt[K] @ sddot + b[K]
         else:
             sddot[U] = np.linalg.solve(Mt, rhs)
+        return Mt, b, rhs, sddot, Q
+
+    def accelerations(self, t, s, sdot, acc):
+        """sddot and joint loads Q = (F, T) at one state; with quasi-static modes, also
+        solves for their coordinates and writes them into ``s`` (in place)."""
+        if not self.quasi_static:
+            Mt, b, rhs, sddot, Q = self._solve(t, s, sdot, acc)
+        else:
+            H = self.hidden
+            kappa = self.stiffness_l4 / s[0] ** 4
+            s[H] = 0.0
+            for _ in range(60):
+                Mt, b, rhs, sddot, Q = self._solve(t, s, sdot, acc)
+                dq = (rhs[H] - Mt[H] @ sddot) / kappa
+                if np.max(np.abs(dq)) <= 1e-13 * max(np.max(np.abs(s[2:])), 1e-300):
+                    break
+                s[H] += dq
+            else:
+                raise FloatingPointError("the quasi-static modes did not converge (a quasi-static mode is not "
+                                         "stiff here: raise dynamic_modes)")
+        K = self.known
+        if K.size:
+            Q[K] = Mt[K] @ sddot + b[K]
         return sddot, Q
 
     def definite(self, t, y) -> bool:
@@ -112,10 +157,15 @@ class _System:
         The second-order energies can lose definiteness far outside the small-deflection
         domain (a free hub with Jh ~ 0, a tip mass much heavier than the free part, large
         high-mode slopes; docs/theory.md): the equations are then ill-posed."""
-        s, sdot, _ = self.joint_state(t, y)
+        s, sdot, acc = self.joint_state(t, y)
+        if self.quasi_static:
+            try:
+                self.accelerations(t, s, sdot, acc)
+            except (np.linalg.LinAlgError, FloatingPointError):
+                return False
         Mt, _ = self.assemble(s, sdot)
         try:
-            np.linalg.cholesky(Mt[self.ix_uu] if self.has_known else Mt)
+            np.linalg.cholesky(Mt[self.ix_uu] if (self.has_known or self.quasi_static) else Mt)
         except np.linalg.LinAlgError:
             return False
         return True
@@ -123,12 +173,48 @@ class _System:
     def rhs(self, t, y):
         s, sdot, acc = self.joint_state(t, y)
         sddot, Q = self.accelerations(t, s, sdot, acc)
+        nr = self.nr
         out = np.empty_like(y)
-        out[: self.n] = sdot
-        out[self.n: 2 * self.n] = sddot
+        out[:nr] = sdot[:nr]
+        out[nr: 2 * nr] = sddot[:nr]
         out[-2] = Q[0] * sdot[0] + Q[1] * sdot[1]
         out[-1] = self.assemble.dissipation(s, sdot) if self.damped else 0.0
         return out
+
+
+#: auto selection (:func:`select_dynamic_modes`): modes up to this multiple of omega_1 stay dynamic
+AUTO_DYNAMIC_RATIO = 50.0
+#: ... and quasi-static modes are used only if they shorten the explicit step by at least this factor
+AUTO_STIFFNESS_GAIN = 10.0
+
+
+def select_dynamic_modes(model: Model, dynamic_modes="auto") -> int:
+    """The number nd of modes integrated dynamically; modes nd+1..k are quasi-static.
+
+    ``"all"`` (or None) integrates every mode; an int 1 <= nd <= k is taken as given.
+    ``"auto"``: an explicit integrator's step is bounded by the highest frequency,
+    omega_k = eps_k^2 sqrt(EI/(rho L^4)) (eq 43), so its cost grows as eps_k^2 ~ k^2 while the
+    tip response of modes far above the excitation is quasi-static. Modes with
+    omega_i <= 50 omega_1 (eps_i^2 <= 50 eps_1^2, the first four clamped-free modes, at any L)
+    stay dynamic, and the rest become quasi-static when that makes the problem at least 10x
+    less stiff (omega_k >= 10 omega_nd, i.e. k >= 12); otherwise all modes stay dynamic.
+    """
+    k = model.n_modes
+    if dynamic_modes is None or (isinstance(dynamic_modes, str) and dynamic_modes == "all"):
+        return k
+    if isinstance(dynamic_modes, str):
+        if dynamic_modes != "auto":
+            raise ValueError(f"dynamic_modes must be 'auto', 'all' or an int in [1, n_modes={k}], "
+                             f"got {dynamic_modes!r}")
+        e2 = model.integrals.eps ** 2
+        nd = int(np.sum(e2 <= AUTO_DYNAMIC_RATIO * e2[0]))
+        if nd < k and e2[-1] >= AUTO_STIFFNESS_GAIN * e2[nd - 1]:
+            return nd
+        return k
+    if isinstance(dynamic_modes, bool) or not isinstance(dynamic_modes, (int, np.integer)) \
+            or not 1 <= dynamic_modes <= k:
+        raise ValueError(f"dynamic_modes must be 'auto', 'all' or an int in [1, n_modes={k}], got {dynamic_modes!r}")
+    return int(dynamic_modes)
 
 
 def initial_state(model: Model, length, angle, *, q0=None, q_rate0=None, tip_deflection=None,
@@ -186,7 +272,7 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
              q0=None, q_rate0=None, tip_deflection=None, output_step=None, t_eval=None,
              method: str = "DOP853", rtol: float = 1e-9, atol=1e-12, max_step: float = np.inf,
              min_length: float | None = None, max_deflection_ratio: float = DEFAULT_MAX_DEFLECTION_RATIO,
-             progress=None, backend: str = "auto") -> SimulationResult:
+             progress=None, backend: str = "auto", dynamic_modes="auto") -> SimulationResult:
     """Simulate the beam on its prismatic (L) and revolute (theta) joints.
 
     Parameters
@@ -231,6 +317,13 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
         integrator loop; DOP853, built-in drives, no progress callback). ``"plain"``: SciPy's
         solver classes stepping a NumPy right-hand side (any drive, any method).
         ``"auto"`` (default) takes the compiled path whenever it applies.
+    dynamic_modes : "auto", "all" or int, default "auto"
+        How many modes are integrated dynamically; the higher ones are quasi-static (their
+        inertia and rates neglected, their coordinates solved from their own equations at every
+        evaluation: the mode-acceleration method, see :class:`_System`). ``"auto"`` keeps all
+        modes dynamic unless the problem is stiff (k >= 12 for the clamped-free spectrum;
+        :func:`select_dynamic_modes`). The quasi-static modes' rates in the result are the
+        time derivative of their coordinates on the output grid (``numpy.gradient``).
 
     Returns
     -------
@@ -279,14 +372,17 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
 
     if backend not in ("auto", "fast", "plain"):
         raise ValueError(f"backend must be 'auto', 'fast' or 'plain', got {backend!r}")
-    system = _System(model, length, angle)
-    n = system.n
+    nd = select_dynamic_modes(model, dynamic_modes)
+    system = _System(model, length, angle, nd)
+    n, nr = system.n, system.nr
     rho = model.mass_per_length
-    tip = model.integrals.tip
+    tip = model.integrals.tip[:nd]
+    y0 = system.reduce(y0)
 
     def event_values(t, y):
+        # the small-deflection event watches the dynamic modes' tip deflection
         L = length.evaluate(t)[0] if length.prescribed else y[0]
-        u_tip = (tip @ y[2:n]) / math.sqrt(rho * max(L, 1e-300))
+        u_tip = (tip @ y[2:nr]) / math.sqrt(rho * max(L, 1e-300))
         return np.array([L - min_length, Lt - L, max_deflection_ratio * L - abs(u_tip)])
 
     event_text = (
@@ -320,8 +416,11 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
                              "(Free only with a constant load) and no progress callback")
         if ok:
             out = fast.simulate_fast(model, length, angle, y0, t0, t_eval, rtol, float(atol), max_step, min_length,
-                                     max_deflection_ratio)
-            return SimulationResult(model=model, method=method, rtol=rtol, atol=atol, backend="fast", **out)
+                                     max_deflection_ratio, dynamic_modes=nd)
+            _quasi_static_rates(out["t"], out["s"], out["sdot"], nd)
+            res = SimulationResult(model=model, method=method, rtol=rtol, atol=atol, backend="fast", **out)
+            res.dynamic_modes = nd
+            return res
 
     solver = _solver_class(method)(system.rhs, t0, y0, t_end, rtol=rtol, atol=atol, max_step=max_step)
     if progress is True:
@@ -339,7 +438,7 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
     wall = time.perf_counter() - wall0
 
     # exact prescribed values, and the joint loads at the outputs (inverse dynamics)
-    Y = np.array(ys).reshape(len(ts), 2 * n + 2)
+    Y = np.array(ys).reshape(len(ts), 2 * nr + 2)
     S = np.empty((len(ts), n))
     SD = np.empty((len(ts), n))
     F = np.empty(len(ts))
@@ -349,12 +448,22 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
         _, Q = system.accelerations(t, s, sdot, acc)
         S[i], SD[i] = s, sdot
         F[i], T[i] = Q
-    return SimulationResult(
+    _quasi_static_rates(np.array(ts), S, SD, nd)
+    res = SimulationResult(
         model=model, t=np.array(ts), s=S, sdot=SD, work=Y[:, -2], dissipated=Y[:, -1], force=F, torque=T,
         status=status, message=message, nfev=solver.nfev, njev=getattr(solver, "njev", 0),
         nlu=getattr(solver, "nlu", 0), method=method, rtol=rtol, atol=atol, wall_time=wall,
         t_event=t_event,
     )
+    res.dynamic_modes = nd
+    return res
+
+
+def _quasi_static_rates(t, S, SD, nd):
+    """Rates of the quasi-static modes (columns 2+nd..) as d/dt of their coordinates on the
+    output grid, in place (they are not integrated)."""
+    if S.shape[1] > 2 + nd and len(t) > 1:
+        SD[:, 2 + nd:] = np.gradient(S[:, 2 + nd:], t, axis=0, edge_order=2 if len(t) > 2 else 1)
 
 
 def _advance(solver, event_values, event_text, event_param, g_prev, t_eval, i_out, ts, ys, progress_fn, t_end,
