@@ -301,6 +301,7 @@ class Case:
     exudyn: str | None = None
     in_quick: bool = True
     note: str = ""
+    qs_modes: object = None      # also time the fast path with this dynamic_modes (quasi-static high modes)
     results: dict = field(default_factory=dict)
 
     def describe(self):
@@ -333,7 +334,8 @@ def build_cases():
     for k in (10, 20, 40):
         cases.append(Case(f"fig2_k{k}", f"Fig 2 fast deploy, k={k}, consistent",
                           M(**PAPER_BEAM, n_modes=k, variant="consistent"), ConstantRate(1.8, 0.5), Constant(0.0),
-                          3.6, -0.005, in_quick=(k != 40)))
+                          3.6, -0.005, in_quick=(k != 40), qs_modes=4 if k < 12 else "auto",
+                          note="all modes dynamic; row 'fast QS': 4 dynamic modes, the rest quasi-static"))
     return cases
 
 
@@ -360,8 +362,10 @@ class Bench:
         self.fast_warm = False
 
     # ------------------------------------------------------------------ flexarm runs
-    def run_flexarm(self, case, grid, backend, rtol=None, atol=None, cap=None, t_end=None, progress=None):
+    def run_flexarm(self, case, grid, backend, rtol=None, atol=None, cap=None, t_end=None, progress=None,
+                    dynamic_modes="all"):
         kw = dict(PLAIN_KW) if backend == "plain" else {"backend": "fast"}
+        kw["dynamic_modes"] = dynamic_modes
         if progress is not None:
             kw["progress"] = progress
         t_end = case.t_end if t_end is None else t_end
@@ -446,6 +450,15 @@ class Bench:
                 R["fast"] = dict(skipped=str(exc))
         else:
             R["fast"] = dict(skipped=self.fast_status)
+        if case.qs_modes is not None and self.fast_ok:
+            # --- fast path, quasi-static high modes (accuracy against the all-dynamic reference)
+            def run_qs():
+                return self.run_flexarm(case, grid, "fast", cap=self.cap, dynamic_modes=case.qs_modes)
+            self.run_flexarm(case, grid, "fast", t_end=max(0.02 * case.t_end, grid[1]), dynamic_modes=case.qs_modes)
+            w1, r1 = run_qs()
+            med, walls, r = self.timed(run_qs, self.n_repeats(w1))
+            R["fast_qs"] = dict(wall=med, walls=walls, nfev=r.nfev, status=r.status, tip=r.tip_deflection,
+                                integration_wall=r.wall_time, backend=r.backend, dynamic_modes=r.dynamic_modes)
 
         # --- plain path: a probe run (warm-up) gives the cost per evaluation
         probe = self.probe_plain(case, grid)
@@ -727,7 +740,9 @@ class Bench:
         tb = R.get("baseline", {}).get("wall")
         fl = case.floor["wall"]
         first = True
-        for name, label in (("plain", "plain"), ("fast", "fast"), ("baseline", "(a) scipy")):
+        for name, label in (("plain", "plain"), ("fast", "fast"), ("fast_qs", "fast QS"), ("baseline", "(a) scipy")):
+            if name not in R:
+                continue
             r = R.get(name, {})
             title = case.title if first else ""
             first = False
@@ -735,7 +750,7 @@ class Bench:
                 print(f"{title:<46} {label:<10} {r.get('skipped', 'n/a')}", flush=True)
                 continue
             ra = tb / r["wall"] if tb else None
-            rf = r["wall"] / fl if fl else None
+            rf = r["wall"] / fl if fl and name != "fast_qs" else None   # the floor is the all-dynamic model's
             print(f"{title:<46} {label:<10} {fmt_s(r['wall']):>8} {len(r['walls']):>2} {r['nfev']:>9} "
                   f"{r['us_per_eval']:>8.2f} {fmt_e(r.get('accuracy')):>8} {fmt_ratio(ra):>7} {fmt_ratio(rf):>8}",
                   flush=True)
@@ -836,6 +851,31 @@ def _jsonable(x):
     return x
 
 
+def target_summary(cases, ens):
+    """One line per target of the performance issue that this run measured."""
+    by = {c.key: c.results for c in cases}
+    out = []
+    f2 = by.get("fig2", {})
+    fast, base = f2.get("fast", {}), f2.get("baseline", {})
+    if "wall" in fast:
+        iw = fast.get("integration_wall")
+        txt = f"Fig 2 fast, k=3: integration {fmt_s(iw) if iw else '-'} (target <= 5 ms), whole call {fmt_s(fast['wall'])}"
+        if "wall" in base:
+            txt += f"; {base['wall'] / fast['wall']:.0f}x baseline (a) (target >= 30x)"
+        out.append(txt)
+    k40 = by.get("fig2_k40", {}).get("fast_qs", {})
+    if "wall" in k40 and "wall" in fast:
+        out.append(f"Fig 2 fast, k=40, quasi-static above mode {k40.get('dynamic_modes')}: {fmt_s(k40['wall'])} = "
+                   f"{k40['wall'] / fast['wall']:.1f}x the k=3 run (target <= 20x), tip error "
+                   f"{fmt_e(k40.get('accuracy'))} of the amplitude of the all-dynamic k=40 reference (target <= 1e-3)")
+    if ens:
+        b = ens["results"].get("batch", {})
+        if "wall" in b:
+            out.append(f"ensemble: {ens['N'] / b['wall']:.0f} Fig-2-like cases/s with simulate_batch "
+                       f"(target >= 1000), accuracy {fmt_e(b.get('accuracy'))}")
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description="flexarm benchmark suite (see benchmarks/README.md)")
     ap.add_argument("--quick", action="store_true", help="fewer repeats, no k=40, ensemble of 50, 12 s cap (< 2 min)")
@@ -906,6 +946,12 @@ def main(argv=None):
               "most accurate stored run, which is still less accurate than flexarm's run, so the ratios are "
               "lower bounds at equal accuracy; the FE error is its discretization error, flexarm's is the "
               "tolerance error of its k-mode model -- different models)")
+
+    targets = target_summary(cases, B.ens)
+    if targets:
+        print("\nTargets of the performance issue (this run):")
+        for line in targets:
+            print("  " + line)
 
     total = time.perf_counter() - t_start
     try:

@@ -159,332 +159,357 @@ def _drive_eval(kind, P, j, t):
 
 
 @njit(cache=True, error_model="numpy")
-def _rhs_impl(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
-    """dy = f(t, y); Q[0:2] = joint loads (F, T); returns False if the solved block of Mt is
-    not positive definite (or the quasi-static modes do not converge).
-
-    y = [s_r, sdot_r, W, D] with s_r = [L, theta, q_1..q_nd] (nd = sc[_ND]; n = k + 2). On
-    return w[0, :n], w[1, :n] hold the full coordinates and rates at (t, y).
-
-    Each pass assembles Mt and the bias at the full state in w[0], w[1] (modes >= nd with
-    zero rate; modes >= jq at zero), solves the unknown accelerations (free joints, modes <
-    nd; the other modes' accelerations are zero) into w[10], the prescribed joints' loads into
-    Q and the residuals (Q - b - Mt sddot) of the rows of modes >= nd into w[12]. With
-    quasi-static modes (nd < k) their coordinates are then corrected, q_h <- q_h + r_h /
-    kappa_h with kappa_h the diagonal of d(b_h + Mt_h0 L_ddot)/dq_h (eq 43 frequencies plus
-    the diagonal of the stiffening terms), and the pass repeats until the correction is below
-    sc[_QSTOL] of the largest modal coordinate (simulate._System is the plain-path
-    reference of the same iteration). One pass when all modes are dynamic.
-    """
+def _qs_correct(sc, mats, vecs, w, nd):
+    """One correction of the quasi-static coordinates w[0, 2+nd:] from their rows' residuals
+    w[12] (see _rhs_impl): q_h += r_h / kappa_h, kappa_h the diagonal of d(b_h + Mt_h0
+    L_ddot)/dq_h. True if the correction was below sc[_QSTOL] of the largest modal coordinate
+    (then the accelerations of the assembly that produced the residuals stand)."""
     k = mats.shape[1]
-    n = k + 2
-    nd = int(sc[17])
-    nr = nd + 2
-    for i in range(nr):
-        w[0, i] = y[i]
-        w[1, i] = y[nr + i]
-    for i in range(nr, n):
-        w[0, i] = 0.0
-        w[1, i] = 0.0
-    acc0 = 0.0
-    acc1 = 0.0
-    if dkind[0] != 5:
-        w[0, 0], w[1, 0], acc0 = _drive_eval(dkind[0], dpar, 0, t)
-    if dkind[1] != 5:
-        w[0, 1], w[1, 1], acc1 = _drive_eval(dkind[1], dpar, 1, t)
-    if w[0, 0] < 1e-6 * sc[1]:
-        w[0, 0] = 1e-6 * sc[1]
-    ok = True
-    converged = nd == k
-    jq = nd
-    for _ in range(41):
-        L = w[0, 0]
-        th = w[0, 1]
-        l = w[1, 0]
-        om = w[1, 1]
-        rho, Lt, me = sc[0], sc[1], sc[2]
-        cf, cp, ax, ga, gt = sc[8], sc[9], sc[10], sc[11], sc[12]
-        # modal products (mats holds the transposed matrices: column j of M is mats[0, j])
-        if k <= 8:
-            # dot products: fastest for a few modes
-            for i in range(k):
-                a0 = 0.0
-                a1 = 0.0
-                a2 = 0.0
-                a3 = 0.0
-                a4 = 0.0
+    L = w[0, 0]
+    l = w[1, 0]
+    om = w[1, 1]
+    rho = sc[0]
+    L2 = L * L
+    beta = sc[2] / (rho * L)
+    cf, cp, ax = sc[8], sc[9], sc[10]
+    Lacc = w[10, 0]  # L_ddot: prescribed, or the free joint's value of this pass
+    EIr = sc[5] / (rho * L2 * L2)
+    gsin = sc[6] * math.sin(w[0, 1]) if sc[11] > 0.5 else 0.0
+    dmax = 0.0
+    qmax = 0.0
+    for i in range(nd, k):
+        p_i = vecs[1, i]
+        Mii, Sii, Nii, Pii, Hii = mats[0, i, i], mats[1, i, i], mats[2, i, i], mats[3, i, i], mats[4, i, i]
+        e2 = vecs[5, i]
+        dgA = (2.0 * Mii + 0.5 * beta * p_i * p_i + ax * (2.0 * Hii + 4.0 * beta * Pii)) / L2
+        dCL = (beta * p_i * p_i - Nii + ax * (Hii + 2.0 * beta * Pii)) / L2
+        if sc[7] > 0.5:
+            dct = 4.0 * beta * vecs[2, i] * vecs[2, i]
+        else:
+            dct = 2.0 * beta * Pii
+        dgD = cp * (2.0 + 2.0 * beta * p_i * p_i) - cf * (Sii + dct)
+        kap = (e2 * e2 * EIr + l * l * (dCL - 0.5 * dgA) - 0.5 * om * om * dgD - gsin / L * (Hii + beta * Pii)
+               + Lacc * (Nii - 0.5 * beta * p_i * p_i - ax * (Hii + beta * Pii)) / L)
+        dqi = w[12, 2 + i] / kap
+        w[0, 2 + i] += dqi
+        if abs(dqi) > dmax:
+            dmax = abs(dqi)
+    for i in range(k):
+        if abs(w[0, 2 + i]) > qmax:
+            qmax = abs(w[0, 2 + i])
+    return dmax <= sc[18] * qmax
+
+
+def _make_rhs(quasi_static):
+    """The right-hand side, compiled twice: with quasi-static passes (``quasi_static`` is a
+    compile-time constant of the closure, so the all-dynamic kernel has no pass loop at all)."""
+
+    @njit(cache=True, error_model="numpy")
+    def rhs(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
+        """dy = f(t, y); Q[0:2] = joint loads (F, T); returns False if the solved block of Mt is
+        not positive definite (or the quasi-static modes do not converge).
+
+        y = [s_r, sdot_r, W, D] with s_r = [L, theta, q_1..q_nd] (nd = sc[_ND]; n = k + 2). On
+        return w[0, :n], w[1, :n] hold the full coordinates and rates at (t, y).
+
+        Each pass assembles Mt and the bias at the full state in w[0], w[1] (modes >= nd with
+        zero rate; modes >= jq at zero), solves the unknown accelerations (free joints, modes <
+        nd; the other modes' accelerations are zero) into w[10], the prescribed joints' loads into
+        Q and the residuals (Q - b - Mt sddot) of the rows of modes >= nd into w[12]. With
+        quasi-static modes (nd < k) their coordinates are then corrected, q_h <- q_h + r_h /
+        kappa_h with kappa_h the diagonal of d(b_h + Mt_h0 L_ddot)/dq_h (eq 43 frequencies plus
+        the diagonal of the stiffening terms), and the pass repeats until the correction is below
+        sc[_QSTOL] of the largest modal coordinate (simulate._System is the plain-path
+        reference of the same iteration). One pass when all modes are dynamic.
+        """
+        k = mats.shape[1]
+        n = k + 2
+        nd = int(sc[17])
+        nr = nd + 2
+        for i in range(nr):
+            w[0, i] = y[i]
+            w[1, i] = y[nr + i]
+        for i in range(nr, n):
+            w[0, i] = 0.0
+            w[1, i] = 0.0
+        acc0 = 0.0
+        acc1 = 0.0
+        if dkind[0] != 5:
+            w[0, 0], w[1, 0], acc0 = _drive_eval(dkind[0], dpar, 0, t)
+        if dkind[1] != 5:
+            w[0, 1], w[1, 1], acc1 = _drive_eval(dkind[1], dpar, 1, t)
+        if w[0, 0] < 1e-6 * sc[1]:
+            w[0, 0] = 1e-6 * sc[1]
+        ok = True
+        converged = nd == k
+        jq = nd
+        for _ in range(41 if quasi_static else 1):
+            L = w[0, 0]
+            th = w[0, 1]
+            l = w[1, 0]
+            om = w[1, 1]
+            rho, Lt, me = sc[0], sc[1], sc[2]
+            cf, cp, ax, ga, gt = sc[8], sc[9], sc[10], sc[11], sc[12]
+            # modal products (mats holds the transposed matrices: column j of M is mats[0, j])
+            if k <= 8:
+                # dot products: fastest for a few modes
+                for i in range(k):
+                    a0 = 0.0
+                    a1 = 0.0
+                    a2 = 0.0
+                    a3 = 0.0
+                    a4 = 0.0
+                    for j in range(jq):
+                        qj = w[0, 2 + j]
+                        a0 += mats[0, j, i] * qj
+                        a1 += mats[1, j, i] * qj
+                        a2 += mats[2, j, i] * qj
+                        a3 += mats[3, j, i] * qj
+                        a4 += mats[4, j, i] * qj
+                    b2 = 0.0
+                    b3 = 0.0
+                    b4 = 0.0
+                    for j in range(nd):
+                        vj = w[1, 2 + j]
+                        b2 += mats[2, j, i] * vj
+                        b3 += mats[3, j, i] * vj
+                        b4 += mats[4, j, i] * vj
+                    w[2, i] = a0
+                    w[3, i] = a1
+                    w[4, i] = a2
+                    w[5, i] = a3
+                    w[6, i] = a4
+                    w[7, i] = b2
+                    w[9, i] = b3
+                    w[8, i] = b4
+            else:
+                # axpy down contiguous columns: vectorizes for many modes
+                for i in range(k):
+                    for m in range(2, 10):
+                        w[m, i] = 0.0
                 for j in range(jq):
                     qj = w[0, 2 + j]
-                    a0 += mats[0, j, i] * qj
-                    a1 += mats[1, j, i] * qj
-                    a2 += mats[2, j, i] * qj
-                    a3 += mats[3, j, i] * qj
-                    a4 += mats[4, j, i] * qj
-                b2 = 0.0
-                b3 = 0.0
-                b4 = 0.0
+                    for i in range(k):
+                        w[2, i] += mats[0, j, i] * qj
+                        w[3, i] += mats[1, j, i] * qj
+                        w[4, i] += mats[2, j, i] * qj
+                        w[5, i] += mats[3, j, i] * qj
+                        w[6, i] += mats[4, j, i] * qj
                 for j in range(nd):
                     vj = w[1, 2 + j]
-                    b2 += mats[2, j, i] * vj
-                    b3 += mats[3, j, i] * vj
-                    b4 += mats[4, j, i] * vj
-                w[2, i] = a0
-                w[3, i] = a1
-                w[4, i] = a2
-                w[5, i] = a3
-                w[6, i] = a4
-                w[7, i] = b2
-                w[9, i] = b3
-                w[8, i] = b4
-        else:
-            # axpy down contiguous columns: vectorizes for many modes
+                    for i in range(k):
+                        w[7, i] += mats[2, j, i] * vj
+                        w[9, i] += mats[3, j, i] * vj
+                        w[8, i] += mats[4, j, i] * vj
+            dq = 0.0
+            pq = 0.0
+            sq = 0.0
+            cq = 0.0
+            qMq = 0.0
+            qq = 0.0
+            qSq = 0.0
+            qHq = 0.0
+            qPq = 0.0
+            pv = 0.0
+            vHv = 0.0
+            vPv = 0.0
             for i in range(k):
-                for m in range(2, 10):
-                    w[m, i] = 0.0
-            for j in range(jq):
-                qj = w[0, 2 + j]
-                for i in range(k):
-                    w[2, i] += mats[0, j, i] * qj
-                    w[3, i] += mats[1, j, i] * qj
-                    w[4, i] += mats[2, j, i] * qj
-                    w[5, i] += mats[3, j, i] * qj
-                    w[6, i] += mats[4, j, i] * qj
-            for j in range(nd):
-                vj = w[1, 2 + j]
-                for i in range(k):
-                    w[7, i] += mats[2, j, i] * vj
-                    w[9, i] += mats[3, j, i] * vj
-                    w[8, i] += mats[4, j, i] * vj
-        dq = 0.0
-        pq = 0.0
-        sq = 0.0
-        cq = 0.0
-        qMq = 0.0
-        qq = 0.0
-        qSq = 0.0
-        qHq = 0.0
-        qPq = 0.0
-        pv = 0.0
-        vHv = 0.0
-        vPv = 0.0
-        for i in range(k):
-            qi = w[0, 2 + i]
-            vi = w[1, 2 + i]
-            dq += vecs[0, i] * qi
-            pq += vecs[1, i] * qi
-            sq += vecs[2, i] * qi
-            cq += vecs[3, i] * qi
-            qMq += qi * w[2, i]
-            qq += qi * qi
-            qSq += qi * w[3, i]
-            qHq += qi * w[6, i]
-            qPq += qi * w[5, i]
-            pv += vecs[1, i] * vi
-            vHv += vi * w[8, i]
-            vPv += vi * w[9, i]
-        beta = me / (rho * L)
-        if sc[7] > 0.5:
-            ctip = 2.0 * beta * sq * sq
-        else:
-            ctip = beta * qPq
-        r = math.sqrt(rho * L)
-        L2 = L * L
-        tail = Lt - L
-        # mass matrix
-        M[0, 0] = sc[4] + me + (qMq + 0.25 * beta * pq * pq + ax * (qHq + 2.0 * beta * qPq)) / L2
-        M[0, 1] = r * (dq - 1.5 * beta * pq)
-        M[1, 0] = M[0, 1]
-        M[1, 1] = (sc[3] + rho * (L2 * L + tail * tail * tail) / 3.0 + me * L2 + cp * (qq + beta * pq * pq)
-                   - cf * (0.5 * qSq + ctip))
-        for i in range(k):
-            p_i = vecs[1, i]
-            row = (w[4, i] - 0.5 * beta * pq * p_i - ax * (w[6, i] + beta * w[5, i])) / L
-            M[0, 2 + i] = row
-            M[2 + i, 0] = row
-            E = r * L * (vecs[4, i] + beta * p_i)
-            M[1, 2 + i] = E
-            M[2 + i, 1] = E
-            for j in range(nd):
-                M[2 + i, 2 + j] = beta * p_i * vecs[1, j]
-            if i < nd:
-                M[2 + i, 2 + i] += 1.0
-        # bias
-        A_L = -(2.0 * qMq + 0.75 * beta * pq * pq + ax * (2.0 * qHq + 6.0 * beta * qPq)) / (L2 * L)
-        B_L = r / (2.0 * L) * (dq + 1.5 * beta * pq)
-        D_L = rho * (L2 - tail * tail) + 2.0 * me * L - (cp * beta * pq * pq - cf * ctip) / L
-        gAv = 0.0
-        gBv = 0.0
-        ELv = 0.0
-        gDv = 0.0
-        om2q2 = 0.0
-        EIr = sc[5] / (rho * L2 * L2)
-        for i in range(k):
-            p_i = vecs[1, i]
-            vi = w[1, 2 + i]
-            qi = w[0, 2 + i]
-            gA = (2.0 * w[2, i] + 0.5 * beta * pq * p_i + ax * (2.0 * w[6, i] + 4.0 * beta * w[5, i])) / L2
-            gB = r * (vecs[0, i] - 1.5 * beta * p_i)
+                qi = w[0, 2 + i]
+                vi = w[1, 2 + i]
+                dq += vecs[0, i] * qi
+                pq += vecs[1, i] * qi
+                sq += vecs[2, i] * qi
+                cq += vecs[3, i] * qi
+                qMq += qi * w[2, i]
+                qq += qi * qi
+                qSq += qi * w[3, i]
+                qHq += qi * w[6, i]
+                qPq += qi * w[5, i]
+                pv += vecs[1, i] * vi
+                vHv += vi * w[8, i]
+                vPv += vi * w[9, i]
+            beta = me / (rho * L)
             if sc[7] > 0.5:
-                gct = 4.0 * beta * sq * vecs[2, i]
+                ctip = 2.0 * beta * sq * sq
             else:
-                gct = 2.0 * beta * w[5, i]
-            gD = cp * (2.0 * qi + 2.0 * beta * pq * p_i) - cf * (w[3, i] + gct)
-            EL = r * (1.5 * vecs[4, i] + 0.5 * beta * p_i)
-            CL = (beta * pq * p_i - w[4, i] + ax * (w[6, i] + 2.0 * beta * w[5, i])) / L2
-            e2 = vecs[5, i]
-            om2 = e2 * e2 * EIr
-            gAv += gA * vi
-            gBv += gB * vi
-            ELv += EL * vi
-            gDv += gD * vi
-            om2q2 += om2 * qi * qi
-            bq = (l * l * (CL - 0.5 * gA) + l * om * (EL - gB) + (2.0 * l / L) * w[7, i]
-                  - (beta / L) * l * pv * p_i - 0.5 * om * om * gD + om2 * qi)
-            if sc[14] > 0.5:
-                omi = e2 * math.sqrt(EIr)
-                bq += (2.0 * zeta[i] * omi + sc[13] * omi * omi) * vi
-            b[2 + i] = bq
-        b[0] = (0.5 * A_L * l * l + l * gAv + om * gBv - 0.5 * D_L * om * om - om * ELv
-                - ax * (vHv + beta * vPv) / L - 2.0 * om2q2 / L)
-        b[1] = l * (B_L * l + gBv) + om * (D_L * l + gDv) + l * ELv
-        g = sc[6]
-        if g != 0.0:
-            sn = math.sin(th)
-            cs = math.cos(th)
-            b[0] += g * sn * (sc[4] + me)
-            b[1] += g * cs * (rho * (L * Lt - 0.5 * Lt * Lt) + me * L)
-            if gt > 0.5:
-                b[0] += g * cs * (r / (2.0 * L)) * (cq - beta * pq)
-                b[1] -= g * sn * r * (cq + beta * pq)
-                for i in range(k):
-                    b[2 + i] += g * cs * r * (vecs[3, i] + beta * vecs[1, i])
-            if ga > 0.5:
-                b[0] += g * sn / (2.0 * L2) * (qHq + 2.0 * beta * qPq)
-                b[1] -= g * cs / (2.0 * L) * (qHq + beta * qPq)
-                for i in range(k):
-                    b[2 + i] -= (g * sn / L) * (w[6, i] + beta * w[5, i])
-        # loads and unknown accelerations
-        Q[0] = dpar[0, 2] if dkind[0] == 5 else 0.0
-        Q[1] = dpar[1, 2] if dkind[1] == 5 else 0.0
-        w[10, 0] = acc0
-        w[10, 1] = acc1
-        free0 = dkind[0] == 5
-        free1 = dkind[1] == 5
-        # unknown index list
-        nu = 0
-        if free0:
-            w[11, nu] = 0
-            nu += 1
-        if free1:
-            w[11, nu] = 1
-            nu += 1
-        for i in range(nd):
-            w[11, nu] = 2 + i
-            nu += 1
-        A = Amat
+                ctip = beta * qPq
+            r = math.sqrt(rho * L)
+            L2 = L * L
+            tail = Lt - L
+            # mass matrix
+            M[0, 0] = sc[4] + me + (qMq + 0.25 * beta * pq * pq + ax * (qHq + 2.0 * beta * qPq)) / L2
+            M[0, 1] = r * (dq - 1.5 * beta * pq)
+            M[1, 0] = M[0, 1]
+            M[1, 1] = (sc[3] + rho * (L2 * L + tail * tail * tail) / 3.0 + me * L2 + cp * (qq + beta * pq * pq)
+                       - cf * (0.5 * qSq + ctip))
+            for i in range(k):
+                p_i = vecs[1, i]
+                row = (w[4, i] - 0.5 * beta * pq * p_i - ax * (w[6, i] + beta * w[5, i])) / L
+                M[0, 2 + i] = row
+                M[2 + i, 0] = row
+                E = r * L * (vecs[4, i] + beta * p_i)
+                M[1, 2 + i] = E
+                M[2 + i, 1] = E
+                for j in range(nd):
+                    M[2 + i, 2 + j] = beta * p_i * vecs[1, j]
+                if i < nd:
+                    M[2 + i, 2 + i] += 1.0
+            # bias
+            A_L = -(2.0 * qMq + 0.75 * beta * pq * pq + ax * (2.0 * qHq + 6.0 * beta * qPq)) / (L2 * L)
+            B_L = r / (2.0 * L) * (dq + 1.5 * beta * pq)
+            D_L = rho * (L2 - tail * tail) + 2.0 * me * L - (cp * beta * pq * pq - cf * ctip) / L
+            gAv = 0.0
+            gBv = 0.0
+            ELv = 0.0
+            gDv = 0.0
+            om2q2 = 0.0
+            EIr = sc[5] / (rho * L2 * L2)
+            for i in range(k):
+                p_i = vecs[1, i]
+                vi = w[1, 2 + i]
+                qi = w[0, 2 + i]
+                gA = (2.0 * w[2, i] + 0.5 * beta * pq * p_i + ax * (2.0 * w[6, i] + 4.0 * beta * w[5, i])) / L2
+                gB = r * (vecs[0, i] - 1.5 * beta * p_i)
+                if sc[7] > 0.5:
+                    gct = 4.0 * beta * sq * vecs[2, i]
+                else:
+                    gct = 2.0 * beta * w[5, i]
+                gD = cp * (2.0 * qi + 2.0 * beta * pq * p_i) - cf * (w[3, i] + gct)
+                EL = r * (1.5 * vecs[4, i] + 0.5 * beta * p_i)
+                CL = (beta * pq * p_i - w[4, i] + ax * (w[6, i] + 2.0 * beta * w[5, i])) / L2
+                e2 = vecs[5, i]
+                om2 = e2 * e2 * EIr
+                gAv += gA * vi
+                gBv += gB * vi
+                ELv += EL * vi
+                gDv += gD * vi
+                om2q2 += om2 * qi * qi
+                bq = (l * l * (CL - 0.5 * gA) + l * om * (EL - gB) + (2.0 * l / L) * w[7, i]
+                      - (beta / L) * l * pv * p_i - 0.5 * om * om * gD + om2 * qi)
+                if sc[14] > 0.5:
+                    omi = e2 * math.sqrt(EIr)
+                    bq += (2.0 * zeta[i] * omi + sc[13] * omi * omi) * vi
+                b[2 + i] = bq
+            b[0] = (0.5 * A_L * l * l + l * gAv + om * gBv - 0.5 * D_L * om * om - om * ELv
+                    - ax * (vHv + beta * vPv) / L - 2.0 * om2q2 / L)
+            b[1] = l * (B_L * l + gBv) + om * (D_L * l + gDv) + l * ELv
+            g = sc[6]
+            if g != 0.0:
+                sn = math.sin(th)
+                cs = math.cos(th)
+                b[0] += g * sn * (sc[4] + me)
+                b[1] += g * cs * (rho * (L * Lt - 0.5 * Lt * Lt) + me * L)
+                if gt > 0.5:
+                    b[0] += g * cs * (r / (2.0 * L)) * (cq - beta * pq)
+                    b[1] -= g * sn * r * (cq + beta * pq)
+                    for i in range(k):
+                        b[2 + i] += g * cs * r * (vecs[3, i] + beta * vecs[1, i])
+                if ga > 0.5:
+                    b[0] += g * sn / (2.0 * L2) * (qHq + 2.0 * beta * qPq)
+                    b[1] -= g * cs / (2.0 * L) * (qHq + beta * qPq)
+                    for i in range(k):
+                        b[2 + i] -= (g * sn / L) * (w[6, i] + beta * w[5, i])
+            # loads and unknown accelerations
+            Q[0] = dpar[0, 2] if dkind[0] == 5 else 0.0
+            Q[1] = dpar[1, 2] if dkind[1] == 5 else 0.0
+            w[10, 0] = acc0
+            w[10, 1] = acc1
+            free0 = dkind[0] == 5
+            free1 = dkind[1] == 5
+            # unknown index list
+            nu = 0
+            if free0:
+                w[11, nu] = 0
+                nu += 1
+            if free1:
+                w[11, nu] = 1
+                nu += 1
+            for i in range(nd):
+                w[11, nu] = 2 + i
+                nu += 1
+            A = Amat
 
-        for a in range(nu):
-            ia = int(w[11, a])
-            val = -b[ia]
-            if ia < 2:
-                val += Q[ia]
-            if not free0:
-                val -= M[ia, 0] * acc0
-            if not free1:
-                val -= M[ia, 1] * acc1
-            w[13, a] = val
-            for c in range(nu):
-                A[a, c] = M[ia, int(w[11, c])]
-        # Cholesky in place (lower), then solve
-        for j in range(nu):
-            d = A[j, j]
-            for m in range(j):
-                d -= A[j, m] * A[j, m]
-            if not d > 0.0:
-                ok = False
-                break
-            d = math.sqrt(d)
-            A[j, j] = d
-            for i in range(j + 1, nu):
-                x = A[i, j]
+            for a in range(nu):
+                ia = int(w[11, a])
+                val = -b[ia]
+                if ia < 2:
+                    val += Q[ia]
+                if not free0:
+                    val -= M[ia, 0] * acc0
+                if not free1:
+                    val -= M[ia, 1] * acc1
+                w[13, a] = val
+                for c in range(nu):
+                    A[a, c] = M[ia, int(w[11, c])]
+            # Cholesky in place (lower), then solve
+            for j in range(nu):
+                d = A[j, j]
                 for m in range(j):
-                    x -= A[i, m] * A[j, m]
-                A[i, j] = x / d
-        if not ok:
-            break
-        for i in range(nu):
-            x = w[13, i]
-            for m in range(i):
-                x -= A[i, m] * w[13, m]
-            w[13, i] = x / A[i, i]
-        for i in range(nu - 1, -1, -1):
-            x = w[13, i]
-            for m in range(i + 1, nu):
-                x -= A[m, i] * w[13, m]
-            w[13, i] = x / A[i, i]
-        for a in range(nu):
-            w[10, int(w[11, a])] = w[13, a]
-        for i in range(nd, k):
-            w[10, 2 + i] = 0.0
-        nr = nd + 2
-        for i in range(nd, k):
-            x = -b[2 + i]
-            for c in range(nr):
-                x -= M[2 + i, c] * w[10, c]
-            w[12, 2 + i] = x
-        # drive loads of prescribed joints: Q = Mt sddot + b
-        for jnt in range(2):
-            if dkind[jnt] != 5:
-                x = b[jnt]
-                for c in range(n):
-                    x += M[jnt, c] * w[10, c]
-                Q[jnt] = x
-        if converged or not ok:
-            break
-        # quasi-static modes: diagonal stiffness of their rows (the q-derivative of bq above)
-        Lacc = w[10, 0]  # L_ddot: prescribed, or the free joint's value of this pass
-        EIr = sc[5] / (rho * L2 * L2)
-        gsin = g * math.sin(th) if ga > 0.5 else 0.0
-        dmax = 0.0
-        qmax = 0.0
-        for i in range(nd, k):
-            p_i = vecs[1, i]
-            Mii, Sii, Nii, Pii, Hii = mats[0, i, i], mats[1, i, i], mats[2, i, i], mats[3, i, i], mats[4, i, i]
-            e2 = vecs[5, i]
-            dgA = (2.0 * Mii + 0.5 * beta * p_i * p_i + ax * (2.0 * Hii + 4.0 * beta * Pii)) / L2
-            dCL = (beta * p_i * p_i - Nii + ax * (Hii + 2.0 * beta * Pii)) / L2
-            if sc[7] > 0.5:
-                dct = 4.0 * beta * vecs[2, i] * vecs[2, i]
-            else:
-                dct = 2.0 * beta * Pii
-            dgD = cp * (2.0 + 2.0 * beta * p_i * p_i) - cf * (Sii + dct)
-            kap = (e2 * e2 * EIr + l * l * (dCL - 0.5 * dgA) - 0.5 * om * om * dgD - gsin / L * (Hii + beta * Pii)
-                   + Lacc * (Nii - 0.5 * beta * p_i * p_i - ax * (Hii + beta * Pii)) / L)
-            dqi = w[12, 2 + i] / kap
-            w[0, 2 + i] += dqi
-            if abs(dqi) > dmax:
-                dmax = abs(dqi)
-        for i in range(k):
-            if abs(w[0, 2 + i]) > qmax:
-                qmax = abs(w[0, 2 + i])
-        if dmax <= sc[18] * qmax:
-            # the last correction is below the tolerance: this pass's accelerations stand
-            converged = True
-            break
-        jq = k
-    for i in range(nr):
-        dy[i] = w[1, i]
-        dy[nr + i] = w[10, i]
-    dy[2 * nr] = Q[0] * w[1, 0] + Q[1] * w[1, 1]
-    diss = 0.0
-    if sc[14] > 0.5:
-        EIr = sc[5] / (sc[0] * w[0, 0] ** 4)
-        for i in range(nd):
-            omi = vecs[5, i] * math.sqrt(EIr)
-            vi = w[1, 2 + i]
-            diss += (2.0 * zeta[i] * omi + sc[13] * omi * omi) * vi * vi
-    dy[2 * nr + 1] = diss
-    return ok and converged
+                    d -= A[j, m] * A[j, m]
+                if not d > 0.0:
+                    ok = False
+                    break
+                d = math.sqrt(d)
+                A[j, j] = d
+                for i in range(j + 1, nu):
+                    x = A[i, j]
+                    for m in range(j):
+                        x -= A[i, m] * A[j, m]
+                    A[i, j] = x / d
+            if not ok:
+                break
+            for i in range(nu):
+                x = w[13, i]
+                for m in range(i):
+                    x -= A[i, m] * w[13, m]
+                w[13, i] = x / A[i, i]
+            for i in range(nu - 1, -1, -1):
+                x = w[13, i]
+                for m in range(i + 1, nu):
+                    x -= A[m, i] * w[13, m]
+                w[13, i] = x / A[i, i]
+            for a in range(nu):
+                w[10, int(w[11, a])] = w[13, a]
+            for i in range(nd, k):
+                w[10, 2 + i] = 0.0
+            nr = nd + 2
+            for i in range(nd, k):
+                x = -b[2 + i]
+                for c in range(nr):
+                    x -= M[2 + i, c] * w[10, c]
+                w[12, 2 + i] = x
+            # drive loads of prescribed joints: Q = Mt sddot + b
+            for jnt in range(2):
+                if dkind[jnt] != 5:
+                    x = b[jnt]
+                    for c in range(n):
+                        x += M[jnt, c] * w[10, c]
+                    Q[jnt] = x
+            if converged or not ok:
+                break
+            converged = _qs_correct(sc, mats, vecs, w, nd)
+            if converged:
+                break
+            jq = k
+        for i in range(nr):
+            dy[i] = w[1, i]
+            dy[nr + i] = w[10, i]
+        dy[2 * nr] = Q[0] * w[1, 0] + Q[1] * w[1, 1]
+        diss = 0.0
+        if sc[14] > 0.5:
+            EIr = sc[5] / (sc[0] * w[0, 0] ** 4)
+            for i in range(nd):
+                omi = vecs[5, i] * math.sqrt(EIr)
+                vi = w[1, 2 + i]
+                diss += (2.0 * zeta[i] * omi + sc[13] * omi * omi) * vi * vi
+        dy[2 * nr + 1] = diss
+        return ok and converged
+
+    return rhs
+
+
+_rhs_dynamic = _make_rhs(False)
+_rhs_quasi_static = _make_rhs(True)
 
 
 @njit(cache=True, error_model="numpy")
@@ -531,6 +556,7 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
     length, 2 deflection, 3 lost definiteness), -1 step too small."""
     k = mats.shape[1]
     n = k + 2
+    qs = int(sc[17]) < k  # quasi-static modes: the kernel with the pass loop
     ny = y0.shape[0]
     ns = B_.shape[0]
     K = np.zeros((ns + 1, ny))
@@ -546,7 +572,10 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
     Q = np.zeros(2)
     nfev = 0
     t = t0
-    ok = _rhs_impl(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+    if qs:
+        ok = _rhs_quasi_static(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+    else:
+        ok = _rhs_dynamic(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
     nfev += 1
     i_out = 0
     n_out = t_out.shape[0]
@@ -569,7 +598,10 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
         h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
         for i in range(ny):
             ytmp[i] = y[i] + h0 * f[i]
-        _rhs_impl(t + h0, ytmp, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+        if qs:
+            _rhs_quasi_static(t + h0, ytmp, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+        else:
+            _rhs_dynamic(t + h0, ytmp, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
         nfev += 1
         d2 = 0.0
         for i in range(ny):
@@ -581,7 +613,10 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
         else:
             h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
         h_abs = min(100 * h0, h1)
-        _rhs_impl(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+        if qs:
+            _rhs_quasi_static(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+        else:
+            _rhs_dynamic(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
     g_prev = _events(t, y, sc, vecs, dkind, dpar, n)
     status = 0
     code = -1
@@ -666,6 +701,7 @@ def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind,
 
 @njit(cache=True, error_model="numpy")
 def _rk_step(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_, y_new, f_new):
+    qs = int(sc[17]) < mats.shape[1]
     ns = B_.shape[0]
     ny = y.shape[0]
     for i in range(ny):
@@ -677,13 +713,19 @@ def _rk_step(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, A
             for m in range(st):
                 acc += A_[st, m] * K[m, i]
             ytmp[i] = y[i] + h * acc
-        ok &= _rhs_impl(t + C_[st] * h, ytmp, K[st], sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+        if qs:
+            ok &= _rhs_quasi_static(t + C_[st] * h, ytmp, K[st], sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+        else:
+            ok &= _rhs_dynamic(t + C_[st] * h, ytmp, K[st], sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
     for i in range(ny):
         acc = 0.0
         for m in range(ns):
             acc += B_[m] * K[m, i]
         y_new[i] = y[i] + h * acc
-    ok &= _rhs_impl(t + h, y_new, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+    if qs:
+        ok &= _rhs_quasi_static(t + h, y_new, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+    else:
+        ok &= _rhs_dynamic(t + h, y_new, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
     for i in range(ny):
         K[ns, i] = f_new[i]
     return ok
