@@ -32,6 +32,9 @@ DEFAULT_MAX_DEFLECTION_RATIO = 0.25
 
 #: integration methods: SciPy's OdeSolver classes of the same names (imported on first use)
 METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
+#: the methods that use a Jacobian: they get the analytic one (:func:`flexarm.jacobian.rhs_jacobian`)
+#: whenever all modes are dynamic (SciPy's finite differences otherwise)
+IMPLICIT_METHODS = ("Radau", "BDF", "LSODA")
 
 
 def _solver_class(name):
@@ -297,7 +300,8 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
     t_eval : array_like, optional
         Explicit output times (overrides ``output_step``).
     method : str, default "DOP853"
-        One of ``METHODS`` (SciPy's solver classes).
+        One of ``METHODS`` (SciPy's solver classes). The implicit ones (Radau, BDF, LSODA) get
+        the analytic Jacobian of :mod:`flexarm.jacobian` when all modes are dynamic.
     rtol, atol : float
         Relative and absolute tolerances (defaults 1e-9 and 1e-12; measured convergence of
         the tip deflection in ``tests/test_simulate.py``).
@@ -422,7 +426,12 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
             res.dynamic_modes = nd
             return res
 
-    solver = _solver_class(method)(system.rhs, t0, y0, t_end, rtol=rtol, atol=atol, max_step=max_step)
+    extra = {}
+    if method in IMPLICIT_METHODS and not system.quasi_static:
+        from .jacobian import rhs_jacobian
+
+        extra["jac"] = lambda t, y: rhs_jacobian(system, t, y)
+    solver = _solver_class(method)(system.rhs, t0, y0, t_end, rtol=rtol, atol=atol, max_step=max_step, **extra)
     if progress is True:
         progress_fn = lambda t, te: _text_progress(t, t0, te)  # noqa: E731
     else:
