@@ -15,6 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import flexarm
@@ -151,6 +152,165 @@ def test_run_stops_early_quiet_still_reports_on_stderr(tmp_path, capsys):
     o, e = capsys.readouterr()
     assert o == ""
     assert_one_line_error(e, "stopped early")
+
+
+# ----------------------------------------------------------------------------- run: start-up cost
+# (no timings here: what is imported, which path runs, and that the outputs stay the same)
+_RUN_PROBE = """
+import sys
+from flexarm.cli import main
+rc = main(["run", "-q", sys.argv[1], "--out", sys.argv[2]])
+print("MARK", rc, "matplotlib.pyplot" in sys.modules, "matplotlib" in sys.modules, "tqdm" in sys.modules)
+"""
+
+
+def _run_probe(scenario, out, **env):
+    r = subprocess.run([sys.executable, "-c", _RUN_PROBE, str(scenario), str(out)], capture_output=True, text=True,
+                       env={**_env(), **env}, timeout=300)
+    assert r.returncode == 0, r.stderr
+    rc, pyplot, mpl, tqdm = r.stdout.split("MARK")[-1].split()
+    return int(rc), pyplot == "True", mpl == "True", tqdm == "True", r.stderr
+
+
+def _png_pixels(path):
+    from PIL import Image
+
+    with Image.open(path) as im:
+        return np.asarray(im.convert("RGB"))
+
+
+@pytest.mark.parametrize("worker", ["1", "0"])
+def test_run_never_imports_pyplot_and_writes_the_same_files(worker, short, tmp_path):
+    # the figure goes through the pyplot-free Figure API, drawn in the helper process
+    # (worker "1", when there are two CPUs) or in-process (worker "0")
+    rc, pyplot, mpl, tqdm, err = _run_probe(short, tmp_path / "sub", FLEXARM_PLOT_WORKER=worker)
+    assert rc == EXIT_OK and err == ""
+    assert not pyplot and not tqdm
+    n_cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    if worker == "0":
+        assert mpl
+    elif n_cpus >= 2:
+        assert not mpl  # the command's process never imported matplotlib: the helper drew the figure
+    # the same CSV and the same picture as an in-process run
+    assert main(["run", str(short), "--out", str(tmp_path / "here"), "-q"]) == EXIT_OK
+    assert (tmp_path / "sub" / "short.csv").read_text() == (tmp_path / "here" / "short.csv").read_text()
+    a, b = _png_pixels(tmp_path / "sub" / "short.png"), _png_pixels(tmp_path / "here" / "short.png")
+    assert a.shape == b.shape and np.array_equal(a, b)
+
+
+def test_run_figure_helper_end_to_end(short, tmp_path, monkeypatch, capsys):
+    # in-process, with the helper forced on: the helper writes the PNG, the command waits for it
+    from flexarm import cli
+
+    monkeypatch.setattr(cli, "_worker_wanted", lambda: True)
+    started = []
+    real_init = cli._FigureWorker.__init__
+
+    def spy_init(self):
+        real_init(self)
+        started.append(self)
+
+    monkeypatch.setattr(cli._FigureWorker, "__init__", spy_init)
+    out = tmp_path / "w"
+    assert main(["run", str(short), "--out", str(out)]) == EXIT_OK
+    o, e = capsys.readouterr()
+    assert e == "" and "short test" in o and str(out / "short.png") in o
+    (w,) = started
+    assert w.proc is None  # closed and reaped
+    assert_valid_png_file(out / "short.png")
+
+
+def test_run_falls_back_when_the_figure_helper_dies(short, tmp_path, monkeypatch, capsys):
+    from flexarm import cli
+
+    monkeypatch.setattr(cli, "_worker_wanted", lambda: True)
+    real_draw = cli._FigureWorker.draw
+    helpers = []
+
+    def kill_then_draw(self, *a):
+        helpers.append(self.proc)
+        self.proc.kill()
+        self.proc.wait()
+        return real_draw(self, *a)
+
+    monkeypatch.setattr(cli._FigureWorker, "draw", kill_then_draw)
+    out = tmp_path / "fb"
+    assert main(["run", str(short), "--out", str(out), "-q"]) == EXIT_OK
+    assert capsys.readouterr() == ("", "")
+    assert len(helpers) == 1 and helpers[0].returncode is not None
+    assert_valid_png_file(out / "short.png")
+
+
+def test_run_input_error_reaps_the_figure_helper(tmp_path, monkeypatch, capsys):
+    from flexarm import cli
+
+    monkeypatch.setattr(cli, "_worker_wanted", lambda: True)
+    workers = []
+    real_exit = cli._FigureWorker.__exit__
+
+    def spy_exit(self, *exc):
+        proc = self.proc
+        real_exit(self, *exc)
+        workers.append(proc)
+
+    monkeypatch.setattr(cli._FigureWorker, "__exit__", spy_exit)
+    assert main(_bad_key(tmp_path)) == EXIT_INPUT
+    capsys.readouterr()
+    (proc,) = workers
+    assert proc is not None and proc.returncode is not None  # killed and waited for, not left running
+
+
+def test_run_restores_the_garbage_collector(short, tmp_path):
+    import gc
+
+    assert gc.isenabled()
+    assert main(["run", str(short), "--out", str(tmp_path / "gc"), "-q"]) == EXIT_OK
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        assert main(["run", str(short), "--out", str(tmp_path / "gc2"), "-q"]) == EXIT_OK
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
+
+
+class _BarSpy:
+    made = []
+
+    def __init__(self, args, total, desc):
+        self.bar = object()
+        _BarSpy.made.append(desc)
+
+    def __call__(self, t, t_end):
+        pass
+
+    def close(self):
+        pass
+
+
+def test_run_in_a_terminal_keeps_the_compiled_path(short, tmp_path, monkeypatch, capsys):
+    # a progress bar means a per-step callback, which the compiled path cannot take: a run that
+    # is eligible for it gets no bar (it takes milliseconds), others keep theirs
+    from flexarm import cli, fast
+
+    if not fast.AVAILABLE:
+        pytest.skip("numba not installed")
+    monkeypatch.setattr(cli, "_Progress", _BarSpy)
+    _BarSpy.made.clear()
+    assert main(["run", str(short), "--out", str(tmp_path / "a"), "-q"]) == EXIT_OK
+    assert _BarSpy.made == []
+    plain = write(tmp_path, "plain.toml", scenario_text(t_end=0.05) + 'method = "RK45"\n')
+    assert main(["run", str(plain), "--out", str(tmp_path / "b"), "-q"]) == EXIT_OK
+    assert _BarSpy.made == ["plain"]
+    capsys.readouterr()
+
+
+def assert_valid_png_file(path):
+    data = path.read_bytes()
+    assert data[:8] == PNG_SIGNATURE
+    a = _png_pixels(path)
+    assert a.shape[0] >= 300 and a.shape[1] >= 300
+    assert len(np.unique(a.reshape(-1, 3), axis=0)) > 20  # not blank
 
 
 # ----------------------------------------------------------------------------- input errors

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -90,6 +95,46 @@ def test_plot_result_without_path_returns_open_figure(res):
 
     assert plt.fignum_exists(fig.number)
     assert fig.axes[0].get_ylabel() == "tip deflection [mm]"
+
+
+def test_plot_to_a_file_leaves_pyplot_alone(res, fig2_results, paper_model, tmp_path):
+    # figures written to a file are plain Figures on an Agg canvas: not registered with pyplot,
+    # nothing to close, the backend untouched
+    import matplotlib
+    import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    backend, open_before = matplotlib.get_backend(), plt.get_fignums()
+    figs = [plots.plot_result(res, tmp_path / "r.png"),
+            plots.plot_paper_figure(FIGURES["fig2"], fig2_results, tmp_path / "p.png"),
+            plots.plot_frequencies([1.0, 2.0], [[1.0, 2.0], [0.5, 1.5]], path=tmp_path / "f.png")]
+    for fig in figs:
+        assert isinstance(fig, Figure) and isinstance(fig.canvas, FigureCanvasAgg)
+    assert plt.get_fignums() == open_before
+    assert matplotlib.get_backend() == backend
+    # savefig still works on the returned figure, in any format
+    figs[0].savefig(tmp_path / "again.pdf")
+    assert (tmp_path / "again.pdf").read_bytes()[:4] == b"%PDF"
+
+
+def test_plot_result_to_a_file_does_not_import_pyplot(tmp_path):
+    code = ("import sys, numpy as np\n"
+            "from types import SimpleNamespace\n"
+            "from flexarm.plots import plot_result\n"
+            "t = np.linspace(0, 1, 50)\n"
+            "r = SimpleNamespace(t=t, tip_deflection=np.sin(9 * t) * 1e-3, length=1 + t, angle=0 * t,\n"
+            "                    force=np.cos(t), torque=t, success=True, message='')\n"
+            "plot_result(r, sys.argv[1], title='probe')\n"
+            "print('MARK', 'matplotlib.pyplot' in sys.modules)\n")
+    src = str(Path(plots.__file__).resolve().parents[1])
+    path = os.environ.get("PYTHONPATH")
+    env = dict(os.environ, PYTHONPATH=src + (os.pathsep + path if path else ""))
+    out = tmp_path / "probe.png"
+    r = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split("MARK")[-1].split() == ["False"]
+    assert_valid_png(out)
 
 
 def test_plot_result_marks_early_stop(tmp_path):

@@ -11,11 +11,21 @@ Exit codes: 0 success; 1 the simulation stopped early (left its valid domain, fa
 interrupted: the data computed so far are still written); 2 invalid input (scenario file,
 arguments). User errors print one line, never a traceback. Heavy imports (SciPy's
 integrators, matplotlib) happen inside the subcommands, so ``flexarm --help`` stays fast.
+
+Start-up matters (a later ``flexarm run`` of a paper case is mostly imports): figures are drawn
+without pyplot (:mod:`flexarm.plots`); ``run`` draws its PNG in a helper process that imports
+matplotlib while this one loads the scenario and simulates (:class:`_FigureWorker`, always
+joined before the command returns; ``FLEXARM_PLOT_WORKER=0`` draws in-process); a run that
+takes the compiled path gets no progress bar (a per-step callback would force the plain path,
+and the compiled run takes milliseconds); the summary is computed only when printed; and the
+cyclic garbage collector is off while a command runs (see :func:`main`).
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
+import os
 import sys
 from pathlib import Path
 
@@ -68,7 +78,27 @@ class _Progress:
             self.bar.close()
 
 
+def _compiled(scenario) -> bool:
+    """Whether the scenario runs on the compiled path (:mod:`flexarm.fast`) without a progress
+    callback; anything unexpected counts as no."""
+    try:
+        import numpy as np
+
+        from . import fast
+
+        sim = scenario.data["simulation"]
+        length, angle = scenario.drives()
+        method, atol = sim.get("method", "DOP853"), sim.get("atol", 0.0)
+        return bool(fast.eligible(length, angle, method, None)) and np.ndim(atol) == 0
+    except Exception:  # pragma: no cover - defensive: fall back to the progress bar
+        return False
+
+
 def _simulate(args, scenario, desc):
+    if _compiled(scenario):
+        # no bar: a progress callback would send the run to the plain path, and the compiled
+        # path finishes a paper case in milliseconds
+        return scenario.run()
     t_end = scenario.data["simulation"]["t_end"]
     prog = _Progress(args, t_end, desc)
     try:
@@ -77,19 +107,119 @@ def _simulate(args, scenario, desc):
         prog.close()
 
 
+class _FigureWorker:
+    """``flexarm run``'s PNG drawn in a helper process, to overlap the matplotlib import
+    (~0.3 s) with the scenario load and the simulation on a second core.
+
+    Started first thing; it imports numpy and matplotlib, then waits for the curves on its
+    stdin, writes the PNG with :func:`flexarm.plots.plot_result` and exits. The command
+    always waits for it (or kills it, on an error) before returning: nothing outlives
+    ``flexarm run``. Not used with a single CPU, when matplotlib is already imported (an
+    in-process caller: nothing to gain, and its rcParams stay in force) or with
+    ``FLEXARM_PLOT_WORKER=0``; whenever the helper fails, the figure is drawn here instead.
+    """
+
+    def __init__(self):
+        self.proc = self.err = None
+        if not _worker_wanted():
+            return
+        import subprocess
+        import tempfile
+
+        from . import plots
+
+        # plots.py is loaded by its path: the helper needs numpy and matplotlib, not flexarm
+        # (and, a throwaway process like this one, no cyclic garbage collection: see main)
+        code = ("import gc; gc.disable(); import importlib.util as u, sys; "
+                "s = u.spec_from_file_location('flexarm_plot_worker', sys.argv[1]); m = u.module_from_spec(s); "
+                "s.loader.exec_module(m); rc = m._figure_worker(); gc.freeze(); sys.exit(rc)")
+        try:
+            self.err = tempfile.TemporaryFile()  # a file, not a pipe: the helper can never block on it
+            self.proc = subprocess.Popen([sys.executable, "-c", code, plots.__file__], stdin=subprocess.PIPE,
+                                         stdout=subprocess.PIPE, stderr=self.err)
+        except Exception:  # no usable interpreter (embedded Python, ...): draw in-process
+            self.close()
+
+    def draw(self, res, path, title) -> bool:
+        """Hand the curves to the helper; False if there is none or it went away."""
+        if self.proc is None:
+            return False
+        import pickle
+
+        job = dict(path=os.path.abspath(path), title=title,
+                   res=dict(t=res.t, tip_deflection=res.tip_deflection, length=res.length, angle=res.angle,
+                            force=res.force, torque=res.torque, success=res.success, message=res.message))
+        try:
+            self.proc.stdin.write(pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL))
+            self.proc.stdin.close()
+        except OSError:  # BrokenPipeError: the helper died (e.g. no matplotlib)
+            return False
+        return True
+
+    def wait(self) -> bool:
+        """Wait for the helper; True if it wrote the figure (it says so on its stdout, its
+        only output there). Its warnings go to our stderr."""
+        said = self.proc.stdout.read()  # until the helper exits
+        ok = self.proc.wait() == 0 and said == _WORKER_DONE
+        self.err.seek(0)
+        text = self.err.read().decode(errors="replace")
+        if ok and text:
+            sys.stderr.write(text)
+        return ok
+
+    def close(self):
+        """Kill the helper if it still runs (an error, an early exit) and reap it."""
+        if self.proc is not None:
+            if self.proc.poll() is None:
+                self.proc.kill()
+            self.proc.wait()
+            for fh in (self.proc.stdin, self.proc.stdout):
+                try:
+                    fh.close()
+                except OSError:  # pragma: no cover - broken pipe on flush
+                    pass
+        if self.err is not None:
+            self.err.close()
+        self.proc = self.err = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+_WORKER_DONE = b"flexarm: figure written\n"  # what plots._figure_worker prints when done
+
+
+def _worker_wanted() -> bool:
+    if "matplotlib" in sys.modules or os.environ.get("FLEXARM_PLOT_WORKER", "1") == "0":
+        return False
+    try:
+        n_cpus = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        n_cpus = os.cpu_count() or 1
+    return n_cpus >= 2
+
+
 def cmd_run(args) -> int:
     from .plots import plot_result
 
-    sc = _load(args.scenario)
-    stem = Path(args.scenario).stem
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    res = _simulate(args, sc, stem)
-    csv = res.to_csv(out / f"{stem}.csv")
-    png = out / f"{stem}.png"
-    plot_result(res, png, title=sc.title or stem)
-    _say(args, sc.title or stem)
-    _say(args, res.summary())
+    with _FigureWorker() as worker:
+        sc = _load(args.scenario)
+        stem = Path(args.scenario).stem
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        res = _simulate(args, sc, stem)
+        csv = res.to_csv(out / f"{stem}.csv")
+        png = out / f"{stem}.png"
+        title = sc.title or stem
+        drawing = worker.draw(res, png, title)
+        if not args.quiet:  # the summary's energies (a pass over every output point) while the PNG is drawn
+            _say(args, title)
+            _say(args, res.summary())
+        if not (drawing and worker.wait()):
+            plot_result(res, png, title=title)
     _say(args, f"wrote {csv} and {png}")
     if not res.success:
         print(f"flexarm: run stopped early: {res.message}", file=sys.stderr)
@@ -165,7 +295,7 @@ def cmd_campbell(args) -> int:
     import numpy as np
 
     from .analysis import campbell, exact_cantilever_frequencies
-    from .plots import _plt
+    from .plots import _figure
 
     sc = _load(args.scenario)
     model = sc.model()
@@ -191,8 +321,9 @@ def cmd_campbell(args) -> int:
         fh.write(header + "\n")
         for r in rows:
             fh.write(",".join([r[0]] + [repr(float(v)) for v in r[1:]]) + "\n")
-    plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    png = out / f"{stem}_campbell.png"
+    fig = _figure(png, (10, 4))
+    axes = fig.subplots(1, 2)
     for i in range(k):
         axes[0].plot(lengths, fL[:, i], label=f"mode {i + 1}")
         axes[1].plot(rates, fW[:, i], label=f"mode {i + 1}")
@@ -208,9 +339,7 @@ def cmd_campbell(args) -> int:
     axes[1].legend(fontsize=7)
     fig.suptitle(f"Campbell diagram: {sc.title or stem} ({model.variant} model)", fontsize=10)
     fig.tight_layout()
-    png = out / f"{stem}_campbell.png"
     fig.savefig(png, dpi=100)
-    plt.close(fig)
     _say(args, f"wrote {csv} and {png}")
     return EXIT_OK
 
@@ -355,6 +484,13 @@ def main(argv=None) -> int:
             rest = ["reproduce"] + rest
         argv = rest[:1] + lead + rest[1:]
     args = parser.parse_args(argv)
+    # A command is one short run whose heap is ~250 000 container objects of numba, SciPy and
+    # matplotlib, with next to no cyclic garbage (reference counting frees the rest): the cyclic
+    # collector's passes over that heap cost ~0.2 s during the imports and ~0.3 s at interpreter
+    # exit and free almost nothing. Off while the command runs; at exit the heap is frozen.
+    gc_enabled = gc.isenabled()
+    gc.disable()
+    _freeze_heap_at_exit()
     try:
         return args.func(args)
     except _UserError as exc:
@@ -367,3 +503,24 @@ def main(argv=None) -> int:
         where = f" {exc.filename}" if exc.filename else ""
         print(f"flexarm: error:{where}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_INPUT
+    finally:
+        # hand what the command allocated to the oldest generation without a traversal, so
+        # re-enabling does not start with a young generation of 10^5 objects (an in-process
+        # caller's later full collections still see, and free, all of it)
+        if gc.get_freeze_count() == 0:  # (a caller's own frozen objects stay frozen)
+            gc.freeze()
+            gc.unfreeze()
+        if gc_enabled:
+            gc.enable()
+
+
+_FREEZE_REGISTERED = False
+
+
+def _freeze_heap_at_exit():
+    global _FREEZE_REGISTERED
+    if not _FREEZE_REGISTERED:
+        import atexit
+
+        atexit.register(gc.freeze)
+        _FREEZE_REGISTERED = True

@@ -59,10 +59,29 @@ _TABLEAU = None
 QS_TOL_FACTOR = 1e-2
 
 
+def _dop853_coefficients():
+    """SciPy's DOP853 tableau module, read from its file: ``import scipy.integrate`` would also
+    import scipy.optimize, linalg and sparse (~0.3 s at every start of the command line)."""
+    import importlib.util
+    from pathlib import Path
+
+    import scipy
+
+    path = Path(scipy.__file__).parent / "integrate" / "_ivp" / "dop853_coefficients.py"
+    spec = importlib.util.spec_from_file_location("_flexarm_dop853_coefficients", path)
+    if spec is None or not path.is_file():  # another layout: the regular import
+        from scipy.integrate._ivp import dop853_coefficients
+
+        return dop853_coefficients
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def _tableau():
     global _TABLEAU
     if _TABLEAU is None:
-        from scipy.integrate._ivp import dop853_coefficients as dc
+        dc = _dop853_coefficients()
 
         n = dc.N_STAGES
         _TABLEAU = (np.ascontiguousarray(dc.A[:n, :n]), np.ascontiguousarray(dc.B), np.ascontiguousarray(dc.C[:n]),
@@ -485,6 +504,8 @@ def _make_rhs(quasi_static):
                     for c in range(n):
                         x += M[jnt, c] * w[10, c]
                     Q[jnt] = x
+            if not quasi_static:  # a closure constant: the all-dynamic kernel ends here
+                break
             if converged or not ok:
                 break
             converged = _qs_correct(sc, mats, vecs, w, nd)
@@ -546,189 +567,217 @@ def _err_norm(K, h, y, y_new, rtol, atol, E3, E5):
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * ny)
 
 
-@njit(cache=True, error_model="numpy")
-def _integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind, dpar, A_, B_, C_, E3, E5,
-               Y, QF, h_init):
-    """Integrate from t0 through the output times t_out (t_out[0] may equal t0).
+def _make_rk_step(quasi_static):
+    """One DOP853 step with one of the two kernels (closure constant, see _make_integrator)."""
 
-    Writes outputs into Y (n_out, ny) and loads into QF (n_out, 2). Returns (n_written,
-    status, code, t_last, nfev, h_last): status 0 done, 1 event (code 0 min length, 1 total
-    length, 2 deflection, 3 lost definiteness), -1 step too small."""
-    k = mats.shape[1]
-    n = k + 2
-    qs = int(sc[17]) < k  # quasi-static modes: the kernel with the pass loop
-    ny = y0.shape[0]
-    ns = B_.shape[0]
-    K = np.zeros((ns + 1, ny))
-    ytmp = np.empty(ny)
-    y = y0.copy()
-    f = np.empty(ny)
-    y_new = np.empty(ny)
-    f_new = np.empty(ny)
-    M = np.empty((n, n))
-    b = np.empty(n)
-    wv = np.zeros((14, n))  # work vectors of _rhs_impl
-    Amat = np.zeros((n, n))
-    Q = np.zeros(2)
-    nfev = 0
-    t = t0
-    if qs:
-        ok = _rhs_quasi_static(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
-    else:
-        ok = _rhs_dynamic(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
-    nfev += 1
-    i_out = 0
-    n_out = t_out.shape[0]
-    if n_out > 0 and t_out[0] <= t0:
-        _record(t, y, wv, Q, Y, QF, i_out, dkind, dpar, n)
-        i_out += 1
-    if not ok:
-        return i_out, 1, 3, t, nfev, 0.0
-    h_abs = h_init
-    if h_abs <= 0.0:
-        # Hairer's initial step selection (SciPy's select_initial_step)
-        d0 = 0.0
-        d1 = 0.0
+    @njit(cache=True, error_model="numpy")
+    def rk_step(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_, y_new, f_new):
+        ns = B_.shape[0]
+        ny = y.shape[0]
         for i in range(ny):
-            sc_i = atol + abs(y[i]) * rtol
-            d0 += (y[i] / sc_i) ** 2
-            d1 += (f[i] / sc_i) ** 2
-        d0 = math.sqrt(d0 / ny)
-        d1 = math.sqrt(d1 / ny)
-        h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-        for i in range(ny):
-            ytmp[i] = y[i] + h0 * f[i]
-        if qs:
-            _rhs_quasi_static(t + h0, ytmp, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
-        else:
-            _rhs_dynamic(t + h0, ytmp, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
-        nfev += 1
-        d2 = 0.0
-        for i in range(ny):
-            sc_i = atol + abs(y[i]) * rtol
-            d2 += ((f_new[i] - f[i]) / sc_i) ** 2
-        d2 = math.sqrt(d2 / ny) / h0
-        if d1 <= 1e-15 and d2 <= 1e-15:
-            h1 = max(1e-6, h0 * 1e-3)
-        else:
-            h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
-        h_abs = min(100 * h0, h1)
-        if qs:
-            _rhs_quasi_static(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
-        else:
-            _rhs_dynamic(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
-    g_prev = _events(t, y, sc, vecs, dkind, dpar, n)
-    status = 0
-    code = -1
-    while i_out < n_out:
-        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
-        if h_abs > max_step:
-            h_abs = max_step
-        target = t_out[i_out]
-        accepted = False
-        rejected = False
-        while not accepted:
-            if h_abs < min_step:
-                return i_out, -1, -1, t, nfev, h_abs
-            h = h_abs
-            clamped = False
-            if t + h >= target - 1e-14 * max(1.0, abs(target)):
-                h = target - t
-                clamped = True
-            ok = _rk_step(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_,
-                           y_new, f_new)
-            nfev += ns
-            err = _err_norm(K, h, y, y_new, rtol, atol, E3, E5) if ok else 2.0
-            if err < 1.0:
-                factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
-                if rejected:
-                    factor = min(1.0, factor)
-                h_next = h * factor
-                if clamped:
-                    h_next = max(h_next, h_abs)
-                accepted = True
-            else:
-                if not ok:
-                    h_abs *= 0.25
-                else:
-                    h_abs *= max(0.2, 0.9 * err ** (-1.0 / 8.0))
-                rejected = True
-        # events at the end of the step?
-        g = _events(t + h, y_new, sc, vecs, dkind, dpar, n)
-        hit = -1
-        for e in range(3):
-            if g_prev[e] > 0.0 and g[e] <= 0.0:
-                hit = e
-                break
-        if hit >= 0:
-            # bisect the step size from the step start
-            lo = 0.0
-            hi = h
-            for _ in range(60):
-                mid = 0.5 * (lo + hi)
-                _rk_step(t, y, f, mid, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_,
-                          y_new, f_new)
-                nfev += ns
-                gm = _events(t + mid, y_new, sc, vecs, dkind, dpar, n)
-                gval = gm[0] if hit == 0 else (gm[1] if hit == 1 else gm[2])
-                if gval > 0.0:
-                    lo = mid
-                else:
-                    hi = mid
-                if hi - lo < 1e-12:
-                    break
-            _rk_step(t, y, f, hi, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_,
-                      y_new, f_new)
-            nfev += ns
-            t = t + hi
+            K[0, i] = f[i]
+        ok = True
+        for st in range(1, ns):
             for i in range(ny):
-                y[i] = y_new[i]
-            _record(t, y, wv, Q, Y, QF, i_out, dkind, dpar, n)
-            return i_out + 1, 1, hit, t, nfev, h_abs
-        t = t + h
-        for i in range(ny):
-            y[i] = y_new[i]
-            f[i] = f_new[i]
-        g_prev = g
-        if not ok:
-            return i_out, 1, 3, t, nfev, h_abs
-        if clamped:
-            _record(t, y, wv, Q, Y, QF, i_out, dkind, dpar, n)
-            i_out += 1
-        h_abs = h_next
-    return i_out, status, code, t, nfev, h_abs
-
-
-@njit(cache=True, error_model="numpy")
-def _rk_step(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_, y_new, f_new):
-    qs = int(sc[17]) < mats.shape[1]
-    ns = B_.shape[0]
-    ny = y.shape[0]
-    for i in range(ny):
-        K[0, i] = f[i]
-    ok = True
-    for st in range(1, ns):
+                acc = 0.0
+                for m in range(st):
+                    acc += A_[st, m] * K[m, i]
+                ytmp[i] = y[i] + h * acc
+            if quasi_static:  # a closure constant: the other branch is pruned
+                ok &= _rhs_quasi_static(t + C_[st] * h, ytmp, K[st], sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+            else:
+                ok &= _rhs_dynamic(t + C_[st] * h, ytmp, K[st], sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
         for i in range(ny):
             acc = 0.0
-            for m in range(st):
-                acc += A_[st, m] * K[m, i]
-            ytmp[i] = y[i] + h * acc
-        if qs:
-            ok &= _rhs_quasi_static(t + C_[st] * h, ytmp, K[st], sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+            for m in range(ns):
+                acc += B_[m] * K[m, i]
+            y_new[i] = y[i] + h * acc
+        if quasi_static:  # a closure constant: the other branch is pruned
+            ok &= _rhs_quasi_static(t + h, y_new, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
         else:
-            ok &= _rhs_dynamic(t + C_[st] * h, ytmp, K[st], sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
-    for i in range(ny):
-        acc = 0.0
-        for m in range(ns):
-            acc += B_[m] * K[m, i]
-        y_new[i] = y[i] + h * acc
-    if qs:
-        ok &= _rhs_quasi_static(t + h, y_new, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
-    else:
-        ok &= _rhs_dynamic(t + h, y_new, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
-    for i in range(ny):
-        K[ns, i] = f_new[i]
-    return ok
+            ok &= _rhs_dynamic(t + h, y_new, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+        for i in range(ny):
+            K[ns, i] = f_new[i]
+        return ok
+
+    return rk_step
+
+
+_rk_step_dynamic = _make_rk_step(False)
+_rk_step_quasi_static = _make_rk_step(True)
+
+
+def _make_integrator(quasi_static):
+    """The compiled DOP853 loop around one of the two right-hand side kernels (``quasi_static``
+    is a closure constant, so numba prunes the other branch): each kernel gets its own loop,
+    compiled on first use, and an all-dynamic run never compiles the quasi-static kernel.
+    (A closure over the kernel itself would not be cached: numba keys the cache on it.)"""
+
+    @njit(cache=True, error_model="numpy")
+    def integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind, dpar, A_, B_, C_, E3, E5,
+                   Y, QF, h_init):
+        """Integrate from t0 through the output times t_out (t_out[0] may equal t0).
+
+        Writes outputs into Y (n_out, ny) and loads into QF (n_out, 2). Returns (n_written,
+        status, code, t_last, nfev, h_last): status 0 done, 1 event (code 0 min length, 1 total
+        length, 2 deflection, 3 lost definiteness), -1 step too small."""
+        k = mats.shape[1]
+        n = k + 2
+        ny = y0.shape[0]
+        ns = B_.shape[0]
+        K = np.zeros((ns + 1, ny))
+        ytmp = np.empty(ny)
+        y = y0.copy()
+        f = np.empty(ny)
+        y_new = np.empty(ny)
+        f_new = np.empty(ny)
+        M = np.empty((n, n))
+        b = np.empty(n)
+        wv = np.zeros((14, n))  # work vectors of _rhs_impl
+        Amat = np.zeros((n, n))
+        Q = np.zeros(2)
+        nfev = 0
+        t = t0
+        if quasi_static:  # a closure constant: the other branch is pruned
+            ok = _rhs_quasi_static(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+        else:
+            ok = _rhs_dynamic(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+        nfev += 1
+        i_out = 0
+        n_out = t_out.shape[0]
+        if n_out > 0 and t_out[0] <= t0:
+            _record(t, y, wv, Q, Y, QF, i_out, dkind, dpar, n)
+            i_out += 1
+        if not ok:
+            return i_out, 1, 3, t, nfev, 0.0
+        h_abs = h_init
+        if h_abs <= 0.0:
+            # Hairer's initial step selection (SciPy's select_initial_step)
+            d0 = 0.0
+            d1 = 0.0
+            for i in range(ny):
+                sc_i = atol + abs(y[i]) * rtol
+                d0 += (y[i] / sc_i) ** 2
+                d1 += (f[i] / sc_i) ** 2
+            d0 = math.sqrt(d0 / ny)
+            d1 = math.sqrt(d1 / ny)
+            h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+            for i in range(ny):
+                ytmp[i] = y[i] + h0 * f[i]
+            if quasi_static:  # a closure constant: the other branch is pruned
+                _rhs_quasi_static(t + h0, ytmp, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+            else:
+                _rhs_dynamic(t + h0, ytmp, f_new, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+            nfev += 1
+            d2 = 0.0
+            for i in range(ny):
+                sc_i = atol + abs(y[i]) * rtol
+                d2 += ((f_new[i] - f[i]) / sc_i) ** 2
+            d2 = math.sqrt(d2 / ny) / h0
+            if d1 <= 1e-15 and d2 <= 1e-15:
+                h1 = max(1e-6, h0 * 1e-3)
+            else:
+                h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+            h_abs = min(100 * h0, h1)
+            if quasi_static:  # a closure constant: the other branch is pruned
+                _rhs_quasi_static(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+            else:
+                _rhs_dynamic(t, y, f, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q)
+        g_prev = _events(t, y, sc, vecs, dkind, dpar, n)
+        status = 0
+        code = -1
+        while i_out < n_out:
+            min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+            if h_abs > max_step:
+                h_abs = max_step
+            target = t_out[i_out]
+            accepted = False
+            rejected = False
+            while not accepted:
+                if h_abs < min_step:
+                    return i_out, -1, -1, t, nfev, h_abs
+                h = h_abs
+                clamped = False
+                if t + h >= target - 1e-14 * max(1.0, abs(target)):
+                    h = target - t
+                    clamped = True
+                if quasi_static:
+                    ok = _rk_step_quasi_static(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv,
+                        Amat, Q, A_, B_, C_, y_new, f_new)
+                else:
+                    ok = _rk_step_dynamic(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q,
+                        A_, B_, C_, y_new, f_new)
+                nfev += ns
+                err = _err_norm(K, h, y, y_new, rtol, atol, E3, E5) if ok else 2.0
+                if err < 1.0:
+                    factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
+                    if rejected:
+                        factor = min(1.0, factor)
+                    h_next = h * factor
+                    if clamped:
+                        h_next = max(h_next, h_abs)
+                    accepted = True
+                else:
+                    if not ok:
+                        h_abs *= 0.25
+                    else:
+                        h_abs *= max(0.2, 0.9 * err ** (-1.0 / 8.0))
+                    rejected = True
+            # events at the end of the step?
+            g = _events(t + h, y_new, sc, vecs, dkind, dpar, n)
+            hit = -1
+            for e in range(3):
+                if g_prev[e] > 0.0 and g[e] <= 0.0:
+                    hit = e
+                    break
+            if hit >= 0:
+                # bisect the step size from the step start
+                lo = 0.0
+                hi = h
+                for _ in range(60):
+                    mid = 0.5 * (lo + hi)
+                    if quasi_static:
+                        _rk_step_quasi_static(t, y, f, mid, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv,
+                            Amat, Q, A_, B_, C_, y_new, f_new)
+                    else:
+                        _rk_step_dynamic(t, y, f, mid, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q,
+                            A_, B_, C_, y_new, f_new)
+                    nfev += ns
+                    gm = _events(t + mid, y_new, sc, vecs, dkind, dpar, n)
+                    gval = gm[0] if hit == 0 else (gm[1] if hit == 1 else gm[2])
+                    if gval > 0.0:
+                        lo = mid
+                    else:
+                        hi = mid
+                    if hi - lo < 1e-12:
+                        break
+                if quasi_static:
+                    _rk_step_quasi_static(t, y, f, hi, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q,
+                        A_, B_, C_, y_new, f_new)
+                else:
+                    _rk_step_dynamic(t, y, f, hi, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_,
+                        B_, C_, y_new, f_new)
+                nfev += ns
+                t = t + hi
+                for i in range(ny):
+                    y[i] = y_new[i]
+                _record(t, y, wv, Q, Y, QF, i_out, dkind, dpar, n)
+                return i_out + 1, 1, hit, t, nfev, h_abs
+            t = t + h
+            for i in range(ny):
+                y[i] = y_new[i]
+                f[i] = f_new[i]
+            g_prev = g
+            if not ok:
+                return i_out, 1, 3, t, nfev, h_abs
+            if clamped:
+                _record(t, y, wv, Q, Y, QF, i_out, dkind, dpar, n)
+                i_out += 1
+            h_abs = h_next
+        return i_out, status, code, t, nfev, h_abs
+
+
+    return integrate
 
 
 @njit(cache=True, error_model="numpy")
@@ -749,6 +798,15 @@ def _record(t, y, w, Q, Y, QF, i, dkind, dpar, n):
             Y[i, n + jnt] = v
     QF[i, 0] = Q[0]
     QF[i, 1] = Q[1]
+
+
+_integrate_dynamic = _make_integrator(False)
+_integrate_quasi_static = _make_integrator(True)
+
+
+def _integrator(sc, k):
+    """The compiled loop for a run: with quasi-static modes iff sc[_ND] < k."""
+    return _integrate_quasi_static if int(sc[_ND]) < k else _integrate_dynamic
 
 
 # ============================================================================ Python side
@@ -801,6 +859,7 @@ def simulate_fast(model, length, angle, y0, t0, t_eval, rtol, atol, max_step, mi
     h = 0.0
     status, message = 0, "The solver successfully reached the end of the integration interval."
     t_event = None
+    integrate = _integrator(sc, model.n_modes)
     wall0 = time.perf_counter()
     try:
         start = 0
@@ -808,7 +867,7 @@ def simulate_fast(model, length, angle, y0, t0, t_eval, rtol, atol, max_step, mi
             stop = min(start + chunk, t_eval.size)
             Yc = Y[start:stop]
             Qc = QF[start:stop]
-            nw, st, code, t_last, nf, h = _integrate(y, t, t_eval[start:stop], rtol, atol, max_step, sc, mats, vecs,
+            nw, st, code, t_last, nf, h = integrate(y, t, t_eval[start:stop], rtol, atol, max_step, sc, mats, vecs,
                                                    zeta, dk, dp, A_, B_, C_, E3, E5, Yc, Qc, h)
             nfev += nf
             written = start + nw
@@ -839,18 +898,33 @@ def simulate_fast(model, length, angle, y0, t0, t_eval, rtol, atol, max_step, mi
                 nfev=nfev, njev=0, nlu=0, wall_time=wall, t_event=t_event)
 
 
-@njit(parallel=True, cache=True)
-def _batch(Y0, T0, t_outs, n_outs, rtol, atol, max_step, SC, mats, vecs, ZETA, DK, DP, A_, B_, C_, E3, E5, Yall,
-           Qall, info):
-    ncase = Y0.shape[0]
-    for c in prange(ncase):
-        nw, st, code, tl, nf, h = _integrate(Y0[c], T0[c], t_outs[c, :n_outs[c]], rtol, atol, max_step, SC[c], mats,
-                                             vecs, ZETA[c], DK[c], DP[c], A_, B_, C_, E3, E5, Yall[c], Qall[c], 0.0)
-        info[c, 0] = nw
-        info[c, 1] = st
-        info[c, 2] = code
-        info[c, 3] = tl
-        info[c, 4] = nf
+def _make_batch(quasi_static):
+    """The parallel loop over the cases of :func:`simulate_batch`, one per integrator."""
+
+    @njit(parallel=True, cache=True)
+    def batch(Y0, T0, t_outs, n_outs, rtol, atol, max_step, SC, mats, vecs, ZETA, DK, DP, A_, B_, C_, E3, E5, Yall,
+              Qall, info):
+        ncase = Y0.shape[0]
+        for c in prange(ncase):
+            if quasi_static:  # a closure constant: the other branch is pruned
+                nw, st, code, tl, nf, h = _integrate_quasi_static(
+                    Y0[c], T0[c], t_outs[c, :n_outs[c]], rtol, atol, max_step, SC[c], mats, vecs, ZETA[c], DK[c],
+                    DP[c], A_, B_, C_, E3, E5, Yall[c], Qall[c], 0.0)
+            else:
+                nw, st, code, tl, nf, h = _integrate_dynamic(
+                    Y0[c], T0[c], t_outs[c, :n_outs[c]], rtol, atol, max_step, SC[c], mats, vecs, ZETA[c], DK[c],
+                    DP[c], A_, B_, C_, E3, E5, Yall[c], Qall[c], 0.0)
+            info[c, 0] = nw
+            info[c, 1] = st
+            info[c, 2] = code
+            info[c, 3] = tl
+            info[c, 4] = nf
+
+    return batch
+
+
+_batch_dynamic = _make_batch(False)
+_batch_quasi_static = _make_batch(True)
 
 
 def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflection=None, q0=None, q_rate0=None,
@@ -958,7 +1032,8 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
     info = np.zeros((ncase, 5))
     T0 = np.full(ncase, float(t_start))
     wall0 = time.perf_counter()
-    _batch(Y0, T0, t_outs, n_out, float(rtol), float(atol), float(max_step), SC, mats, vecs, ZETA, DK, DP, A_, B_, C_,
+    batch = _batch_quasi_static if nd < k else _batch_dynamic
+    batch(Y0, T0, t_outs, n_out, float(rtol), float(atol), float(max_step), SC, mats, vecs, ZETA, DK, DP, A_, B_, C_,
            E3, E5, Yall, Qall, info)
     wall = time.perf_counter() - wall0
     n = k + 2

@@ -32,11 +32,6 @@ import numpy as np
 __all__ = ["cantilever_roots", "mode_shapes", "paper_eq4_scale"]
 
 
-def _frequency_function(eps: float) -> float:
-    # 1 + cos(e) cosh(e) = 0  <=>  cos(e) + sech(e) = 0 (bounded form, eq 5)
-    return np.cos(eps) + 1.0 / np.cosh(eps)
-
-
 def cantilever_roots(n: int) -> np.ndarray:
     """First ``n`` roots eps_i of 1 + cos(eps) cosh(eps) = 0 (eq 5) [-].
 
@@ -51,16 +46,25 @@ def cantilever_roots(n: int) -> np.ndarray:
         1.8751040687, 4.6940911330, 7.8547574382, ... ; for large i,
         eps_i -> (i - 1/2) pi.
     """
-    from scipy.optimize import brentq  # lazy: keeps `import flexarm` light
-
     n = int(n)
     if n < 1:
         raise ValueError(f"n_modes must be >= 1, got {n}")
-    roots = np.empty(n)
-    for i in range(1, n + 1):
-        centre = (i - 0.5) * np.pi
-        roots[i - 1] = brentq(_frequency_function, centre - 1.0, centre + 1.0, xtol=1e-15, rtol=4 * np.finfo(float).eps)
-    return roots
+    # Newton on the bounded form g = cos(e) + sech(e), from the asymptotic roots (i - 1/2) pi:
+    # each root is simple and g' = -sin(e) - sech(e) tanh(e) stays near +-1 there, so the
+    # iteration converges quadratically for every i (plain NumPy: no SciPy import at start-up)
+    e = (np.arange(1, n + 1) - 0.5) * np.pi
+    for _ in range(60):
+        x = np.exp(-e)
+        sech = 2.0 * x / (1.0 + x * x)  # 1/cosh without overflow
+        g = np.cos(e) + sech
+        dg = -np.sin(e) - np.tanh(e) * sech
+        step = g / dg
+        e = e - step
+        if np.all(np.abs(step) <= 4 * np.finfo(float).eps * e):
+            break
+    else:  # pragma: no cover - not reached for n up to 10^5 (tests/test_modes.py)
+        raise RuntimeError("cantilever_roots: Newton iteration did not converge")
+    return e
 
 
 def _stable_parts(eps: np.ndarray, xi: np.ndarray):

@@ -1,7 +1,10 @@
 """Figures and animations from results (matplotlib, Agg backend). No physics here.
 
 matplotlib is imported inside the functions, so ``import flexarm`` and ``flexarm --help``
-never pay for it.
+never pay for it. A figure written to a file is a plain :class:`matplotlib.figure.Figure`
+on an Agg canvas: pyplot (its global figure registry and backend machinery) is neither
+imported nor touched, the caller's backend stays as it is, and nothing needs closing.
+Without a path the figure is a pyplot one, for interactive use (``plt.show()``, notebooks).
 """
 
 from __future__ import annotations
@@ -23,11 +26,34 @@ def _plt():
     return plt
 
 
+def _figure(path, figsize):
+    """A new figure: pyplot-free on an Agg canvas when it goes to ``path``, else a pyplot one."""
+    if path is None:
+        return _plt().figure(figsize=figsize)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig, path, dpi):
+    if path is not None:
+        fig.savefig(path, dpi=dpi)
+    return fig
+
+
+# plot_result's fixed margins (fractions of 7.5 in): room for tick labels of up to about eight
+# characters on both sides (a tight layout costs a second pass over every tick label)
+_RESULT_MARGINS = dict(left=0.14, right=0.86, bottom=0.075, top=0.94, hspace=0.12)
+
+
 def plot_result(res, path=None, title=None):
     """Tip deflection [mm], joint motion (L [m], theta [rad]) and drive loads (F [N], T [N m])
     against time [s]. Returns the figure; writes it to ``path`` when given."""
-    plt = _plt()
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.5), sharex=True)
+    fig = _figure(path, (7.5, 7.5))
+    axes = fig.subplots(3, 1, sharex=True)
     t = res.t
     axes[0].plot(t, res.tip_deflection * 1e3, color="C0")
     axes[0].set_ylabel("tip deflection [mm]")
@@ -49,18 +75,36 @@ def plot_result(res, path=None, title=None):
     ax.grid(alpha=0.3)
     status = "" if res.success else f"  (stopped: {res.message})"
     fig.suptitle((title or "flexarm simulation") + status, fontsize=10)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-    return fig
+    fig.subplots_adjust(**_RESULT_MARGINS)
+    return _save(fig, path, 110)
+
+
+def _figure_worker() -> int:
+    """``flexarm run``'s figure helper process (:class:`flexarm.cli._FigureWorker`): import
+    matplotlib, then read one pickled job (curves, path, title) from stdin, draw it and say so
+    on stdout."""
+    import pickle
+    import sys
+    from types import SimpleNamespace
+
+    import matplotlib.backends.backend_agg  # noqa: F401 - the imports are the point: before the job arrives
+    import matplotlib.figure  # noqa: F401
+
+    data = sys.stdin.buffer.read()
+    if not data:  # the command ended without a figure to draw
+        return 0
+    job = pickle.loads(data)
+    plot_result(SimpleNamespace(**job["res"]), job["path"], title=job["title"])
+    sys.stdout.buffer.write(b"flexarm: figure written\n")  # flexarm.cli._WORKER_DONE
+    sys.stdout.flush()
+    return 0
 
 
 def plot_paper_figure(figure, results, path=None):
     """One of the paper's figures: tip deflection [mm] against time [s], one line per curve,
     the caption's legend words; ``results`` maps curve key -> SimulationResult."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(7.0, 4.0))
+    fig = _figure(path, (7.0, 4.0))
+    ax = fig.subplots()
     for c in figure.curves:
         r = results[c.key]
         ax.plot(r.t, r.tip_deflection * 1e3, c.style, color="k", lw=1.2 if c.style == "-" else 1.5, label=c.label)
@@ -70,16 +114,13 @@ def plot_paper_figure(figure, results, path=None):
     ax.legend(fontsize=8, loc="best")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-    return fig
+    return _save(fig, path, 100)
 
 
 def plot_frequencies(x, freqs, reference=None, xlabel="", path=None, title=None):
     """Frequencies [rad/s] against a parameter (Campbell-style); ``freqs`` is (n_x, k)."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6.5, 4.0))
+    fig = _figure(path, (6.5, 4.0))
+    ax = fig.subplots()
     freqs = np.atleast_2d(freqs)
     for i in range(freqs.shape[1]):
         ax.plot(x, freqs[:, i], "-", label=f"mode {i + 1}")
@@ -92,10 +133,7 @@ def plot_frequencies(x, freqs, reference=None, xlabel="", path=None, title=None)
     if title:
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-    return fig
+    return _save(fig, path, 100)
 
 
 def _arm_geometry(res, i, scale, n_points=60):
@@ -118,8 +156,8 @@ def animate(res, path, scale=10.0, fps=20, n_frames=None, dpi=80):
     defaults to one frame per 1/fps s of simulated time (at most 400). Returns the number of
     frames written.
     """
-    plt = _plt()
     from matplotlib import animation
+    from matplotlib.patches import Circle
 
     path = Path(path)
     nt = len(res.t)
@@ -131,14 +169,15 @@ def animate(res, path, scale=10.0, fps=20, n_frames=None, dpi=80):
     idx = np.unique(np.linspace(0, nt - 1, n_frames).round().astype(int))
     m = res.model
     R = m.total_length * 1.05
-    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    fig = _figure(path, (5.5, 5.5))
+    ax = fig.subplots()
     ax.set_xlim(-R, R)
     ax.set_ylim(-R, R)
     ax.set_aspect("equal")
     ax.grid(alpha=0.3)
     ax.set_xlabel("X [m]")
     ax.set_ylabel("Y [m]")
-    ax.add_patch(plt.Circle((0, 0), 0.04 * R, color="0.4"))
+    ax.add_patch(Circle((0, 0), 0.04 * R, color="0.4"))
     (tail_line,) = ax.plot([], [], color="0.5", lw=3, solid_capstyle="butt")
     (beam_line,) = ax.plot([], [], color="C0", lw=2)
     (tip_dot,) = ax.plot([], [], "o", color="C3", ms=4 + (6 if m.tip_mass > 0 else 0))
@@ -160,5 +199,4 @@ def animate(res, path, scale=10.0, fps=20, n_frames=None, dpi=80):
     else:
         writer = animation.PillowWriter(fps=fps)
     anim.save(str(path), writer=writer, dpi=dpi)
-    plt.close(fig)
     return len(idx)

@@ -217,8 +217,9 @@ class SimulationResult:
         lines = [f"status {self.status}: {self.message}"]
         if len(self.t):
             tip = self.tip_deflection
-            bal = self.energy_balance_error
-            scale = max(np.max(np.abs(self.jacobi_integral - self.jacobi_integral[0])), np.max(np.abs(self.work)), 1e-300)
+            h = self.jacobi_integral  # computed once: each evaluation assembles every output state
+            bal = h - h[0] - self.work + self.dissipated
+            scale = max(np.max(np.abs(h - h[0])), np.max(np.abs(self.work)), 1e-300)
             lines += [
                 f"t = {self.t[0]:g} .. {self.t[-1]:g} s, {len(self.t)} output points, nfev = {self.nfev}",
                 f"max |tip deflection| = {np.max(np.abs(tip)) * 1e3:.4g} mm",
