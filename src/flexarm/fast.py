@@ -347,7 +347,9 @@ def _make_rhs(quasi_static):
                 pv += vecs[1, i] * vi
                 vHv += vi * w[8, i]
                 vPv += vi * w[9, i]
-            beta = me / (rho * L)
+            iL = 1.0 / L  # reciprocals: the loops below multiply instead of dividing
+            iL2 = iL * iL
+            beta = me * iL / rho
             if sc[7] > 0.5:
                 ctip = 2.0 * beta * sq * sq
             else:
@@ -356,14 +358,14 @@ def _make_rhs(quasi_static):
             L2 = L * L
             tail = Lt - L
             # mass matrix
-            M[0, 0] = sc[4] + me + (qMq + 0.25 * beta * pq * pq + ax * (qHq + 2.0 * beta * qPq)) / L2
+            M[0, 0] = sc[4] + me + (qMq + 0.25 * beta * pq * pq + ax * (qHq + 2.0 * beta * qPq)) * iL2
             M[0, 1] = r * (dq - 1.5 * beta * pq)
             M[1, 0] = M[0, 1]
             M[1, 1] = (sc[3] + rho * (L2 * L + tail * tail * tail) / 3.0 + me * L2 + cp * (qq + beta * pq * pq)
                        - cf * (0.5 * qSq + ctip))
             for i in range(k):
                 p_i = vecs[1, i]
-                row = (w[4, i] - 0.5 * beta * pq * p_i - ax * (w[6, i] + beta * w[5, i])) / L
+                row = (w[4, i] - 0.5 * beta * pq * p_i - ax * (w[6, i] + beta * w[5, i])) * iL
                 M[0, 2 + i] = row
                 M[2 + i, 0] = row
                 E = r * L * (vecs[4, i] + beta * p_i)
@@ -374,20 +376,20 @@ def _make_rhs(quasi_static):
                 if i < nd:
                     M[2 + i, 2 + i] += 1.0
             # bias
-            A_L = -(2.0 * qMq + 0.75 * beta * pq * pq + ax * (2.0 * qHq + 6.0 * beta * qPq)) / (L2 * L)
-            B_L = r / (2.0 * L) * (dq + 1.5 * beta * pq)
-            D_L = rho * (L2 - tail * tail) + 2.0 * me * L - (cp * beta * pq * pq - cf * ctip) / L
+            A_L = -(2.0 * qMq + 0.75 * beta * pq * pq + ax * (2.0 * qHq + 6.0 * beta * qPq)) * (iL2 * iL)
+            B_L = 0.5 * r * iL * (dq + 1.5 * beta * pq)
+            D_L = rho * (L2 - tail * tail) + 2.0 * me * L - (cp * beta * pq * pq - cf * ctip) * iL
             gAv = 0.0
             gBv = 0.0
             ELv = 0.0
             gDv = 0.0
             om2q2 = 0.0
-            EIr = sc[5] / (rho * L2 * L2)
+            EIr = sc[5] * iL2 * iL2 / rho
             for i in range(k):
                 p_i = vecs[1, i]
                 vi = w[1, 2 + i]
                 qi = w[0, 2 + i]
-                gA = (2.0 * w[2, i] + 0.5 * beta * pq * p_i + ax * (2.0 * w[6, i] + 4.0 * beta * w[5, i])) / L2
+                gA = (2.0 * w[2, i] + 0.5 * beta * pq * p_i + ax * (2.0 * w[6, i] + 4.0 * beta * w[5, i])) * iL2
                 gB = r * (vecs[0, i] - 1.5 * beta * p_i)
                 if sc[7] > 0.5:
                     gct = 4.0 * beta * sq * vecs[2, i]
@@ -395,7 +397,7 @@ def _make_rhs(quasi_static):
                     gct = 2.0 * beta * w[5, i]
                 gD = cp * (2.0 * qi + 2.0 * beta * pq * p_i) - cf * (w[3, i] + gct)
                 EL = r * (1.5 * vecs[4, i] + 0.5 * beta * p_i)
-                CL = (beta * pq * p_i - w[4, i] + ax * (w[6, i] + 2.0 * beta * w[5, i])) / L2
+                CL = (beta * pq * p_i - w[4, i] + ax * (w[6, i] + 2.0 * beta * w[5, i])) * iL2
                 e2 = vecs[5, i]
                 om2 = e2 * e2 * EIr
                 gAv += gA * vi
@@ -403,14 +405,14 @@ def _make_rhs(quasi_static):
                 ELv += EL * vi
                 gDv += gD * vi
                 om2q2 += om2 * qi * qi
-                bq = (l * l * (CL - 0.5 * gA) + l * om * (EL - gB) + (2.0 * l / L) * w[7, i]
-                      - (beta / L) * l * pv * p_i - 0.5 * om * om * gD + om2 * qi)
+                bq = (l * l * (CL - 0.5 * gA) + l * om * (EL - gB) + (2.0 * l * iL) * w[7, i]
+                      - (beta * iL) * l * pv * p_i - 0.5 * om * om * gD + om2 * qi)
                 if sc[14] > 0.5:
                     omi = e2 * math.sqrt(EIr)
                     bq += (2.0 * zeta[i] * omi + sc[13] * omi * omi) * vi
                 b[2 + i] = bq
             b[0] = (0.5 * A_L * l * l + l * gAv + om * gBv - 0.5 * D_L * om * om - om * ELv
-                    - ax * (vHv + beta * vPv) / L - 2.0 * om2q2 / L)
+                    - (ax * (vHv + beta * vPv) + 2.0 * om2q2) * iL)
             b[1] = l * (B_L * l + gBv) + om * (D_L * l + gDv) + l * ELv
             g = sc[6]
             if g != 0.0:
@@ -447,19 +449,25 @@ def _make_rhs(quasi_static):
                 w[11, nu] = 2 + i
                 nu += 1
             A = Amat
-
-            for a in range(nu):
-                ia = int(w[11, a])
-                val = -b[ia]
-                if ia < 2:
-                    val += Q[ia]
-                if not free0:
-                    val -= M[ia, 0] * acc0
-                if not free1:
-                    val -= M[ia, 1] * acc1
-                w[13, a] = val
-                for c in range(nu):
-                    A[a, c] = M[ia, int(w[11, c])]
+            if not free0 and not free1:
+                # both joints prescribed (the common case): the unknowns are the modes < nd
+                for a in range(nu):
+                    w[13, a] = -b[2 + a] - M[2 + a, 0] * acc0 - M[2 + a, 1] * acc1
+                    for c in range(nu):
+                        A[a, c] = M[2 + a, 2 + c]
+            else:
+                for a in range(nu):
+                    ia = int(w[11, a])
+                    val = -b[ia]
+                    if ia < 2:
+                        val += Q[ia]
+                    if not free0:
+                        val -= M[ia, 0] * acc0
+                    if not free1:
+                        val -= M[ia, 1] * acc1
+                    w[13, a] = val
+                    for c in range(nu):
+                        A[a, c] = M[ia, int(w[11, c])]
             # Cholesky in place (lower), then solve
             for j in range(nu):
                 d = A[j, j]
@@ -487,8 +495,12 @@ def _make_rhs(quasi_static):
                 for m in range(i + 1, nu):
                     x -= A[m, i] * w[13, m]
                 w[13, i] = x / A[i, i]
-            for a in range(nu):
-                w[10, int(w[11, a])] = w[13, a]
+            if not free0 and not free1:
+                for a in range(nu):
+                    w[10, 2 + a] = w[13, a]
+            else:
+                for a in range(nu):
+                    w[10, int(w[11, a])] = w[13, a]
             for i in range(nd, k):
                 w[10, 2 + i] = 0.0
             nr = nd + 2
