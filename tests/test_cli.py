@@ -563,6 +563,109 @@ def test_reproduce_fig2_measures_are_finite_and_support_the_paper(fig2_run):
     assert "Verdict: **supported**" in report
 
 
+# ----------------------------------------------------------------------------- sweep
+SWEEP_TABLE = """
+[sweep]
+mode = "grid"
+"motion.length.rate" = [0.2, 0.5]
+"tip.mass" = [0.0, 1.0, 3.0]
+"""
+
+
+@pytest.fixture
+def swept(tmp_path):
+    """The short deployment with a 2 x 3 grid sweep of the rate and the tip mass."""
+    return write(tmp_path, "swept.toml", scenario_text(t_end=0.1) + SWEEP_TABLE)
+
+
+def test_sweep_writes_csv_png_and_summary(swept, tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert main(["sweep", str(swept), "--out", str(out)]) == EXIT_OK
+    o, e = capsys.readouterr()
+    assert e == ""
+    csv_path, png_path = out / "swept_sweep.csv", out / "swept_sweep.png"
+    assert png_path.read_bytes()[:8] == PNG_SIGNATURE
+    rows = read_csv_mixed(csv_path)
+    header, body = rows
+    assert header[:3] == ["case", "motion.length.rate", "tip.mass"]
+    assert header[3:] == list(flexarm.SweepResult.COLUMNS)
+    assert len(body) == 6  # one row per case, the grid's order (last key fastest)
+    assert [(float(r[1]), float(r[2])) for r in body] == [(v, m) for v in (0.2, 0.5) for m in (0.0, 1.0, 3.0)]
+    for r in body:
+        assert r[0] == str(body.index(r)) and r[3] == "0"
+        assert float(r[header.index("final_length")]) == pytest.approx(1.8 + float(r[1]) * 0.1)
+        assert 0.004 < float(r[header.index("max_abs_tip_deflection")]) < 0.006
+    # the same numbers as the library
+    sw = flexarm.run_sweep(str(swept))
+    assert [float(r[header.index("max_abs_tip_deflection")]) for r in body] == \
+        [row["max_abs_tip_deflection"] for row in sw.table()]
+    assert "short test" in o and "6 cases (grid 2 x 3 of motion.length.rate, tip.mass), backend batch" in o
+    assert "0 stopped early" in o and str(csv_path) in o and str(png_path) in o
+    assert not list(out.glob("swept_case*.csv"))
+
+
+def test_sweep_series_and_quiet(swept, tmp_path, capsys):
+    out = tmp_path / "series"
+    assert main(["sweep", "-q", str(swept), "--out", str(out), "--series"]) == EXIT_OK
+    assert capsys.readouterr() == ("", "")
+    files = sorted(out.glob("swept_case*.csv"))
+    assert len(files) == 6
+    header, rows = read_csv(out / "swept_case4.csv")  # rate 0.5, tip mass 1 kg
+    assert header == CSV_HEADER and len(rows) == 21
+    assert rows[-1][1] == pytest.approx(1.8 + 0.5 * 0.1)
+
+
+def test_sweep_with_a_case_stopping_early_exits_1(tmp_path, capsys):
+    text = scenario_text(initial=3.5, rate=1.0, t_end=0.3) + '\n[sweep]\n"motion.length.rate" = [0.1, 1.0]\n'
+    p = write(tmp_path, "out_of_range.toml", text)
+    out = tmp_path / "o"
+    assert main(["sweep", str(p), "--out", str(out)]) == EXIT_EARLY_STOP
+    o, e = capsys.readouterr()
+    assert_one_line_error(e, "1 of 2 cases stopped early", "case 1", "total_length")
+    assert "1 stopped early" in o
+    header, rows = read_csv_mixed(out / "out_of_range_sweep.csv")
+    assert len(rows) == 2 and [r[header.index("status")] for r in rows] == ["0", "1"]
+    assert float(rows[1][header.index("final_time")]) == pytest.approx((LT - 3.5) / 1.0, abs=1e-9)
+    assert (out / "out_of_range_sweep.png").read_bytes()[:8] == PNG_SIGNATURE
+
+
+@pytest.mark.parametrize("table, needles", [
+    ('[sweep]\n"tip.mass" = 1.0\n', ["sweep.tip.mass", "non-empty array"]),
+    ('[sweep]\n"tip.mas" = [1.0]\n', ["sweep.tip.mas", "did you mean 'tip.mass'"]),
+    ('[sweep]\n"tip.mass" = [0.0, -1.0]\n', ["sweep.tip.mass[1]", ">= 0"]),
+    ('[sweep]\nmode = "zip"\n"tip.mass" = [0.0]\n"motion.length.rate" = [0.1, 0.2]\n', ["sweep:", "equal lengths"]),
+    ('[sweep]\nmode = "grid"\n', ["sweep:", "no key to sweep"]),
+    ("", ["no [sweep] table"]),
+])
+def test_sweep_input_errors_exit_2_with_one_line(table, needles, tmp_path, capsys):
+    p = write(tmp_path, "bad_sweep.toml", scenario_text() + "\n" + table)
+    assert main(["sweep", str(p), "--out", str(tmp_path / "o")]) == EXIT_INPUT
+    o, e = capsys.readouterr()
+    assert o == ""
+    assert_one_line_error(e, "bad_sweep.toml", *needles)
+    assert not (tmp_path / "o" / "bad_sweep_sweep.csv").exists()
+
+
+def test_run_on_a_sweep_file_runs_the_base_case(swept, tmp_path, capsys):
+    out = tmp_path / "base"
+    assert main(["run", str(swept), "--out", str(out)]) == EXIT_OK
+    o, e = capsys.readouterr()
+    assert e.startswith("flexarm: note: ") and "[sweep] table (6 cases)" in e and "flexarm sweep" in e
+    header, rows = read_csv(out / "swept.csv")
+    assert header == CSV_HEADER and len(rows) == 21
+    assert rows[-1][1] == pytest.approx(1.8 + 0.5 * 0.1)  # the base rate, not a swept one
+    assert main(["run", "-q", str(swept), "--out", str(out)]) == EXIT_OK
+    assert capsys.readouterr() == ("", "")
+
+
+def test_example_sweep_file_runs(tmp_path, capsys):
+    example = Path(__file__).resolve().parents[1] / "scenarios" / "sweep_deploy_rate.toml"
+    assert main(["sweep", "-q", str(example), "--out", str(tmp_path)]) == EXIT_OK
+    header, rows = read_csv_mixed(tmp_path / "sweep_deploy_rate_sweep.csv")
+    assert len(rows) == 15 and all(r[header.index("status")] == "0" for r in rows)
+    assert_valid_png_file(tmp_path / "sweep_deploy_rate_sweep.png")
+
+
 # ----------------------------------------------------------------------------- version, help
 def test_version(capsys):
     with pytest.raises(SystemExit) as exc:
@@ -572,7 +675,7 @@ def test_version(capsys):
     assert o.strip() == f"flexarm {flexarm.__version__}"
 
 
-SUBCOMMANDS = ("reproduce", "run", "modes", "animate")
+SUBCOMMANDS = ("reproduce", "run", "sweep", "modes", "animate")
 
 
 @pytest.mark.parametrize("flag", ["--help", "-h"])
@@ -595,7 +698,7 @@ def test_subcommand_help(sub, capsys):
     o, e = capsys.readouterr()
     assert o.startswith(f"usage: flexarm {sub}")
     assert "--quiet" in o
-    options = {"reproduce": ["--out", "FIG"], "run": ["--out", "scenario"],
+    options = {"reproduce": ["--out", "FIG"], "run": ["--out", "scenario"], "sweep": ["--out", "--series", "scenario"],
                "modes": ["--length", "--rate"], "animate": ["--out", "--scale", "--fps"]}[sub]
     for opt in options:
         assert opt in o

@@ -38,6 +38,8 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "default_scenario",
+    "run_sweep",
+    "SweepResult",
     "__version__",
 ]
 
@@ -48,7 +50,8 @@ def __getattr__(name):
         from .fast import simulate_batch
 
         return simulate_batch
-    if name in ("load_scenario", "run_scenario", "Scenario", "ScenarioError", "default_scenario"):
+    if name in ("load_scenario", "run_scenario", "Scenario", "ScenarioError", "default_scenario", "run_sweep",
+                "SweepResult"):
         from . import scenario
 
         return getattr(scenario, name)

@@ -2,10 +2,19 @@
 
     flexarm reproduce [fig2 ... fig7 | all] [--out DIR]   the paper's Figures 2-7 (default: all)
     flexarm run SCENARIO.toml [--out DIR]                 one scenario: CSV, PNG, summary
+    flexarm sweep SCENARIO.toml [--out DIR] [--series]    every case of its [sweep] table: CSV, PNG
     flexarm modes SCENARIO.toml [--length L] [--rate W]   frozen-time natural frequencies
     flexarm animate SCENARIO.toml [--out FILE.gif] [--scale S]
     flexarm campbell SCENARIO.toml [--out DIR] [--hub locked|free]
     flexarm bench [--quick] [--json FILE]                 the benchmark suite (repository checkout)
+
+``run`` (and ``modes``, ``animate``, ``campbell``) on a file with a ``[sweep]`` table use its base
+case (the file without the table); ``run`` says so in a note on stderr (not with -q). ``sweep``
+runs the cases (:func:`flexarm.scenario.run_sweep`: one parallel compiled batch when the cases
+allow it) and writes ``<name>_sweep.csv`` (one row per case: the swept values, status and the
+extremes) and ``<name>_sweep.png`` (max |tip deflection| against the first swept key, a line
+per value of the others); with ``--series`` also ``<name>_case<i>.csv``, the time series of
+case i (0-based, the rows of the table). Exit code 1 if any case stopped early.
 
 Exit codes: 0 success; 1 the simulation stopped early (left its valid domain, failed or was
 interrupted: the data computed so far are still written); 2 invalid input (scenario file,
@@ -208,6 +217,9 @@ def cmd_run(args) -> int:
     with _FigureWorker() as worker:
         sc = _load(args.scenario)
         stem = Path(args.scenario).stem
+        if sc.sweep is not None and not args.quiet:
+            print(f"flexarm: note: {args.scenario} has a [sweep] table ({len(sc.cases())} cases); this runs its "
+                  f"base case only (`flexarm sweep {args.scenario}` runs the cases)", file=sys.stderr)
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         res = _simulate(args, sc, stem)
@@ -223,6 +235,47 @@ def cmd_run(args) -> int:
     _say(args, f"wrote {csv} and {png}")
     if not res.success:
         print(f"flexarm: run stopped early: {res.message}", file=sys.stderr)
+        return EXIT_EARLY_STOP
+    return EXIT_OK
+
+
+def cmd_sweep(args) -> int:
+    from .scenario import ScenarioError, run_sweep
+
+    sc = _load(args.scenario)
+    stem = Path(args.scenario).stem
+    if sc.sweep is None:
+        raise _UserError(f"{args.scenario}: no [sweep] table (add one, e.g. [sweep] \"tip.mass\" = [0.0, 1.0]; "
+                         f"`flexarm run` runs a single scenario)")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    n = len(sc.cases())
+    bar = None
+    if not args.quiet and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, desc=stem, unit="case", leave=False)
+    try:
+        sweep = run_sweep(sc, on_case=(lambda i, total: bar.update(1)) if bar else None)
+    except ScenarioError as exc:
+        raise _UserError(str(exc)) from None
+    finally:
+        if bar is not None:
+            bar.close()
+    csv = sweep.to_csv(out / f"{stem}_sweep.csv")
+    png = out / f"{stem}_sweep.png"
+    sweep.plot(png, title=sc.title or stem)
+    series = [res.to_csv(out / f"{stem}_case{i}.csv") for i, res in enumerate(sweep.results)] if args.series else []
+    _say(args, sc.title or stem)
+    _say(args, sweep.summary())
+    _say(args, f"wrote {csv} and {png}")
+    if series:
+        _say(args, f"wrote {len(series)} time series {series[0]} .. {series[-1].name}")
+    stopped = sweep.stopped
+    if stopped:
+        first = stopped[0]
+        print(f"flexarm: {len(stopped)} of {n} cases stopped early (case {first}: {sweep.results[first].message})",
+              file=sys.stderr)
         return EXIT_EARLY_STOP
     return EXIT_OK
 
@@ -435,6 +488,16 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="scenario TOML file")
     r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
     r.set_defaults(func=cmd_run)
+
+    r = sub.add_parser("sweep", parents=[quiet], help="run every case of a scenario's [sweep] table",
+                       description="Run the cases of a scenario file's [sweep] table (in one parallel compiled "
+                                   "batch when they allow it); write <name>_sweep.csv (one row per case: swept "
+                                   "values, status, max |tip deflection|, final tip deflection, max |force|, max "
+                                   "|torque|, final length, nfev) and <name>_sweep.png, and print a summary.")
+    r.add_argument("scenario", help="scenario TOML file with a [sweep] table")
+    r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
+    r.add_argument("--series", action="store_true", help="also write <name>_case<i>.csv, each case's time series")
+    r.set_defaults(func=cmd_sweep)
 
     r = sub.add_parser("modes", parents=[quiet], help="frozen-time natural frequencies",
                        description="Natural frequencies of the modal equations at a frozen free length and "

@@ -219,11 +219,25 @@ def _qs_correct(sc, mats, vecs, w, nd):
     return dmax <= sc[18] * qmax
 
 
+def _distinct(fn, quasi_static):
+    """Give each variant of a factory-made kernel its own name before compiling it.
+
+    Closures of one function share a qualified name, and numba derives the symbols of cached
+    machine code from it: two variants compiled in different processes can then carry the
+    same symbol, and a process that loads both from the cache links the second one's calls to
+    the first one's code (seen as the quasi-static loop running the all-dynamic kernel after
+    an all-dynamic run in the same process). Distinct names give distinct symbols and cache
+    files."""
+    suffix = "_quasi_static" if quasi_static else "_dynamic"
+    fn.__name__ = fn.__name__ + suffix
+    fn.__qualname__ = "_" + fn.__name__
+    return fn
+
+
 def _make_rhs(quasi_static):
     """The right-hand side, compiled twice: with quasi-static passes (``quasi_static`` is a
     compile-time constant of the closure, so the all-dynamic kernel has no pass loop at all)."""
 
-    @njit(cache=True, error_model="numpy")
     def rhs(t, y, dy, sc, mats, vecs, zeta, dkind, dpar, M, b, w, Amat, Q):
         """dy = f(t, y); Q[0:2] = joint loads (F, T); returns False if the solved block of Mt is
         not positive definite (or the quasi-static modes do not converge).
@@ -538,7 +552,7 @@ def _make_rhs(quasi_static):
         dy[2 * nr + 1] = diss
         return ok and converged
 
-    return rhs
+    return njit(cache=True, error_model="numpy")(_distinct(rhs, quasi_static))
 
 
 _rhs_dynamic = _make_rhs(False)
@@ -582,7 +596,6 @@ def _err_norm(K, h, y, y_new, rtol, atol, E3, E5):
 def _make_rk_step(quasi_static):
     """One DOP853 step with one of the two kernels (closure constant, see _make_integrator)."""
 
-    @njit(cache=True, error_model="numpy")
     def rk_step(t, y, f, h, K, ytmp, sc, mats, vecs, zeta, dkind, dpar, M, b, wv, Amat, Q, A_, B_, C_, y_new, f_new):
         ns = B_.shape[0]
         ny = y.shape[0]
@@ -612,7 +625,7 @@ def _make_rk_step(quasi_static):
             K[ns, i] = f_new[i]
         return ok
 
-    return rk_step
+    return njit(cache=True, error_model="numpy")(_distinct(rk_step, quasi_static))
 
 
 _rk_step_dynamic = _make_rk_step(False)
@@ -625,7 +638,6 @@ def _make_integrator(quasi_static):
     compiled on first use, and an all-dynamic run never compiles the quasi-static kernel.
     (A closure over the kernel itself would not be cached: numba keys the cache on it.)"""
 
-    @njit(cache=True, error_model="numpy")
     def integrate(y0, t0, t_out, rtol, atol, max_step, sc, mats, vecs, zeta, dkind, dpar, A_, B_, C_, E3, E5,
                    Y, QF, h_init):
         """Integrate from t0 through the output times t_out (t_out[0] may equal t0).
@@ -789,7 +801,7 @@ def _make_integrator(quasi_static):
         return i_out, status, code, t, nfev, h_abs
 
 
-    return integrate
+    return njit(cache=True, error_model="numpy")(_distinct(integrate, quasi_static))
 
 
 @njit(cache=True, error_model="numpy")
@@ -913,7 +925,6 @@ def simulate_fast(model, length, angle, y0, t0, t_eval, rtol, atol, max_step, mi
 def _make_batch(quasi_static):
     """The parallel loop over the cases of :func:`simulate_batch`, one per integrator."""
 
-    @njit(parallel=True, cache=True)
     def batch(Y0, T0, t_outs, n_outs, rtol, atol, max_step, SC, mats, vecs, ZETA, DK, DP, A_, B_, C_, E3, E5, Yall,
               Qall, info):
         ncase = Y0.shape[0]
@@ -932,7 +943,7 @@ def _make_batch(quasi_static):
             info[c, 3] = tl
             info[c, 4] = nf
 
-    return batch
+    return njit(parallel=True, cache=True)(_distinct(batch, quasi_static))
 
 
 _batch_dynamic = _make_batch(False)

@@ -57,6 +57,11 @@ File format (every key in SI units; "Al-Bedoor & Khulief 1996" equation numbers)
     max_deflection_ratio = 0.25  # [-], > 0          (default 0.25)
     dynamic_modes = "auto"       # "auto", "all" or 1..n_modes: the higher modes are quasi-static
 
+    [sweep]                      # optional: a list of cases (a parameter sweep), see below
+    mode = "grid"                # "grid" (every combination, default) or "zip" (element-wise)
+    "motion.length.rate" = [0.05, 0.1, 0.2]   # [m/s] any dotted key that Scenario.replace takes
+    "tip.mass" = [0.0, 1.0, 3.0]              # [kg]
+
 Profiles of ``[motion.length]`` / ``[motion.angle]`` (positions in m or rad, rates in m/s
 or rad/s; see :mod:`flexarm.drives`):
 
@@ -74,6 +79,23 @@ profile            keys (optional ones with their default)      drive
                    motion.angle, = 0
 =================  ==========================================  ==========================
 
+Sweeps. The optional ``[sweep]`` table turns the file into a list of cases: every other key in
+it is a dotted scenario key (quoted, ``"tip.mass"``; an unquoted ``tip.mass`` works as well,
+TOML reads it as a nested table) with a non-empty array of values, each value as it would be
+written at that key (numbers, strings, arrays, inline tables for a whole table such as
+``"motion.angle" = [{profile = "constant", initial = 0.0}, ...]``). ``mode = "grid"`` (default)
+runs the Cartesian product, in the order of :func:`itertools.product` over the keys as written
+(the last key varies fastest); ``mode = "zip"`` takes the i-th value of every key (the arrays
+must have equal lengths). Each case is ``base.replace(**{key: value, ...})`` with the rules of
+:meth:`Scenario.replace` (a profile change drops the keys the new profile does not take, ...).
+Every case is validated when the file is loaded (at most ``MAX_SWEEP_CASES`` cases); a bad
+value is reported as ``sweep.tip.mass[2]: must be >= 0, got -1.0`` (plus the case when several
+keys are swept), a bad combination as ``sweep: case 7 (...): <key>: <reason>``. The rest of
+the file, without ``[sweep]``, is the *base case*: :meth:`Scenario.run`, :meth:`Scenario.model`,
+``flexarm run`` and the other single-run commands use it; :meth:`Scenario.cases` lists the
+cases and :func:`run_sweep` (``flexarm sweep``) runs them all, in one parallel compiled batch
+(:func:`flexarm.simulate_batch`) when they allow it.
+
 Every problem raises :class:`ScenarioError` (a ``ValueError``) whose message starts with the
 full dotted key (``beam.flexural_rigidity: must be > 0, got -1.0``) and names the file when
 the scenario was read from one.
@@ -82,10 +104,13 @@ the scenario was read from one.
 from __future__ import annotations
 
 import copy
+import csv
 import difflib
+import itertools
 import math
 import os
 import re
+import time
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -105,7 +130,11 @@ __all__ = [
     "load_scenario",
     "run_scenario",
     "default_scenario",
+    "run_sweep",
+    "SweepResult",
     "PROFILES",
+    "SWEEP_MODES",
+    "MAX_SWEEP_CASES",
 ]
 
 
@@ -409,7 +438,7 @@ class _Validator:
     # ---- the scenario
     def run(self, raw) -> tuple[dict, Model, tuple]:
         raw = self.table("scenario", raw)
-        self.unknown("", raw, [*_TOP_SCALARS, *_TABLES])
+        self.unknown("", raw, [*_TOP_SCALARS, *_TABLES, "sweep"])  # (Scenario takes [sweep] off first)
         data: dict = {}
         for name, field in _TOP_SCALARS.items():
             if name in raw:
@@ -587,6 +616,8 @@ def _toml_value(value) -> str:
         return _toml_string(value)
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, Mapping):  # an inline table (a swept table value)
+        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items()) + "}"
     raise TypeError(f"cannot write {type(value).__name__} to TOML")
 
 
@@ -636,7 +667,34 @@ def _comments(data: dict) -> dict[str, str]:
         desc, _, _, load_key, load_unit, load_doc = _JOINT_INFO[joint]
         out[f"motion.{joint}.{load_key}"] = f"[{load_unit}] {load_doc} (constant)"
         out[f"motion.{joint}.profile"] = desc
+    sweep = data.get("sweep")
+    if isinstance(sweep, dict):
+        out["sweep.mode"] = "\"grid\" (every combination, last key fastest) or \"zip\" (element-wise)"
+        for key in sweep:
+            if key != "mode":
+                unit = _key_unit(key, data)
+                out[f"sweep.{key}"] = f"[{unit}] swept" if unit else "swept"
     return out
+
+
+def _key_unit(key: str, data: dict) -> str:
+    """The unit of a dotted scenario key ('' if it has none or is a table)."""
+    table, _, name = key.rpartition(".")
+    if table in _TABLES and name in _TABLES[table]:
+        unit = _TABLES[table][name].unit
+        return "" if unit == "-" else unit
+    parts = key.split(".")
+    if len(parts) == 3 and parts[0] == "motion" and parts[1] in _JOINTS:
+        joint, name = parts[1], parts[2]
+        info = _JOINT_INFO[joint]
+        if name == info[3]:
+            return info[4]
+        profile = data.get("motion", {}).get(joint, {}).get("profile")
+        fields = PROFILES.get(profile, {})
+        field = fields.get(name) or next((f[name] for f in PROFILES.values() if name in f), None)
+        if field is not None:
+            return _unit(field, joint)
+    return ""
 
 
 # ----------------------------------------------------------------------------- Scenario
@@ -660,7 +718,8 @@ class Scenario:
     data : dict
         The normalized content (a copy): numbers as float, defaults filled in for
         ``hub``, ``tip``, ``environment``, ``model`` and the optional profile keys;
-        ``simulation`` and ``initial`` hold only the keys given.
+        ``simulation`` and ``initial`` hold only the keys given; ``sweep`` (last, when the
+        scenario has one) the normalized ``[sweep]`` table.
     source : Path or None
         The file the scenario was loaded from (kept by :meth:`replace`).
     title, description : str or None
@@ -671,7 +730,23 @@ class Scenario:
     def __init__(self, data: Mapping, source=None, *, _context: str | None = None):
         self._source = Path(source) if source is not None else None
         context = _context if _context is not None else (str(self._source) if self._source else None)
+        sweep = None
+        if isinstance(data, Mapping) and "sweep" in data:
+            sweep = data["sweep"]
+            data = {k: v for k, v in data.items() if k != "sweep"}
         self._data, self._model, self._drives = _Validator(context).run(data)
+        self._base, self._cases = self, None
+        if sweep is not None:
+            base = Scenario._validated(copy.deepcopy(self._data), self._model, self._drives, self._source)
+            self._data["sweep"], self._cases = _build_sweep(sweep, base, context)
+            self._base = base
+
+    @classmethod
+    def _validated(cls, data, model, drives, source) -> "Scenario":
+        obj = cls.__new__(cls)
+        obj._source, obj._data, obj._model, obj._drives = source, data, model, drives
+        obj._base, obj._cases = obj, None
+        return obj
 
     # ---- construction
     @classmethod
@@ -695,6 +770,31 @@ class Scenario:
     @property
     def description(self) -> str | None:
         return self._data.get("description")
+
+    @property
+    def sweep(self) -> dict | None:
+        """The normalized ``[sweep]`` table (``{"mode": ..., "<dotted key>": [values], ...}``,
+        a copy), or None when the scenario has none."""
+        sweep = self._data.get("sweep")
+        return copy.deepcopy(sweep) if sweep is not None else None
+
+    def base(self) -> "Scenario":
+        """The base case: this scenario without its ``[sweep]`` table (itself if it has none)."""
+        return self._base
+
+    def cases(self) -> list[tuple[dict, "Scenario"]]:
+        """The cases of the ``[sweep]`` table: a list of ``(params, scenario)``.
+
+        ``params`` maps each swept dotted key (in the order of the table) to the case's value,
+        normalized as in :attr:`data` (e.g. ``{"motion.length.rate": 0.1, "tip.mass": 1.0}``);
+        ``scenario`` is the validated case (``base().replace(**params)``, without a sweep).
+        Order: ``mode = "grid"`` as :func:`itertools.product` over the keys in the order given
+        (the last key varies fastest); ``mode = "zip"`` the i-th value of every key. Without a
+        ``[sweep]`` table, one case: ``[({}, self)]``.
+        """
+        if self._cases is None:
+            return [({}, self)]
+        return [(copy.deepcopy(params), case) for params, case in self._cases]
 
     def model(self) -> Model:
         """The :class:`flexarm.Model` of ``[beam]``, ``[hub]``, ``[tip]``, ``[environment]``
@@ -732,16 +832,13 @@ class Scenario:
         ``initial.q_rate``), applied with :meth:`replace` and validated; or any other
         keyword of :func:`flexarm.simulate` (``progress``, ``t_eval``, ``max_step``, ...),
         passed through.
+
+        A scenario with a ``[sweep]`` table runs its base case (:meth:`base`); :func:`run_sweep`
+        runs the cases.
         """
-        changes, passthrough = {}, {}
-        for key, value in overrides.items():
-            if "." in key:
-                changes[key] = value
-            elif key in _RUN_ALIASES:
-                changes[_RUN_ALIASES[key]] = value
-            else:
-                passthrough[key] = value
-        scenario = self.replace(changes) if changes else self
+        changes, passthrough = _split_overrides(overrides)
+        base = self._base
+        scenario = base.replace(changes) if changes else base
         length, angle = scenario.drives()
         kwargs = scenario.simulate_kwargs()
         kwargs.update(passthrough)
@@ -756,12 +853,30 @@ class Scenario:
         ``profile`` drops that table's keys the new profile does not take, and setting
         ``initial.tip_deflection`` drops ``initial.q`` (and vice versa), unless those keys
         are set in the same call.
+
+        The ``[sweep]`` table: ``sweep=None`` removes it (the same as :meth:`base`), a dict
+        replaces it, ``"sweep.mode"`` sets its mode and ``"sweep.<dotted key>"`` one swept key
+        (an array of values, or None to drop the key); every case is validated again.
         """
         changes = dict(overrides or {})
         changes.update(dotted)
         data = copy.deepcopy(self._data)
         context = f"{self._source} with overrides" if self._source else "overrides"
         for key, value in changes.items():
+            if key == "sweep" or (isinstance(key, str) and key.startswith("sweep.")):
+                if key == "sweep":
+                    data.pop("sweep", None)
+                    if value is not None:
+                        data["sweep"] = _plain(value)
+                else:
+                    sweep = data.setdefault("sweep", {})
+                    if not isinstance(sweep, dict):
+                        raise ScenarioError("sweep", f"is a value, not a table (setting {key})", context)
+                    if value is None:
+                        sweep.pop(key[len("sweep."):], None)
+                    else:
+                        sweep[key[len("sweep."):]] = _plain(value)
+                continue
             parts = key.split(".") if isinstance(key, str) else [""]
             if not all(parts):
                 raise ScenarioError(repr(key), "not a dotted scenario key", context)
@@ -812,6 +927,19 @@ class Scenario:
     def __repr__(self):
         src = f", source={str(self._source)!r}" if self._source else ""
         return f"Scenario(title={self.title!r}{src})"
+
+
+def _split_overrides(overrides: Mapping) -> tuple[dict, dict]:
+    """(scenario changes by dotted key, other keywords of flexarm.simulate)."""
+    changes, passthrough = {}, {}
+    for key, value in overrides.items():
+        if "." in key:
+            changes[key] = value
+        elif key in _RUN_ALIASES:
+            changes[_RUN_ALIASES[key]] = value
+        else:
+            passthrough[key] = value
+    return changes, passthrough
 
 
 def _plain(value):
@@ -884,3 +1012,483 @@ def default_scenario() -> Scenario:
     name = str(source) if source else "flexarm/data/default.toml"
     data = _parse_toml(resource.read_text(encoding="utf-8"), name)
     return Scenario(data, source)
+
+
+# ----------------------------------------------------------------------------- sweeps
+#: the values of ``[sweep] mode``
+SWEEP_MODES = ("grid", "zip")
+#: the largest number of cases a ``[sweep]`` table may make (each case is validated on loading)
+MAX_SWEEP_CASES = 10_000
+
+
+def _scenario_keys() -> list[str]:
+    """Every dotted key (values and tables) a scenario can hold, for the sweep's key check."""
+    keys = list(_TOP_SCALARS)
+    for table, spec in _TABLES.items():
+        keys.append(table)
+        keys.extend(f"{table}.{name}" for name in spec)
+    profile_keys = sorted({k for spec in PROFILES.values() for k in spec})
+    for joint in _JOINTS:
+        keys.append(f"motion.{joint}")
+        keys.extend(f"motion.{joint}.{k}" for k in ["profile", *profile_keys, _JOINT_INFO[joint][3]])
+    return keys
+
+
+def _fmt(value) -> str:
+    """A value as in the TOML file (for messages, CSV cells and legends)."""
+    try:
+        return _toml_value(value)
+    except TypeError:
+        return repr(value)
+
+
+def _lookup(data: dict, key: str, default):
+    node = data
+    try:
+        for part in key.split("."):
+            node = node[part]
+    except (KeyError, TypeError):
+        return default
+    return copy.deepcopy(node)
+
+
+def _covers(swept: str, key) -> bool:
+    return isinstance(key, str) and (key == swept or key.startswith((swept + ".", swept + "[")))
+
+
+def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list]:
+    """Validate a raw ``[sweep]`` table against the validated base case; returns the normalized
+    table and the list of (params, case scenario)."""
+
+    def error(key, reason):
+        return ScenarioError(key, reason, context)
+
+    if not isinstance(raw, Mapping):
+        raise error("sweep", f"expected a table, got {_describe(raw)}")
+    mode = _Validator(context).value("sweep.mode", _F("choice", choices=SWEEP_MODES), raw.get("mode", "grid"))
+    swept: dict = {}
+
+    def flatten(prefix, table):
+        for k, v in table.items():
+            if not isinstance(k, str):
+                raise error(_join("sweep", prefix), f"keys must be strings, got {k!r}")
+            key = _join(prefix, k)
+            if isinstance(v, Mapping):  # an unquoted dotted key (tip.mass = [...]) is a nested table in TOML
+                flatten(key, v)
+            else:
+                swept[key] = v
+
+    flatten("", {k: v for k, v in raw.items() if k != "mode"})
+    if not swept:
+        raise error("sweep", 'names no key to sweep (add e.g. "tip.mass" = [0.0, 1.0] to [sweep])')
+    known = _scenario_keys()
+    for key, values in swept.items():
+        if key not in known:
+            close = difflib.get_close_matches(key, known, n=1)
+            hint = (f"did you mean {close[0]!r}?" if close else
+                    "expected a dotted scenario key such as 'motion.length.rate' or 'tip.mass'")
+            raise error(f"sweep.{key}", f"unknown scenario key ({hint})")
+        if isinstance(values, np.ndarray):
+            values = values.tolist()
+        if not isinstance(values, (list, tuple)) or len(values) == 0:
+            raise error(f"sweep.{key}", f"must be a non-empty array of values, got {_describe(values)}")
+        for j, v in enumerate(values):
+            if v is None:
+                raise error(f"sweep.{key}[{j}]", "expected a value, got None")
+        swept[key] = [_plain(v) for v in values]
+    keys = list(swept)
+    for a in keys:
+        for b in keys:
+            if b.startswith(a + "."):
+                raise error(f"sweep.{b}", f"overlaps sweep.{a}: sweep a table or its keys, not both")
+    sizes = [len(swept[k]) for k in keys]
+    if mode == "zip":
+        if len(set(sizes)) > 1:
+            lengths = ", ".join(f"{k}: {n}" for k, n in zip(keys, sizes))
+            raise error("sweep", f"zip needs arrays of equal lengths, got {lengths}")
+        n_cases = sizes[0]
+        combos = ((i,) * len(keys) for i in range(n_cases))
+    else:
+        n_cases = math.prod(sizes)
+        combos = itertools.product(*(range(n) for n in sizes))
+    if n_cases > MAX_SWEEP_CASES:
+        shape = " x ".join(map(str, sizes))
+        raise error("sweep", f"{n_cases} cases (grid {shape}); at most {MAX_SWEEP_CASES}: split the sweep")
+    normalized = [[None] * n for n in sizes]
+    cases = []
+    for ci, idx in enumerate(combos):
+        changes = {k: swept[k][idx[j]] for j, k in enumerate(keys)}
+        try:
+            case = base.replace(changes)
+        except ScenarioError as exc:
+            raise _case_error(exc, keys, idx, ci, changes, context) from None
+        params = {}
+        for j, k in enumerate(keys):
+            params[k] = _lookup(case._data, k, changes[k])
+            if normalized[j][idx[j]] is None:
+                normalized[j][idx[j]] = params[k]
+        cases.append((params, case))
+    table = {"mode": mode}
+    table.update({k: normalized[j] for j, k in enumerate(keys)})
+    return table, cases
+
+
+def _case_error(exc: ScenarioError, keys, idx, ci, changes, context) -> ScenarioError:
+    """A case's validation error, keyed by the swept value at fault when there is one."""
+    where = ", ".join(f"{k} = {_fmt(v)}" for k, v in changes.items())
+    reason = exc.reason if exc.reason is not None else str(exc)
+    for j, k in enumerate(keys):
+        if _covers(k, exc.key):
+            text = reason if exc.key == k else f"{exc.key}: {reason}"
+            if len(keys) > 1:
+                text += f" (case {ci}: {where})"
+            return ScenarioError(f"sweep.{k}[{idx[j]}]", text, context)
+    what = f"{exc.key}: {reason}" if exc.key else reason
+    return ScenarioError("sweep", f"case {ci} ({where}): {what}", context)
+
+
+def _simulate_default(name):
+    import inspect
+
+    return inspect.signature(simulate).parameters[name].default
+
+
+def _precheck(case: Scenario, t_start: float):
+    """simulate's checks of the initial state, without integrating: (ok, y0, nd)."""
+    from .simulate import _System, initial_state, select_dynamic_modes
+
+    model = case.model()
+    length, angle = case.drives()
+    kw = case.simulate_kwargs()
+    try:
+        y0 = initial_state(model, length, angle, q0=kw.get("q0"), q_rate0=kw.get("q_rate0"),
+                           tip_deflection=kw.get("tip_deflection"), t0=t_start)
+        nd = select_dynamic_modes(model, kw.get("dynamic_modes", "auto"))
+        Lt = model.total_length
+        min_length = kw.get("min_length", _DEFAULT_MIN_LENGTH_RATIO * Lt)
+        ratio = kw.get("max_deflection_ratio", _DEFAULT_MAX_DEFLECTION_RATIO)
+        if not min_length <= y0[0] <= Lt:
+            return False, y0, nd
+        system = _System(model, length, angle, nd)
+        yr = system.reduce(y0)
+        if not system.definite(t_start, yr):
+            return False, y0, nd
+        u_tip = float(model.integrals.tip[:nd] @ yr[2:system.nr]) / math.sqrt(model.mass_per_length * y0[0])
+        return ratio * y0[0] - abs(u_tip) > 0, y0, nd
+    except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+        return False, None, None
+
+
+def _batch_obstacle(cases: list, passthrough: dict, nds: list) -> str | None:
+    """Why the cases cannot run together in :func:`flexarm.simulate_batch` (None: they can)."""
+    from . import fast
+
+    if not fast.AVAILABLE:
+        return "numba is not installed"
+    for name, value in passthrough.items():
+        if name == "backend":
+            if value not in ("auto", "fast"):
+                return f"backend={value!r}"
+        elif name not in ("max_step", "t_start"):
+            return f"simulate keyword {name!r}"
+    kws = [c.simulate_kwargs() for c in cases]
+    for i, (case, kw) in enumerate(zip(cases, kws)):
+        method = kw.get("method", _simulate_default("method"))
+        if method != "DOP853":
+            return f"case {i}: simulation.method = {method!r} (the batch integrates with DOP853 only)"
+        if any(fast.encode_drive(d) is None for d in case.drives()):
+            return f"case {i}: a drive the compiled path cannot take"
+        if np.ndim(kw.get("atol", 0.0)) != 0:
+            return f"case {i}: a vector atol"
+    shared = {
+        "model.n_modes": [c.model().n_modes for c in cases],
+        "simulation.rtol": [kw.get("rtol") for kw in kws],
+        "simulation.atol": [kw.get("atol") for kw in kws],
+        "simulation.max_deflection_ratio": [kw.get("max_deflection_ratio") for kw in kws],
+        "simulation.output_step": [kw.get("output_step") for kw in kws],
+        "the number of dynamic modes (simulation.dynamic_modes)": nds,
+    }
+    for name, values in shared.items():
+        if any(v != values[0] for v in values):
+            return f"{name} differs between cases (the batch shares it)"
+    return None
+
+
+class SweepResult:
+    """The cases of a sweep and their results (:func:`run_sweep`); all values SI.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The swept scenario (with its ``[sweep]`` table).
+    keys : list of str
+        The swept dotted keys, in the order of the table.
+    mode : str
+        ``"grid"`` or ``"zip"``.
+    params : list of dict
+        Per case, swept key -> value (the order of :meth:`Scenario.cases`).
+    scenarios : list of Scenario
+        Per case, the validated case scenario.
+    results : list of SimulationResult
+        Per case, the simulation.
+    backend : str
+        ``"batch"`` (one call of :func:`flexarm.simulate_batch`, the cases in parallel on the
+        compiled path) or ``"loop"`` (:meth:`Scenario.run` case after case).
+    reason : str or None
+        Why the loop was taken (None for the batch).
+    wall_time : float
+        Wall time of :func:`run_sweep` [s] (checks, integration and result assembly).
+
+    ``len(sweep)`` is the number of cases; iterating gives ``(params, result)`` pairs, as does
+    ``sweep[i]``.
+    """
+
+    #: the per-case columns of :meth:`table` after the case index and the swept keys
+    COLUMNS = ("status", "message", "final_time", "max_abs_tip_deflection", "final_tip_deflection",
+               "max_abs_force", "max_abs_torque", "final_length", "nfev")
+
+    def __init__(self, scenario, params, scenarios, results, backend, reason, wall_time):
+        self.scenario = scenario
+        sweep = scenario.sweep or {"mode": "grid"}
+        self.mode = sweep["mode"]
+        self.keys = [k for k in sweep if k != "mode"]
+        self.params, self.scenarios, self.results = params, scenarios, results
+        self.backend, self.reason, self.wall_time = backend, reason, wall_time
+
+    def __len__(self):
+        return len(self.results)
+
+    def __iter__(self):
+        return iter(zip(self.params, self.results))
+
+    def __getitem__(self, i):
+        return self.params[i], self.results[i]
+
+    @property
+    def stopped(self) -> list[int]:
+        """Indices of the cases that stopped early (status != 0)."""
+        return [i for i, r in enumerate(self.results) if r.status != 0]
+
+    @property
+    def success(self) -> bool:
+        """Whether every case reached its t_end."""
+        return not self.stopped
+
+    def table(self) -> list[dict]:
+        """One row (a dict) per case: ``case`` (index), the swept keys, ``status``, ``message``,
+        ``final_time`` [s], ``max_abs_tip_deflection`` [m] (max |u(L, t)| over the output
+        grid), ``final_tip_deflection`` [m], ``max_abs_force`` [N] (prismatic joint),
+        ``max_abs_torque`` [N m] (revolute joint), ``final_length`` [m] and ``nfev``. A case that
+        stopped early gives the values up to its stop (NaN if it has no output point)."""
+        def peak(x):
+            return float(np.max(np.abs(x))) if len(x) else math.nan
+
+        def last(x):
+            return float(x[-1]) if len(x) else math.nan
+
+        rows = []
+        for i, (params, res) in enumerate(self):
+            tip = res.tip_deflection
+            row = {"case": i, **params}
+            row.update(status=res.status, message=res.message, final_time=last(res.t),
+                       max_abs_tip_deflection=peak(tip), final_tip_deflection=last(tip),
+                       max_abs_force=peak(res.force), max_abs_torque=peak(res.torque),
+                       final_length=last(res.length), nfev=res.nfev)
+            rows.append(row)
+        return rows
+
+    def to_csv(self, path) -> Path:
+        """Write :meth:`table` as CSV (header: the column names; numbers in full precision,
+        strings as they are, arrays and tables of swept values as TOML text)."""
+        path = Path(path)
+        rows = self.table()
+        names = ["case", *self.keys, *self.COLUMNS]
+
+        def cell(v):
+            if isinstance(v, str):
+                return v
+            if isinstance(v, (float, np.floating)):
+                return repr(float(v))
+            return _fmt(v)
+
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(names)
+            for row in rows:
+                w.writerow([cell(row[name]) for name in names])
+        return path
+
+    def plot(self, path=None, title=None):
+        """max |tip deflection| [mm] against the first swept key, one line per value of the
+        other keys (grid; a single line for zip); cases that stopped early are marked with a
+        red cross. Returns the matplotlib figure; writes it to ``path`` when given (without
+        pyplot, as :mod:`flexarm.plots`)."""
+        from .plots import _figure, _save
+
+        fig = _figure(path, (7.0, 4.5))
+        ax = fig.subplots()
+        peak = [r["max_abs_tip_deflection"] * 1e3 for r in self.table()]
+        if not self.keys:
+            xkey, xs = "case", list(range(len(self)))
+        else:
+            xkey, xs = self.keys[0], [p[self.keys[0]] for p in self.params]
+        numeric = all(_is_real(x) for x in xs)
+        if numeric:
+            xpos = [float(x) for x in xs]
+        else:
+            labels = list(dict.fromkeys(_fmt(x) for x in xs))
+            xpos = [labels.index(_fmt(x)) for x in xs]
+            ax.set_xticks(range(len(labels)))
+            ax.set_xticklabels(labels, rotation=20 if max(map(len, labels)) > 8 else 0, fontsize=8)
+        groups: dict = {}
+        others = self.keys[1:] if self.mode == "grid" else []
+        data = self.scenario.data
+        units = {k: _key_unit(k, data) for k in others}
+        for i, p in enumerate(self.params):
+            label = ", ".join(f"{k} = {_fmt(p[k])}" + (f" {units[k]}" if units[k] and _is_real(p[k]) else "")
+                              for k in others)
+            groups.setdefault(label, []).append(i)
+        for label, idx in groups.items():
+            if numeric:
+                idx = sorted(idx, key=lambda i: xpos[i])
+            ax.plot([xpos[i] for i in idx], [peak[i] for i in idx], "o-", ms=4, label=label or None)
+        stopped = self.stopped
+        if stopped:
+            ax.plot([xpos[i] for i in stopped], [peak[i] for i in stopped], "x", color="red", ms=9, mew=2,
+                    label="stopped early")
+        unit = _key_unit(xkey, data) if self.keys else ""
+        ax.set_xlabel(f"{xkey} [{unit}]" if unit else xkey)
+        ax.set_ylabel("max |tip deflection| [mm]")
+        ax.grid(alpha=0.3)
+        if any(groups) or stopped:
+            ax.legend(fontsize=7)
+        name = title or self.scenario.title or "flexarm sweep"
+        ax.set_title(f"{name}\n{len(self)} cases ({self.mode}), backend {self.backend}", fontsize=9)
+        fig.tight_layout()
+        return _save(fig, path, 100)
+
+    def summary(self) -> str:
+        """One line: cases, mode, backend (and why the loop), wall time, cases stopped early."""
+        sweep = self.scenario.sweep or {}
+        sizes = " x ".join(str(len(sweep[k])) for k in self.keys)
+        how = (f"{self.mode} {sizes} of {', '.join(self.keys)}" if self.mode == "grid" else
+               f"zip of {', '.join(self.keys)}") if self.keys else "no sweep"
+        backend = self.backend + (f" ({self.reason})" if self.reason else "")
+        return (f"{len(self)} cases ({how}), backend {backend}, wall time {self.wall_time:.3g} s, "
+                f"{len(self.stopped)} stopped early")
+
+    def __repr__(self):
+        return (f"SweepResult(cases={len(self)}, keys={self.keys!r}, mode={self.mode!r}, backend={self.backend!r}, "
+                f"stopped={len(self.stopped)})")
+
+
+def run_sweep(scenario, *, batch=None, on_case=None, **overrides) -> SweepResult:
+    """Run every case of a scenario's ``[sweep]`` table.
+
+    Parameters
+    ----------
+    scenario : Scenario, path or dict
+        The swept scenario (:func:`load_scenario` is applied). Without a ``[sweep]`` table it
+        is one case with no swept key.
+    batch : bool or None, default None
+        None: one call of :func:`flexarm.simulate_batch` (the cases in parallel on the compiled
+        path) when every case allows it, else a loop over :meth:`Scenario.run`. True: the
+        batch or a ValueError saying why not. False: the loop.
+    on_case : callable, optional
+        Called as ``on_case(i, n_cases)`` when case ``i`` is done (for a progress bar).
+    **overrides
+        As in :meth:`Scenario.run`, applied to the base case before the sweep (``t_end=0.3``,
+        ``**{"tip.mass": 1.0}``, ...; a swept key cannot be overridden), or keywords of
+        :func:`flexarm.simulate` passed to every case (``max_step``, ``t_start``, ``progress``,
+        ``backend``, ...; the batch takes ``max_step``, ``t_start`` and backend "auto"/"fast",
+        any other sends the sweep to the loop).
+
+    Returns
+    -------
+    SweepResult
+
+    Notes
+    -----
+    The batch needs, for every case: method DOP853, drives the compiled path takes
+    (:func:`flexarm.fast.encode_drive`; every scenario profile does) and a scalar atol; and,
+    shared by all cases: ``model.n_modes``, the number of dynamic modes, ``rtol``, ``atol``,
+    ``max_deflection_ratio`` and ``output_step``. Its results equal those of
+    :meth:`Scenario.run` per case to the integration tolerance, on the same output grid --
+    except when the cases have different ``t_end`` and no ``simulation.output_step``: they then
+    share the step (max t_end - t_start)/1000 where a single run would take (t_end -
+    t_start)/1000 (give ``output_step`` for identical grids). Every case's initial state is
+    checked before anything is integrated.
+
+    Raises
+    ------
+    ScenarioError
+        An invalid override, or a case that :func:`flexarm.simulate` rejects before
+        integrating (key ``sweep``, the message names the case and its values).
+    """
+    sc = load_scenario(scenario)
+    changes, passthrough = _split_overrides(overrides)
+    if changes:
+        swept = [k for k in (sc.sweep or {}) if k != "mode"]
+        for key in changes:
+            for k in swept:
+                if _covers(k, key) or _covers(key, k):
+                    raise ScenarioError(f"sweep.{k}", f"is swept: it cannot also be overridden (by {key})",
+                                        str(sc.source) if sc.source else None)
+        sc = sc.replace(changes)
+    wall0 = time.perf_counter()
+    cases = sc.cases()
+    params = [p for p, _ in cases]
+    scenarios = [c for _, c in cases]
+    n = len(cases)
+    t_start = float(passthrough.get("t_start", 0.0))
+    checks = [_precheck(c, t_start) for c in scenarios]
+    done = {}  # cases run already (a failed check that simulate does not confirm)
+    for i, (ok, _, _) in enumerate(checks):
+        if not ok:
+            done[i] = _run_case(i, params[i], scenarios[i], passthrough, sc)  # raises simulate's own error
+    nds = [nd for _, _, nd in checks]
+    if batch is False:
+        reason = "batch=False"
+    elif done:
+        reason = f"case {min(done)}: its initial state could not be checked for the batch"
+    else:
+        reason = _batch_obstacle(scenarios, passthrough, nds)
+    if batch is True and reason is not None:
+        raise ValueError(f"run_sweep(batch=True): the cases cannot run as one batch: {reason}")
+    if reason is None:
+        from .fast import simulate_batch
+
+        kws = [c.simulate_kwargs() for c in scenarios]
+        k = scenarios[0].model().n_modes
+        y0s = [y0 for _, y0, _ in checks]
+        results = simulate_batch(
+            [c.model() for c in scenarios], [c.drives()[0] for c in scenarios], [c.drives()[1] for c in scenarios],
+            [kw["t_end"] for kw in kws], t_start=t_start,
+            q0=np.array([y0[2:2 + k] for y0 in y0s]), q_rate0=np.array([y0[k + 4:2 * k + 4] for y0 in y0s]),
+            output_step=kws[0].get("output_step"), rtol=kws[0].get("rtol", _simulate_default("rtol")),
+            atol=kws[0].get("atol", _simulate_default("atol")), max_step=passthrough.get("max_step", np.inf),
+            min_length=[kw.get("min_length") for kw in kws],
+            max_deflection_ratio=kws[0].get("max_deflection_ratio"), dynamic_modes=nds[0])
+        if on_case is not None:
+            for i in range(n):
+                on_case(i, n)
+        backend = "batch"
+    else:
+        results = []
+        for i in range(n):
+            results.append(done[i] if i in done else _run_case(i, params[i], scenarios[i], passthrough, sc))
+            if on_case is not None:
+                on_case(i, n)
+        backend = "loop"
+    return SweepResult(sc, params, scenarios, results, backend, reason, time.perf_counter() - wall0)
+
+
+def _run_case(i, params, case: Scenario, passthrough, sweep: Scenario) -> SimulationResult:
+    try:
+        return case.run(**passthrough)
+    except ScenarioError:
+        raise
+    except ValueError as exc:
+        where = ", ".join(f"{k} = {_fmt(v)}" for k, v in params.items())
+        raise ScenarioError("sweep", f"case {i} ({where}): {exc}",
+                            str(sweep.source) if sweep.source else None) from exc
