@@ -91,14 +91,11 @@ def _compiled(scenario) -> bool:
     """Whether the scenario runs on the compiled path (:mod:`flexarm.fast`) without a progress
     callback; anything unexpected counts as no."""
     try:
-        import numpy as np
-
         from . import fast
 
         sim = scenario.data["simulation"]
         length, angle = scenario.drives()
-        method, atol = sim.get("method", "DOP853"), sim.get("atol", 0.0)
-        return bool(fast.eligible(length, angle, method, None)) and np.ndim(atol) == 0
+        return bool(fast.eligible(length, angle, sim.get("method", "DOP853"), None, sim.get("atol", 0.0)))
     except Exception:  # pragma: no cover - defensive: fall back to the progress bar
         return False
 

@@ -113,10 +113,11 @@ def encode_drive(d):
     return None
 
 
-def eligible(length, angle, method, progress) -> bool:
-    """Whether a run can take the compiled path."""
-    return (AVAILABLE and method == "DOP853" and progress is None and encode_drive(length) is not None
-            and encode_drive(angle) is not None)
+def eligible(length, angle, method, progress, atol=0.0) -> bool:
+    """Whether a run can take the compiled path: numba, DOP853, built-in drives, no progress
+    callback and a scalar atol."""
+    return (AVAILABLE and method == "DOP853" and progress is None and np.ndim(atol) == 0
+            and encode_drive(length) is not None and encode_drive(angle) is not None)
 
 
 def model_arrays(model):
@@ -852,10 +853,6 @@ def _pack_drives(length, angle):
     return dk, dp
 
 
-def _reduce(y_full, n, nr):
-    return np.concatenate([y_full[:nr], y_full[n:n + nr], y_full[2 * n:]])
-
-
 def simulate_fast(model, length, angle, y0, t0, t_eval, rtol, atol, max_step, min_length, max_deflection_ratio,
                   chunk=400, dynamic_modes=None):
     """Compiled integration on the output grid ``t_eval``; returns the fields of a
@@ -864,6 +861,8 @@ def simulate_fast(model, length, angle, y0, t0, t_eval, rtol, atol, max_step, mi
     ``y0`` is the ODE state [s_r, sdot_r, W, D] of the ``dynamic_modes`` integrated modes
     (default all); the outputs hold all k modes (the quasi-static ones with zero rates)."""
     import time
+
+    from .simulate import reduce_state
 
     A_, B_, C_, E3, E5 = _tableau()
     sc, mats, vecs, zeta = model_arrays(model)
@@ -905,7 +904,7 @@ def simulate_fast(model, length, angle, y0, t0, t_eval, rtol, atol, max_step, mi
                     message = f"integration failed at t = {t_last:.6g} s: required step size is less than spacing " \
                               "between numbers"
                 break
-            y = _reduce(Y[stop - 1], n, nd + 2)
+            y = reduce_state(Y[stop - 1], n, nd + 2)
             t = float(t_eval[stop - 1])
             start = stop
             if start < t_eval.size and t_eval[start] <= t:
@@ -983,7 +982,7 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
     from .model import Model
     from .results import SimulationResult
     from .simulate import (DEFAULT_MAX_DEFLECTION_RATIO, DEFAULT_MIN_LENGTH_RATIO, _quasi_static_rates, initial_state,
-                           select_dynamic_modes)
+                           reduce_state, select_dynamic_modes)
 
     if not AVAILABLE:
         raise RuntimeError("simulate_batch needs numba (pip install numba)")
@@ -1040,7 +1039,7 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
     mats = vecs = None
     for c in range(ncase):
         m = models[c]
-        Y0[c] = _reduce(initial_state(m, lengths[c], angles[c], q0=q0s[c], q_rate0=qd0s[c],
+        Y0[c] = reduce_state(initial_state(m, lengths[c], angles[c], q0=q0s[c], q_rate0=qd0s[c],
                                       tip_deflection=tips[c], t0=t_start), k + 2, nd + 2)
         sc, mats_c, vecs_c, zeta = model_arrays(m)
         if mats is None:

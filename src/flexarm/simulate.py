@@ -97,8 +97,7 @@ class _System:
 
     def reduce(self, y_full):
         """The ODE state of this system from a full state [s, sdot, W, D]."""
-        n, nr = self.n, self.nr
-        return np.concatenate([y_full[:nr], y_full[n:n + nr], y_full[2 * n:]])
+        return reduce_state(y_full, self.n, self.nr)
 
     def joint_state(self, t, y):
         n, nr = self.n, self.nr
@@ -218,6 +217,12 @@ def select_dynamic_modes(model: Model, dynamic_modes="auto") -> int:
             or not 1 <= dynamic_modes <= k:
         raise ValueError(f"dynamic_modes must be 'auto', 'all' or an int in [1, n_modes={k}], got {dynamic_modes!r}")
     return int(dynamic_modes)
+
+
+def reduce_state(y_full, n: int, nr: int) -> np.ndarray:
+    """[s_r, sdot_r, W, D] of the first nr of n coordinates from a full state [s, sdot, W, D]
+    (the ODE state with quasi-static modes, which are not integrated)."""
+    return np.concatenate([y_full[:nr], y_full[n:n + nr], y_full[2 * n:]])
 
 
 def initial_state(model: Model, length, angle, *, q0=None, q_rate0=None, tip_deflection=None,
@@ -414,7 +419,7 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
     if backend != "plain":
         from . import fast
 
-        ok = fast.eligible(length, angle, method, progress) and np.ndim(atol) == 0
+        ok = fast.eligible(length, angle, method, progress, atol)
         if backend == "fast" and not ok:
             raise ValueError("backend='fast' needs numba, method='DOP853', a scalar atol, built-in drives "
                              "(Free only with a constant load) and no progress callback")
