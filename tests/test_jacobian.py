@@ -1,5 +1,5 @@
-"""The analytic Jacobian of the plain path's right-hand side (flexarm.jacobian) against central
-finite differences of ``_System.rhs``, for every model variant and effect switch, both drive
+"""The exact Jacobian of the right-hand side (flexarm.jacobian: the kernel's complex-step
+derivative mode) against central finite differences of ``Problem.rhs``, for every model variant and effect switch, both drive
 kinds per joint, damping, gravity and tip mass; the check is shown to fail on wrong Jacobians;
 and a Radau run with ``jac=`` agrees with the default DOP853 run."""
 
@@ -10,10 +10,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import flexarm
-from flexarm import jacobian as jac_mod
 from flexarm.drives import ConstantRate, Free, Sinusoid, Smooth
 from flexarm.jacobian import bias_derivatives, mass_matrix_derivatives, rhs_jacobian
-from flexarm.simulate import _System, initial_state
+from flexarm.integrate import Problem as _System, initial_state
 
 PAPER_BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)
 BASE = dict(hub_inertia=0.5, tip_mass=1.5, gravity=9.81)
@@ -200,41 +199,29 @@ def test_check_fails_on_perturbed_jacobian():
             assert mismatch(Jp, Jfd) > TOL, (config, i, j)
 
 
-@pytest.mark.parametrize("piece", ["potential cross term", "mixed second derivative", "q Hessian of Mt",
-                                   "dMt sddot"])
-def test_check_fails_on_missing_term(monkeypatch, piece):
-    """Dropping one analytic piece of the derivation is caught by the FD comparison."""
-    orig_pot, orig_mass, orig_einsum = jac_mod._potential_hessian, jac_mod._mass_pieces, np.einsum
+@pytest.mark.parametrize("piece", ["N matrix", "H matrix", "c vector", "tip slope", "EI"])
+def test_check_fails_on_a_wrong_term(piece):
+    """The Jacobian comes from the kernel's derivative mode, so its pieces are the kernel's
+    packed terms: changing one of them by 0.1 % in the Jacobian's copy of the problem (and not
+    in the right-hand side that is differenced) is caught by the FD comparison."""
+    from flexarm.model import terms as T
 
-    if piece == "potential cross term":
-        def fake(T, s):
-            g, h = orig_pot(T, s)
-            h = h.copy()
-            h[2:, 0] = 0.0
-            return g, h
-        monkeypatch.setattr(jac_mod, "_potential_hessian", fake)
-    elif piece in ("mixed second derivative", "q Hessian of Mt"):
-        def fake(T, s, order):
-            out = list(orig_mass(T, s, order))
-            if order == 2:
-                if piece == "mixed second derivative":
-                    out[3] = np.zeros_like(out[3])
-                else:
-                    out[4], out[5] = np.zeros_like(out[4]), np.zeros_like(out[5])
-            return tuple(out)
-        monkeypatch.setattr(jac_mod, "_mass_pieces", fake)
-    else:
-        class FakeNp:
-            def __getattr__(self, name):
-                return getattr(np, name)
-
-            @staticmethod
-            def einsum(spec, *ops):
-                r = orig_einsum(spec, *ops)
-                return np.zeros_like(r) if spec == "ima,m->ia" else r
-        monkeypatch.setattr(jac_mod, "np", FakeNp())
-    system, t, y = _one_case(config=("free", "free"))
-    assert mismatch(rhs_jacobian(system, t, y), fd_jacobian(system, t, y)) > TOL
+    system, t, y = _one_case(config=("free", "free"), tip_stiffening="consistent", variant="paper")
+    k = system.model.n_modes
+    om, ov, oz, _ = T.offsets(k)
+    slot = {"N matrix": om + (T.MAT_N * k + 1) * k + 0, "H matrix": om + (T.MAT_H * k + 0) * k + 1,
+            "c vector": ov + T.VEC_C * k + 0, "tip slope": ov + T.VEC_SLOPE * k + 1, "EI": T.EI}[piece]
+    if piece == "H matrix":  # H enters the consistent variant only
+        system, t, y = _one_case(config=("free", "free"))
+    if piece in ("c vector", "tip slope"):  # gravity's transverse load / the paper's tip term
+        system, t, y = _one_case(config=("free", "free"), variant="paper") if piece == "tip slope" \
+            else _one_case(config=("free", "free"))
+    Jfd = fd_jacobian(system, t, y)
+    assert mismatch(rhs_jacobian(system, t, y), Jfd) < TOL
+    wrong = _System(system.model, system.length, system.angle)
+    wrong.P = system.P.copy()
+    wrong.P[slot] *= 1.001
+    assert mismatch(rhs_jacobian(wrong, t, y), Jfd) > TOL, piece
 
 
 @pytest.mark.parametrize("switch", list(FLIPS))

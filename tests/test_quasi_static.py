@@ -9,7 +9,7 @@ import flexarm
 from flexarm import fast
 from flexarm.analysis import static_equilibrium
 from flexarm.drives import Constant, ConstantRate, Free, Sinusoid, Smooth
-from flexarm.simulate import select_dynamic_modes
+from flexarm.integrate import select_dynamic_modes
 
 PAPER_BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)
 needs_numba = pytest.mark.skipif(not fast.AVAILABLE, reason="numba not installed")

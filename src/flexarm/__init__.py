@@ -12,11 +12,11 @@ throughout. The public API:
 True
 """
 
-from . import drives
+from . import drives, dynamics
 from .drives import Constant, ConstantRate, Free, Sinusoid, Smooth, SpinUp, UserProfile
 from .model import Model
 from .results import SimulationResult
-from .simulate import simulate
+from .integrate.simulate import simulate
 
 __version__ = "0.1.0"
 
@@ -47,7 +47,7 @@ __all__ = [
 def __getattr__(name):
     # scenario loading pulls in tomllib only when used
     if name == "simulate_batch":
-        from .fast import simulate_batch
+        from .integrate.batch import simulate_batch
 
         return simulate_batch
     if name in ("load_scenario", "run_scenario", "Scenario", "ScenarioError", "default_scenario", "run_sweep",

@@ -5,19 +5,19 @@ prescribed motion), the modal equations linearized about q = 0 read
 
     M_qq q'' + G q' + K(Omega) q = 0,
 
-with M_qq = I + beta p p^T (eq 40), K = d(bias)/dq and G = d(bias)/dq' from
+with M_qq = I + beta p p^T (eq 40), K = d(bias)/dq and G = d(bias)/dq' of the bias of
 :func:`flexarm.dynamics.bias_forces`. The stiffness contains the bending term
 eps_i^4 EI/(rho L^4) (eq 43), the centrifugal stiffening of eqs (28)/(41) and the in-plane
-centripetal softening -Omega^2 M_qq (the fifth term of eq 46). The derivatives are taken
-by central differences of the full nonlinear bias, so this is an independent check of the
-stiffness terms rather than a second copy of them.
+centripetal softening -Omega^2 M_qq (the fifth term of eq 46). The derivatives are exact: the
+kernel's derivative mode (:mod:`flexarm.physics.jacobian`), so the linear models are those of
+the same equations :func:`flexarm.simulate` integrates; the published frequencies in
+tests/validation check them independently.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .dynamics import _assembler
 from .model import Model
 
 __all__ = ["frozen_frequencies", "linearized_modal_matrices", "exact_cantilever_frequencies", "static_equilibrium",
@@ -43,20 +43,12 @@ def linearized_modal_matrices(model: Model, length: float, angle_rate: float = 0
     s0[0], s0[1] = L, angle
     sd0 = np.zeros(k + 2)
     sd0[1] = angle_rate
-    asm = _assembler(model)
-    _bias = lambda m, s, sd: asm(s, sd)[1].copy()  # noqa: E731
-    M = asm(s0, sd0)[0][2:, 2:].copy()
-    K = np.empty((k, k))
-    G = np.empty((k, k))
-    scale = np.sqrt(model.mass_per_length * L) * L * 1e-6  # q giving ~1e-6 L tip deflection
-    for j in range(k):
-        e = np.zeros(k + 2)
-        e[2 + j] = scale
-        K[:, j] = (_bias(model, s0 + e, sd0)[2:] - _bias(model, s0 - e, sd0)[2:]) / (2 * scale)
-        hv = 1e-6 * max(1.0, abs(angle_rate) * L)
-        e[2 + j] = hv
-        G[:, j] = (_bias(model, s0, sd0 + e)[2:] - _bias(model, s0, sd0 - e)[2:]) / (2 * hv)
-    return M, G, K
+    from .dynamics import mass_matrix
+    from .jacobian import bias_derivatives
+
+    M = mass_matrix(model, s0)[2:, 2:]
+    _, dbs, dbv = bias_derivatives(model, s0, sd0)
+    return M, dbv[2:, 2:], dbs[2:, 2:]
 
 
 def frozen_frequencies(model: Model, length: float, angle_rate: float = 0.0, angle: float = 0.0) -> np.ndarray:
@@ -111,14 +103,15 @@ def static_equilibrium(model: Model, length: float, angle: float = 0.0, angle_ra
     constant hub rate (joints locked): K q* = -f with K, f from the bias forces (the modal
     equations are linear in q at fixed joints). With gravity on the deflection (consistent
     model) this is the sag; without any load it is zero."""
+    from .dynamics import bias_forces
+
     L = model.check_length(length)
-    asm = _assembler(model)
     k = model.n_modes
     s0 = np.zeros(k + 2)
     s0[0], s0[1] = L, angle
     sd0 = np.zeros(k + 2)
     sd0[1] = angle_rate
-    f = asm(s0, sd0)[1][2:].copy()
+    f = bias_forces(model, s0, sd0)[2:]
     _, _, K = linearized_modal_matrices(model, L, angle_rate, angle)
     return np.linalg.solve(K, -f)
 
@@ -151,7 +144,7 @@ class ModalAnalysis:
     def shape(self, mode: int, x=None):
         """Real mode shape u(x) of mode ``mode`` (0-based) on the free part, normalized to a
         unit peak [-], at points x [m] (default 101 points on [0, L])."""
-        from .modes import mode_shapes
+        from .model.modes import mode_shapes
 
         L = self.length
         x = np.linspace(0.0, L, 101) if x is None else np.asarray(x, dtype=float)
@@ -184,12 +177,13 @@ def modal_analysis(model: Model, length: float, angle_rate: float = 0.0, angle: 
         the hub inertia Jh and the coupling of hub and beam change the frequencies (a hub
         with Jh -> infinity gives the locked values).
 
-    Linearization: central differences of the equations of motion (the same right-hand side
-    that :func:`flexarm.simulate` integrates); the rigid-body hub rotation (a zero eigenvalue
-    pair when the hub is free) is removed.
+    Linearization: the exact Jacobian of the right-hand side that :func:`flexarm.simulate`
+    integrates (:meth:`flexarm.integrate.Problem.jacobian`); the rigid-body hub rotation (a
+    zero eigenvalue pair when the hub is free) is removed.
     """
     from . import drives
-    from .simulate import _System, initial_state
+    from .dynamics import bias_forces
+    from .integrate.problem import Problem, initial_state
 
     if hub not in ("locked", "free"):
         raise ValueError(f"hub must be 'locked' or 'free', got {hub!r}")
@@ -199,29 +193,22 @@ def modal_analysis(model: Model, length: float, angle_rate: float = 0.0, angle: 
     L_drive = drives.Constant(L)
     if hub == "locked":
         th_drive = drives.ConstantRate(angle, angle_rate)
-        ss = _System(model, L_drive, th_drive)
+        ss = Problem(model, L_drive, th_drive)
         y0 = initial_state(model, L_drive, th_drive, q0=qs)
         dof = np.r_[2:k + 2]
     else:
         s0 = np.r_[L, angle, qs]
         sd0 = np.zeros(k + 2)
         sd0[1] = angle_rate
-        T_hold = float(_assembler(model)(s0, sd0)[1][1])
+        T_hold = float(bias_forces(model, s0, sd0)[1])
         th_drive = drives.Free(angle, angle_rate, T_hold)
-        ss = _System(model, L_drive, th_drive)
+        ss = Problem(model, L_drive, th_drive)
         y0 = initial_state(model, L_drive, th_drive, q0=qs)
         dof = np.r_[1:k + 2]
     n = k + 2
     idx = np.r_[dof, n + dof]  # positions and rates of the degrees of freedom
-    m = idx.size
-    A = np.empty((m, m))
-    scale = np.where(idx % n >= 2, np.sqrt(model.mass_per_length * L) * L * 1e-6, 1e-6)
-    for j, i in enumerate(idx):
-        e = np.zeros_like(y0)
-        h = scale[j]
-        e[i] = h
-        # frozen time t = 0: the steady motion's angle drifts but only gravity depends on it
-        A[:, j] = (ss.rhs(0.0, y0 + e)[idx] - ss.rhs(0.0, y0 - e)[idx]) / (2 * h)
+    # frozen time t = 0: the steady motion's angle drifts but only gravity depends on it
+    A = ss.jacobian(0.0, y0)[np.ix_(idx, idx)]
     lam, vec = np.linalg.eig(A)
     # one eigenvalue per oscillatory pair (Im > 0) plus real unstable roots; drop the
     # rigid-body rotation of a free hub (|lambda| ~ 0)

@@ -7,7 +7,7 @@ theta [rad]) is driven by exactly one of
   acceleration)``; the drive force F [N] or torque T [N m] that realizes it is an output;
 * a **free** joint (:class:`Free`), whose applied load F or T is a constant or a function
   ``load(t)`` or ``load(t, s, sdot)`` (feedback on the state, layout of
-  :mod:`flexarm.dynamics`); the motion is an output.
+  :mod:`flexarm.physics.state`); the motion is an output.
 
 All profiles are immutable and validated at construction; times in s.
 """
@@ -19,9 +19,11 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from .model import _check_real as _real
+from .model.checks import check_real as _real
 
 __all__ = [
+    "profile",
+    "KINDS",
     "Drive",
     "Prescribed",
     "Constant",
@@ -33,11 +35,67 @@ __all__ = [
     "Free",
 ]
 
+#: drive kinds of the compiled path (the ``kind`` argument of :func:`profile`)
+CONSTANT, CONSTANT_RATE, SMOOTH, SINUSOID, SPIN_UP, FREE = range(6)
+KINDS = {"constant": CONSTANT, "constant_rate": CONSTANT_RATE, "smooth": SMOOTH, "sinusoid": SINUSOID,
+         "spin_up": SPIN_UP, "free": FREE}
+#: parameters per drive in the packed form (:meth:`Drive.code`)
+N_PARAMS = 5
+
+
+def profile(kind, p, o, t):
+    """(position, velocity, acceleration) of a built-in prescribed profile at time t [s].
+
+    The one evaluation of every built-in profile: the classes below call it as plain Python,
+    and the compiled path (:mod:`flexarm.physics.solve`) compiles this same function with
+    numba. ``p[o:o+5]`` holds the drive's parameters in the order of :meth:`Drive.code`
+    (a tuple or an array). Units: m, m/s, m/s^2 for the prismatic joint; rad, rad/s, rad/s^2
+    for the revolute joint. A free joint (kind FREE) has no profile: (0, 0, 0).
+    """
+    p0 = p[o]
+    p1 = p[o + 1]
+    p2 = p[o + 2]
+    p3 = p[o + 3]
+    if kind == 0:  # CONSTANT: x = x0
+        return p0, 0.0, 0.0
+    if kind == 1:  # CONSTANT_RATE: x = x0 + v t
+        return p0 + p1 * t, p1, 0.0
+    if kind == 2:  # SMOOTH: cycloidal rest-to-rest, x0 -> x1 over [start, start + duration]
+        x0, x1, dur, st = p0, p1, p2, p3
+        tau = (t - st) / dur
+        if tau <= 0.0:
+            return x0, 0.0, 0.0
+        if tau >= 1.0:
+            return x1, 0.0, 0.0
+        a = 2.0 * math.pi * tau
+        dx = x1 - x0
+        return (x0 + dx * (tau - math.sin(a) / (2.0 * math.pi)), dx / dur * (1.0 - math.cos(a)),
+                dx / (dur * dur) * 2.0 * math.pi * math.sin(a))
+    if kind == 3:  # SINUSOID: x = x0 + A (sin(w t + phase) - sin(phase))
+        w = 2.0 * math.pi * p2
+        a = w * t + p3
+        A = p1
+        return p0 + A * (math.sin(a) - math.sin(p3)), A * w * math.cos(a), -A * w * w * math.sin(a)
+    if kind == 4:  # SPIN_UP (Kane, Ryan & Banerjee 1987)
+        Ws, Ts, x0 = p0, p1, p2
+        c = Ts / (2.0 * math.pi)
+        if t <= Ts:
+            a = t / c
+            return (x0 + Ws / Ts * (0.5 * t * t + c * c * (math.cos(a) - 1.0)), Ws / Ts * (t - c * math.sin(a)),
+                    Ws / Ts * (1.0 - math.cos(a)))
+        return x0 + Ws / Ts * 0.5 * Ts * Ts + Ws * (t - Ts), Ws, 0.0
+    return 0.0, 0.0, 0.0
+
 
 class Drive:
     """Base class of the two drive kinds."""
 
     prescribed: bool = False
+
+    def code(self):
+        """(kind, params) of a drive the compiled path evaluates itself (:func:`profile`,
+        5 parameters), or None when the drive needs Python (a user profile, a load callable)."""
+        return None
 
 
 class Prescribed(Drive):
@@ -61,8 +119,11 @@ class Constant(Prescribed):
     def __post_init__(self):
         object.__setattr__(self, "initial", _real("initial", self.initial))
 
+    def code(self):
+        return CONSTANT, (self.initial, 0.0, 0.0, 0.0, 0.0)
+
     def evaluate(self, t):
-        return self.initial, 0.0, 0.0
+        return profile(CONSTANT, self.code()[1], 0, t)
 
 
 @dataclass(frozen=True)
@@ -76,8 +137,11 @@ class ConstantRate(Prescribed):
         object.__setattr__(self, "initial", _real("initial", self.initial))
         object.__setattr__(self, "rate", _real("rate", self.rate))
 
+    def code(self):
+        return CONSTANT_RATE, (self.initial, self.rate, 0.0, 0.0, 0.0)
+
     def evaluate(self, t):
-        return self.initial + self.rate * t, self.rate, 0.0
+        return profile(CONSTANT_RATE, self.code()[1], 0, t)
 
 
 @dataclass(frozen=True)
@@ -99,18 +163,11 @@ class Smooth(Prescribed):
         object.__setattr__(self, "duration", _real("duration", self.duration, positive=True))
         object.__setattr__(self, "start", _real("start", self.start, nonnegative=True))
 
+    def code(self):
+        return SMOOTH, (self.initial, self.final, self.duration, self.start, 0.0)
+
     def evaluate(self, t):
-        dx = self.final - self.initial
-        tau = (t - self.start) / self.duration
-        if tau <= 0.0:
-            return self.initial, 0.0, 0.0
-        if tau >= 1.0:
-            return self.final, 0.0, 0.0
-        a = 2.0 * math.pi * tau
-        pos = self.initial + dx * (tau - math.sin(a) / (2.0 * math.pi))
-        vel = dx / self.duration * (1.0 - math.cos(a))
-        acc = dx / self.duration**2 * 2.0 * math.pi * math.sin(a)
-        return pos, vel, acc
+        return profile(SMOOTH, self.code()[1], 0, t)
 
 
 @dataclass(frozen=True)
@@ -128,11 +185,11 @@ class Sinusoid(Prescribed):
         object.__setattr__(self, "frequency", _real("frequency", self.frequency, positive=True))
         object.__setattr__(self, "phase", _real("phase", self.phase))
 
+    def code(self):
+        return SINUSOID, (self.initial, self.amplitude, self.frequency, self.phase, 0.0)
+
     def evaluate(self, t):
-        w = 2.0 * math.pi * self.frequency
-        a = w * t + self.phase
-        A = self.amplitude
-        return self.initial + A * (math.sin(a) - math.sin(self.phase)), A * w * math.cos(a), -A * w * w * math.sin(a)
+        return profile(SINUSOID, self.code()[1], 0, t)
 
 
 @dataclass(frozen=True)
@@ -152,17 +209,11 @@ class SpinUp(Prescribed):
         object.__setattr__(self, "duration", _real("duration", self.duration, positive=True))
         object.__setattr__(self, "initial", _real("initial", self.initial))
 
+    def code(self):
+        return SPIN_UP, (self.final_rate, self.duration, self.initial, 0.0, 0.0)
+
     def evaluate(self, t):
-        Ws, Ts = self.final_rate, self.duration
-        c = Ts / (2.0 * math.pi)
-        if t <= Ts:
-            a = t / c
-            pos = self.initial + Ws / Ts * (0.5 * t * t + c * c * (math.cos(a) - 1.0))
-            vel = Ws / Ts * (t - c * math.sin(a))
-            acc = Ws / Ts * (1.0 - math.cos(a))
-            return pos, vel, acc
-        pos_T = self.initial + Ws / Ts * 0.5 * Ts * Ts
-        return pos_T + Ws * (t - Ts), Ws, 0.0
+        return profile(SPIN_UP, self.code()[1], 0, t)
 
 
 class UserProfile(Prescribed):
@@ -197,6 +248,11 @@ class Free(Drive):
     load : float or callable, default 0
         Applied force F [N] (prismatic) or torque T [N m] (revolute): a constant, ``load(t)``
         or ``load(t, s, sdot)``.
+
+    Attributes
+    ----------
+    load_kind : {"constant", "time", "state"}
+        Which of the three forms ``load`` has (a constant load runs on the compiled path).
     """
 
     prescribed = False
@@ -209,17 +265,23 @@ class Free(Drive):
                 n = len(inspect.signature(load).parameters)
             except (TypeError, ValueError):
                 n = 1
-            self._arity = 3 if n >= 3 else 1
+            self.load_kind = "state" if n >= 3 else "time"
             self.load = load
         else:
             self.load = _real("load", load)
-            self._arity = 0
+            self.load_kind = "constant"
+
+    def code(self):
+        """(FREE, (initial, rate, load, 0, 0)) for a constant load; None for a load callable."""
+        if self.load_kind != "constant":
+            return None
+        return FREE, (self.initial, self.rate, self.load, 0.0, 0.0)
 
     def value(self, t, s, sdot) -> float:
         """The applied load at time t [N or N m]."""
-        if self._arity == 0:
+        if self.load_kind == "constant":
             return self.load
-        if self._arity == 1:
+        if self.load_kind == "time":
             return float(self.load(t))
         return float(self.load(t, s, sdot))
 

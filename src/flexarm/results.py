@@ -13,17 +13,24 @@ from pathlib import Path
 
 import numpy as np
 
-from . import dynamics
 from .model import Model
 
-__all__ = ["SimulationResult", "STATUS_MESSAGES"]
+__all__ = ["SimulationResult", "STATUS_MESSAGES", "MSG_SUCCESS", "MSG_STEP_FAILED", "MSG_INTERRUPTED",
+           "MSG_NONFINITE"]
 
+#: the one status-message table: what each status means, and the messages of the backends
+#: (the domain events' messages are in :mod:`flexarm.integrate.events`)
 STATUS_MESSAGES = {
     0: "The solver successfully reached the end of the integration interval.",
     1: "The simulation left its valid domain and was stopped (see message).",
     -1: "Integration step failed.",
     2: "Interrupted by the user; the result holds everything computed so far.",
 }
+MSG_SUCCESS = STATUS_MESSAGES[0]
+MSG_STEP_FAILED = "integration failed at t = {:.6g} s: {}"
+MSG_STEP_TOO_SMALL = "required step size is less than spacing between numbers"
+MSG_NONFINITE = "non-finite state at t = {:.6g} s"
+MSG_INTERRUPTED = "interrupted at t = {:.6g} s; the result holds everything computed so far"
 
 
 class SimulationResult:
@@ -57,7 +64,10 @@ class SimulationResult:
         Right-hand-side and Jacobian evaluations, LU decompositions (as in SciPy).
     method, rtol, atol : the integrator settings used.
     backend : str
-        "fast" (compiled, :mod:`flexarm.fast`) or "plain" (SciPy solver classes).
+        "fast" (compiled loop, :mod:`flexarm.integrate.dop853`), "fast-batch"
+        (:func:`flexarm.simulate_batch`) or "plain" (SciPy's solver classes).
+    dynamic_modes : int
+        Modes integrated dynamically (the higher ones were quasi-static).
     wall_time : float
         Integration wall time [s].
     model : Model
@@ -65,7 +75,8 @@ class SimulationResult:
     """
 
     def __init__(self, *, model: Model, t, s, sdot, work, force, torque, status, message, dissipated=None,
-                 nfev, njev, nlu, method, rtol, atol, wall_time=None, t_event=None, backend="plain"):
+                 nfev, njev, nlu, method, rtol, atol, wall_time=None, t_event=None, backend="plain",
+                 dynamic_modes=None):
         self.model = model
         self.t = np.asarray(t, dtype=float)
         s = np.asarray(s, dtype=float).reshape(len(self.t), model.n_dof)
@@ -82,6 +93,8 @@ class SimulationResult:
         self.wall_time = wall_time
         self.backend = backend
         self.t_event = t_event
+        self.dynamic_modes = model.n_modes if dynamic_modes is None else int(dynamic_modes)
+        self._energies = None
 
     # --------------------------------------------------------------- state views
     @property
@@ -116,7 +129,9 @@ class SimulationResult:
     @property
     def tip_deflection(self):
         """Transverse tip deflection u(L, t) in the hub frame [m] (eq 3 at x = L)."""
-        return dynamics.tip_deflection(self.model, self.s) if len(self.t) else np.empty(0)
+        from .physics.state import tip_deflection_rows
+
+        return tip_deflection_rows(self.model.terms, self.s) if len(self.t) else np.empty(0)
 
     def deflection(self, x, index=None):
         """Deflection u(x, t) on the free part [m] (eq 3), ``x`` in m from the hub.
@@ -124,7 +139,7 @@ class SimulationResult:
         ``x`` may be an array; points outside [0, L(t)] give NaN. Returns (n_t, n_x)
         or, with ``index``, the (n_x,) profile at output ``index``.
         """
-        from .modes import mode_shapes
+        from .model.modes import mode_shapes
 
         x = np.atleast_1d(np.asarray(x, dtype=float))
         rows = range(len(self.t)) if index is None else [index]
@@ -137,33 +152,41 @@ class SimulationResult:
             out[j, inside] = (self.q[i] @ phi) / np.sqrt(rho * L)
         return out[0] if index is not None else out
 
-    def _empty_guard(self, f):
-        return f() if len(self.t) else np.empty(0)
+    def _energy(self, column):
+        """One column of :func:`flexarm.physics.energy.energies` on the output rows (computed
+        once for all columns)."""
+        if not len(self.t):
+            return np.empty(0)
+        if self._energies is None:
+            from .physics.energy import energies
+
+            self._energies = energies(self.model.terms, self.s, self.sdot)
+        return self._energies[:, column].copy()
 
     @property
     def kinetic_energy(self):
         """Kinetic energy U [J] (eqs 13-21)."""
-        return self._empty_guard(lambda: dynamics.kinetic_energy(self.model, self.s, self.sdot))
+        return self._energy(0)
 
     @property
     def strain_energy(self):
         """Bending strain energy V_s [J] (eq 22)."""
-        return self._empty_guard(lambda: dynamics.strain_energy(self.model, self.s))
+        return self._energy(1)
 
     @property
     def gravity_energy(self):
-        """Rigid-body gravity energy V_g [J] (eq 24)."""
-        return self._empty_guard(lambda: dynamics.gravity_energy(self.model, self.s))
+        """Gravity energy V_g [J] (eq 24, plus the consistent model's terms)."""
+        return self._energy(2)
 
     @property
     def centrifugal_energy(self):
         """Centrifugal energy V_r [J] (eq 28)."""
-        return self._empty_guard(lambda: dynamics.centrifugal_energy(self.model, self.s, self.sdot))
+        return self._energy(3)
 
     @property
     def jacobi_integral(self):
         """Jacobi integral h = U + V_s + V_g - V_r [J] (validation-cases V5)."""
-        return self._empty_guard(lambda: dynamics.jacobi_integral(self.model, self.s, self.sdot))
+        return self._energy(4)
 
     @property
     def energy_balance_error(self):

@@ -122,7 +122,9 @@ import numpy as np
 from . import drives as _drives
 from .model import EFFECTS, TIP_STIFFENING_OPTIONS, VARIANTS, Model
 from .results import SimulationResult
-from .simulate import METHODS, simulate
+from .integrate.problem import DEFAULTS as _DEFAULTS
+from .integrate.problem import METHODS
+from .integrate.simulate import simulate
 
 __all__ = [
     "Scenario",
@@ -286,8 +288,8 @@ _MODEL_KEYS = {
 }
 # flexarm.simulate's defaults that the validation of the initial state needs. min_length
 # defaults to None in simulate's signature and means 0.05 total_length there.
-from .simulate import DEFAULT_MAX_DEFLECTION_RATIO as _DEFAULT_MAX_DEFLECTION_RATIO  # noqa: E402
-from .simulate import DEFAULT_MIN_LENGTH_RATIO as _DEFAULT_MIN_LENGTH_RATIO  # noqa: E402
+_DEFAULT_MAX_DEFLECTION_RATIO = _DEFAULTS["max_deflection_ratio"]
+_DEFAULT_MIN_LENGTH_RATIO = _DEFAULTS["min_length_ratio"]
 
 # run(**overrides): plain keywords that are scenario keys
 _RUN_ALIASES = {name: f"simulation.{name}" for name in _TABLES["simulation"]}
@@ -1155,7 +1157,8 @@ def _simulate_default(name):
 
 def _precheck(case: Scenario, t_start: float):
     """simulate's checks of the initial state, without integrating: (ok, y0, nd)."""
-    from .simulate import _System, initial_state, select_dynamic_modes
+    from .integrate.problem import Problem as _System
+    from .integrate.problem import initial_state, select_dynamic_modes
 
     model = case.model()
     length, angle = case.drives()
@@ -1169,9 +1172,9 @@ def _precheck(case: Scenario, t_start: float):
         ratio = kw.get("max_deflection_ratio", _DEFAULT_MAX_DEFLECTION_RATIO)
         if not min_length <= y0[0] <= Lt:
             return False, y0, nd
-        system = _System(model, length, angle, nd)
+        system = _System(model, length, angle, dynamic_modes=nd)
         yr = system.reduce(y0)
-        if not system.definite(t_start, yr):
+        if not system.valid(t_start, yr):
             return False, y0, nd
         u_tip = float(model.integrals.tip[:nd] @ yr[2:system.nr]) / math.sqrt(model.mass_per_length * y0[0])
         return ratio * y0[0] - abs(u_tip) > 0, y0, nd

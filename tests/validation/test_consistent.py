@@ -10,7 +10,7 @@ from scipy.optimize import brentq
 import flexarm
 from flexarm.analysis import frozen_frequencies, modal_analysis, static_equilibrium
 from flexarm.drives import Constant
-from flexarm.simulate import _System, initial_state
+from flexarm.integrate import Problem as _System, initial_state
 
 RHO, EI, LT = 4.015, 756.65, 3.657
 
@@ -89,8 +89,8 @@ def test_axial_inertia_equals_gravity_along_the_beam():
         drive_L = flexarm.drives.UserProfile(lambda t, A=accel: (L + 0.5 * A * t * t, A * t, A))
         sysm = _System(model, drive_L, Constant(math.pi / 2))
         y = initial_state(model, drive_L, Constant(math.pi / 2), q0=q)
-        s, sdot, acc = sysm.joint_state(0.0, y)
-        return sysm.accelerations(0.0, s, sdot, acc)[0][2:]
+        n = k + 2
+        return sysm.rhs(0.0, y)[n + 2:2 * n]  # the modal accelerations
 
     d_axial = qddot(0.0, a) - qddot(0.0, a, axial_inertia=False)
     d_gravity = qddot(a, 0.0) - qddot(a, 0.0, gravity_axial=False)

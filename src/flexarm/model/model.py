@@ -1,8 +1,8 @@
 """The immutable model: SI parameters plus every precomputed modal integral.
 
 Following the MuJoCo / Pinocchio split, a :class:`Model` is built once, validated once and
-never modified by the algorithms; per-call state lives in plain arrays (see
-:mod:`flexarm.dynamics` for the state layout).
+never modified by the algorithms; it holds parameters and precomputed coefficients only, and
+every run allocates its own workspace (:mod:`flexarm.physics.state` for the state layout).
 """
 
 from __future__ import annotations
@@ -12,7 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .checks import check_real as _check_real
 from .integrals import ModalIntegrals, modal_integrals
+from .terms import build_terms
 
 __all__ = ["Model", "TIP_STIFFENING_OPTIONS", "VARIANTS", "EFFECTS"]
 
@@ -22,19 +24,6 @@ VARIANTS = ("consistent", "paper")
 EFFECTS = ("centrifugal_stiffening", "centripetal_softening", "axial_inertia", "gravity_axial",
            "gravity_transverse")
 _CONSISTENT_ONLY = ("axial_inertia", "gravity_axial", "gravity_transverse")
-
-
-def _check_real(name: str, value, *, positive: bool = False, nonnegative: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if positive and value <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
-    if nonnegative and value < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {value!r}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -85,6 +74,10 @@ class Model:
     ----------
     integrals : ModalIntegrals
         The dimensionless integrals of eqs (30)-(39) for ``n_modes`` modes.
+    terms : ndarray
+        Every coefficient of the equations of motion, packed once with named slots and the
+        effect switches folded in (:mod:`flexarm.model.terms`); read-only. The model holds
+        no cache and no scratch: a run allocates its own workspace.
     beam_mass : float
         m_b = rho Lt [kg].
     """
@@ -106,7 +99,7 @@ class Model:
     modal_damping: float | tuple = 0.0
     stiffness_damping: float = 0.0
     integrals: ModalIntegrals = field(init=False, repr=False, compare=False)
-    _cache: dict = field(init=False, repr=False, compare=False, default_factory=dict)
+    terms: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -150,6 +143,7 @@ class Model:
         set_(self, "modal_damping", zeta * k if len(zeta) == 1 else zeta)
         set_(self, "stiffness_damping", _check_real("stiffness_damping", self.stiffness_damping, nonnegative=True))
         set_(self, "integrals", modal_integrals(self.n_modes))
+        set_(self, "terms", build_terms(self))
 
     # ------------------------------------------------------------------ derived numbers
     @property

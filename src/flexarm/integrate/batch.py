@@ -1,0 +1,121 @@
+"""``simulate_batch``: many cases in one compiled, parallel call (the dop853 batch loop)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..model import Model
+from ..results import SimulationResult
+from .problem import DEFAULTS, Problem, compiled_path_obstacle
+
+__all__ = ["simulate_batch"]
+
+
+def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflection=None, q0=None, q_rate0=None,
+                   output_step=None, rtol=DEFAULTS["rtol"], atol=DEFAULTS["atol"], max_step=DEFAULTS["max_step"],
+                   min_length=None, max_deflection_ratio=None, dynamic_modes=DEFAULTS["dynamic_modes"]):
+    """Integrate many cases together on the compiled path, in parallel over the cores.
+
+    Parameters
+    ----------
+    models : Model or sequence of Model
+        One model for all cases or one per case; all with the same ``n_modes``.
+    lengths, angles : drive or sequence of drives
+        Built-in drives (:func:`flexarm.integrate.compiled_path_obstacle`), one for all cases or
+        one per case.
+    t_end : float or sequence of float
+        Final time per case [s].
+    tip_deflection, q0, q_rate0 : per case or shared, as in :func:`flexarm.simulate`.
+    output_step : float, optional
+        Output spacing [s] shared by all cases (default: (max t_end - t_start)/1000).
+    rtol, atol, max_step, min_length, max_deflection_ratio : as in :func:`flexarm.simulate`
+        (``min_length`` [m] per case or shared).
+    dynamic_modes : "auto", "all" or int
+        As in :func:`flexarm.simulate` (chosen from ``models[0]``, shared by all cases).
+
+    Returns
+    -------
+    list of SimulationResult
+        One per case, identical (to the tolerance) to running each case with
+        :func:`flexarm.simulate`: every case is a :class:`~flexarm.integrate.Problem` checked
+        as a single run is, then all run in a numba ``prange`` loop (``NUMBA_NUM_THREADS``).
+    """
+    from ..physics._jit import AVAILABLE
+    from . import dop853
+    from .problem import select_dynamic_modes
+    from .simulate import quasi_static_rates
+
+    if not AVAILABLE:
+        raise RuntimeError("simulate_batch needs numba (pip install numba)")
+    lens = [len(x) for x in (models, lengths, angles, t_end) if isinstance(x, (list, tuple, np.ndarray))]
+    ncase = max(lens) if lens else 1
+    if any(n != ncase for n in lens):
+        raise ValueError(f"per-case arguments must all have the same length, got {sorted(set(lens))}")
+
+    def per_case(x):
+        return list(x) if isinstance(x, (list, tuple, np.ndarray)) else [x] * ncase
+
+    models = per_case(models)
+    lengths, angles = per_case(lengths), per_case(angles)
+    t_ends = np.array(per_case(t_end), dtype=float)
+    tips = per_case(tip_deflection)
+    q0s = [None] * ncase if q0 is None else (list(q0) if np.ndim(q0) == 2 else [q0] * ncase)
+    qd0s = [None] * ncase if q_rate0 is None else (list(q_rate0) if np.ndim(q_rate0) == 2 else [q_rate0] * ncase)
+    mins = per_case(min_length)
+    for i, m in enumerate(models):
+        if not isinstance(m, Model):
+            raise ValueError(f"models[{i}] must be a flexarm.Model")
+    k = models[0].n_modes
+    for i, m in enumerate(models):
+        if m.n_modes != k:
+            raise ValueError(f"all models must have the same n_modes; models[{i}] has {m.n_modes}, models[0] {k}")
+    for i, (a, b) in enumerate(zip(lengths, angles)):
+        why = compiled_path_obstacle(a, b)
+        if why is not None:
+            raise ValueError(f"case {i}: simulate_batch takes built-in drives only (use flexarm.simulate "
+                             f"otherwise): {why}")
+    if not np.all(np.isfinite(t_ends)) or np.any(t_ends <= t_start):
+        raise ValueError("t_end must be finite and > t_start for every case")
+    step = (t_ends.max() - t_start) / DEFAULTS["output_points"] if output_step is None else output_step
+    nd = select_dynamic_modes(models[0], dynamic_modes)
+    ratio = DEFAULTS["max_deflection_ratio"] if max_deflection_ratio is None else max_deflection_ratio
+    problems = [Problem(models[c], lengths[c], angles[c], t_ends[c], t_start=t_start, q0=q0s[c], q_rate0=qd0s[c],
+                        tip_deflection=tips[c], output_step=step, rtol=rtol, atol=atol, max_step=max_step,
+                        min_length=mins[c], max_deflection_ratio=ratio, dynamic_modes=nd) for c in range(ncase)]
+    n_out = np.array([p.t_eval.size for p in problems], dtype=np.int64)
+    nmax = int(n_out.max())
+    t_outs = np.empty((ncase, nmax))
+    for c, p in enumerate(problems):
+        t_outs[c, :n_out[c]] = p.t_eval
+        t_outs[c, n_out[c]:] = p.t_end
+    Y0 = np.stack([p.y0 for p in problems])
+    PP = np.stack([p.P for p in problems])
+    n = k + 2
+    Yall = np.empty((ncase, nmax, 2 * n + 2))
+    Qall = np.empty((ncase, nmax, 2))
+    info = np.zeros((ncase, 5))
+    T0 = np.full(ncase, float(t_start))
+    p0 = problems[0]
+    wall0 = time.perf_counter()
+    dop853.batch(Y0, T0, t_outs, n_out, p0.rtol, float(p0.atol), p0.max_step, PP, Yall, Qall, info)
+    wall = time.perf_counter() - wall0
+    results = []
+    for c in range(ncase):
+        nw, st, code, tl, nf = int(info[c, 0]), int(info[c, 1]), int(info[c, 2]), info[c, 3], int(info[c, 4])
+        status, msg, t_event = dop853.outcome(st, code, tl, PP[c])
+        ts = t_outs[c, :nw].copy()
+        if status == 1 and nw:
+            ts[-1] = t_event
+        Yw = Yall[c, :nw]
+        sdot = Yw[:, n:2 * n].copy()
+        quasi_static_rates(ts, Yw[:, :n], sdot, nd)
+        results.append(SimulationResult(
+            model=models[c], t=ts, s=Yw[:, :n], sdot=sdot, work=Yw[:, 2 * n], dissipated=Yw[:, 2 * n + 1],
+            force=Qall[c, :nw, 0].copy(), torque=Qall[c, :nw, 1].copy(), status=status, message=msg, nfev=nf,
+            njev=0, nlu=0, method="DOP853", rtol=p0.rtol, atol=p0.atol, wall_time=wall / ncase, t_event=t_event,
+            backend="fast-batch", dynamic_modes=nd))
+    return results
+
+

@@ -1,0 +1,340 @@
+"""Backend "fast": the DOP853 loop compiled with numba around the kernel, and its parallel batch loop.
+
+Why (docs/performance.md): the equations are a few hundred flops for k = 3, so the plain
+path's cost is the interpreter (tens of us per right-hand side against well under 1 us of
+arithmetic). This loop calls :func:`flexarm.physics.solve.ode_rhs` directly, with SciPy's
+DOP853 tableau (read from the installed SciPy's file at import, frozen into the machine code),
+SciPy's step-size controller, error estimate and initial step, and ``cache=True`` so only the
+first run after installation compiles.
+
+Differences from the plain path (both fulfil the backend contract of
+:mod:`flexarm.integrate.problem` and are tested to agree to the tolerance): steps are shortened
+to land exactly on the output times (no dense-output interpolation); terminal events are
+located by bisection on the step size (to 1e-12 s); built-in drives only.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..physics._jit import KERNEL, njit, prange
+from ..physics.solve import ode_rhs, profile
+from ..drives import FREE
+from ..model.terms import DRIVE0, DRIVE_SLOTS, K
+from ..physics.state import N_XSLOTS, SD, X_Q0, X_Q1, S, scalar_offset
+from ..results import MSG_INTERRUPTED, MSG_STEP_FAILED, MSG_STEP_TOO_SMALL, MSG_SUCCESS
+from .events import LOST_DEFINITENESS, distances, event_message
+
+__all__ = ["run", "integrate", "batch"]
+
+
+def _dop853_coefficients():
+    """SciPy's DOP853 tableau module, read from its file: ``import scipy.integrate`` would also
+    import scipy.optimize, linalg and sparse (~0.3 s at every start of the command line)."""
+    import importlib.util
+    from pathlib import Path
+
+    import scipy
+
+    path = Path(scipy.__file__).parent / "integrate" / "_ivp" / "dop853_coefficients.py"
+    spec = importlib.util.spec_from_file_location("_flexarm_dop853_coefficients", path)
+    if spec is None or not path.is_file():  # another layout: the regular import
+        from scipy.integrate._ivp import dop853_coefficients
+
+        return dop853_coefficients
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+_dc = _dop853_coefficients()
+N_STAGES = _dc.N_STAGES
+TAB_A = np.ascontiguousarray(_dc.A[:N_STAGES, :N_STAGES])
+TAB_B = np.ascontiguousarray(_dc.B)
+TAB_C = np.ascontiguousarray(_dc.C[:N_STAGES])
+TAB_E3 = np.ascontiguousarray(_dc.E3)
+TAB_E5 = np.ascontiguousarray(_dc.E5)
+del _dc
+# rows of the RK work array: the N_STAGES + 1 stage derivatives, then these
+R_YTMP, R_YNEW, R_FNEW = N_STAGES + 1, N_STAGES + 2, N_STAGES + 3
+
+
+@njit(**KERNEL)
+def _err_norm(RK, h, y, rtol, atol):
+    ny = y.shape[0]
+    e5 = 0.0
+    e3 = 0.0
+    for i in range(ny):
+        scale = atol + max(abs(y[i]), abs(RK[R_YNEW, i])) * rtol
+        a5 = 0.0
+        a3 = 0.0
+        for m in range(N_STAGES + 1):
+            a5 += RK[m, i] * TAB_E5[m]
+            a3 += RK[m, i] * TAB_E3[m]
+        a5 /= scale
+        a3 /= scale
+        e5 += a5 * a5
+        e3 += a3 * a3
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * ny)
+
+
+@njit(**KERNEL)
+def _rk_step(t, y, f, h, RK, P, W):
+    """One DOP853 step from (t, y) with derivative f; y_new, f_new into RK's rows."""
+    ny = y.shape[0]
+    for i in range(ny):
+        RK[0, i] = f[i]
+    ok = True
+    ytmp = RK[R_YTMP]
+    for st in range(1, N_STAGES):
+        for i in range(ny):
+            acc = 0.0
+            for m in range(st):
+                acc += TAB_A[st, m] * RK[m, i]
+            ytmp[i] = y[i] + h * acc
+        ok &= ode_rhs(t + TAB_C[st] * h, ytmp, RK[st], P, W)
+    y_new = RK[R_YNEW]
+    for i in range(ny):
+        acc = 0.0
+        for m in range(N_STAGES):
+            acc += TAB_B[m] * RK[m, i]
+        y_new[i] = y[i] + h * acc
+    f_new = RK[R_FNEW]
+    ok &= ode_rhs(t + h, y_new, f_new, P, W)
+    for i in range(ny):
+        RK[N_STAGES, i] = f_new[i]
+    return ok
+
+
+@njit(**KERNEL)
+def _record(t, y, W, P, Y, QF, i):
+    """Output row i: the full [s, sdot, W, D] at (t, y); W holds the full state from the
+    right-hand side's last evaluation, which is always at (t, y) when this is called."""
+    n = int(P[K]) + 2
+    for j in range(n):
+        Y[i, j] = W[S * n + j]
+        Y[i, n + j] = W[SD * n + j]
+    Y[i, 2 * n] = y[y.shape[0] - 2]
+    Y[i, 2 * n + 1] = y[y.shape[0] - 1]
+    for jnt in range(2):
+        kind = int(P[DRIVE0 + DRIVE_SLOTS * jnt])
+        if kind == FREE:  # a free joint: its integrated position
+            Y[i, jnt] = y[jnt]
+        else:
+            p, v, a = profile(kind, P, DRIVE0 + DRIVE_SLOTS * jnt + 1, t)
+            Y[i, jnt] = p
+            Y[i, n + jnt] = v
+    xs = scalar_offset(n)
+    QF[i, 0] = W[xs + X_Q0]
+    QF[i, 1] = W[xs + X_Q1]
+
+
+@njit(**KERNEL)
+def integrate(y0, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init):
+    """Integrate from t0 through the output times t_out (t_out[0] may equal t0).
+
+    Writes outputs into Y (n_out, 2n + 2) and loads into QF (n_out, 2). Returns (n_written,
+    status, code, t_last, nfev, h_last): status 0 done, 1 event (code: the event table of
+    flexarm.integrate.events), -1 step too small."""
+    k = int(P[K])
+    n = k + 2
+    ny = y0.shape[0]
+    RK = np.zeros((N_STAGES + 4, ny))
+    W = np.zeros(scalar_offset(n) + N_XSLOTS)  # this run's workspace
+    y = y0.copy()
+    f = np.empty(ny)
+    nfev = 0
+    t = t0
+    ok = ode_rhs(t, y, f, P, W)
+    nfev += 1
+    i_out = 0
+    n_out = t_out.shape[0]
+    if n_out > 0 and t_out[0] <= t0:
+        _record(t, y, W, P, Y, QF, i_out)
+        i_out += 1
+    if not ok:
+        return i_out, 1, 3, t, nfev, 0.0
+    h_abs = h_init
+    ytmp = RK[R_YTMP]
+    f_new = RK[R_FNEW]
+    if h_abs <= 0.0:
+        # Hairer's initial step selection (SciPy's select_initial_step)
+        d0 = 0.0
+        d1 = 0.0
+        for i in range(ny):
+            sc_i = atol + abs(y[i]) * rtol
+            d0 += (y[i] / sc_i) ** 2
+            d1 += (f[i] / sc_i) ** 2
+        d0 = math.sqrt(d0 / ny)
+        d1 = math.sqrt(d1 / ny)
+        h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+        for i in range(ny):
+            ytmp[i] = y[i] + h0 * f[i]
+        ode_rhs(t + h0, ytmp, f_new, P, W)
+        nfev += 1
+        d2 = 0.0
+        for i in range(ny):
+            sc_i = atol + abs(y[i]) * rtol
+            d2 += ((f_new[i] - f[i]) / sc_i) ** 2
+        d2 = math.sqrt(d2 / ny) / h0
+        if d1 <= 1e-15 and d2 <= 1e-15:
+            h1 = max(1e-6, h0 * 1e-3)
+        else:
+            h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+        h_abs = min(100 * h0, h1)
+        ode_rhs(t, y, f, P, W)
+    g_prev = distances(t, y, P)
+    status = 0
+    code = -1
+    y_new = RK[R_YNEW]
+    while i_out < n_out:
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        if h_abs > max_step:
+            h_abs = max_step
+        target = t_out[i_out]
+        accepted = False
+        rejected = False
+        h = h_abs
+        h_next = h_abs
+        clamped = False
+        while not accepted:
+            if h_abs < min_step:
+                return i_out, -1, -1, t, nfev, h_abs
+            h = h_abs
+            clamped = False
+            if t + h >= target - 1e-14 * max(1.0, abs(target)):
+                h = target - t
+                clamped = True
+            ok = _rk_step(t, y, f, h, RK, P, W)
+            nfev += N_STAGES
+            err = _err_norm(RK, h, y, rtol, atol) if ok else 2.0
+            if err < 1.0:
+                factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
+                if rejected:
+                    factor = min(1.0, factor)
+                h_next = h * factor
+                if clamped:
+                    h_next = max(h_next, h_abs)
+                accepted = True
+            else:
+                if not ok:
+                    h_abs *= 0.25
+                else:
+                    h_abs *= max(0.2, 0.9 * err ** (-1.0 / 8.0))
+                rejected = True
+        # events at the end of the step?
+        g = distances(t + h, y_new, P)
+        hit = -1
+        for e in range(3):
+            if g_prev[e] > 0.0 and g[e] <= 0.0:
+                hit = e
+                break
+        if hit >= 0:
+            # bisect the step size from the step start
+            lo = 0.0
+            hi = h
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                _rk_step(t, y, f, mid, RK, P, W)
+                nfev += N_STAGES
+                gm = distances(t + mid, y_new, P)
+                gval = gm[0] if hit == 0 else (gm[1] if hit == 1 else gm[2])
+                if gval > 0.0:
+                    lo = mid
+                else:
+                    hi = mid
+                if hi - lo < 1e-12:
+                    break
+            _rk_step(t, y, f, hi, RK, P, W)
+            nfev += N_STAGES
+            t = t + hi
+            for i in range(ny):
+                y[i] = y_new[i]
+            _record(t, y, W, P, Y, QF, i_out)
+            return i_out + 1, 1, hit, t, nfev, h_abs
+        t = t + h
+        for i in range(ny):
+            y[i] = y_new[i]
+            f[i] = f_new[i]
+        g_prev = g
+        if not ok:
+            return i_out, 1, LOST_DEFINITENESS, t, nfev, h_abs
+        if clamped:
+            _record(t, y, W, P, Y, QF, i_out)
+            i_out += 1
+        h_abs = h_next
+    return i_out, status, code, t, nfev, h_abs
+
+
+@njit(parallel=True, cache=True)
+def batch(Y0, T0, t_outs, n_outs, rtol, atol, max_step, PP, Yall, Qall, info):
+    """:func:`integrate` for every case c (its parameters PP[c]) in a prange loop over the cores."""
+    ncase = Y0.shape[0]
+    for c in prange(ncase):
+        nw, st, code, tl, nf, h = integrate(Y0[c], T0[c], t_outs[c, :n_outs[c]], rtol, atol, max_step, PP[c],
+                                            Yall[c], Qall[c], 0.0)
+        info[c, 0] = nw
+        info[c, 1] = st
+        info[c, 2] = code
+        info[c, 3] = tl
+        info[c, 4] = nf
+
+
+def outcome(status, code, t_last, P) -> tuple[int, str, float | None]:
+    """(status, message, t_event) of a loop's return codes (the one translation of them)."""
+    if status == 1:
+        return 1, event_message(code, P, t_last), float(t_last)
+    if status == -1:
+        return -1, MSG_STEP_FAILED.format(t_last, MSG_STEP_TOO_SMALL), None
+    return 0, MSG_SUCCESS, None
+
+
+def run(problem, chunk=400) -> dict:
+    """Integrate ``problem`` on the compiled path (the backend contract); outputs in chunks of
+    ``chunk`` rows so Ctrl-C is seen between them."""
+    from ..physics.state import reduce_state
+
+    P = problem.P
+    n, nr = problem.n, problem.nr
+    t_eval = problem.t_eval
+    Y = np.empty((t_eval.size, 2 * n + 2))
+    QF = np.empty((t_eval.size, 2))
+    y = problem.y0.copy()
+    t = problem.t0
+    written = 0
+    nfev = 0
+    h = 0.0
+    status, message, t_event = 0, MSG_SUCCESS, None
+    wall0 = time.perf_counter()
+    try:
+        start = 0
+        while start < t_eval.size:
+            stop = min(start + chunk, t_eval.size)
+            nw, st, code, t_last, nf, h = integrate(y, t, t_eval[start:stop], problem.rtol, float(problem.atol),
+                                                   problem.max_step, P, Y[start:stop], QF[start:stop], h)
+            nfev += nf
+            written = start + nw
+            if st != 0:
+                status, message, t_event = outcome(st, code, t_last, P)
+                break
+            y = reduce_state(Y[stop - 1], n, nr)
+            t = float(t_eval[stop - 1])
+            start = stop
+            if start < t_eval.size and t_eval[start] <= t:
+                start += 1
+    except KeyboardInterrupt:
+        status, message = 2, MSG_INTERRUPTED.format(t)
+    wall = time.perf_counter() - wall0
+    ts = t_eval[:written].copy()
+    if status == 1 and written:
+        ts[-1] = t_event  # the event row holds the state at the event time
+    Yw = Y[:written]
+    return dict(t=ts, s=Yw[:, :n], sdot=Yw[:, n:2 * n], work=Yw[:, 2 * n], dissipated=Yw[:, 2 * n + 1],
+                force=QF[:written, 0].copy(), torque=QF[:written, 1].copy(), status=status, message=message,
+                nfev=nfev, njev=0, nlu=0, wall_time=wall, t_event=t_event)
+

@@ -1,0 +1,68 @@
+"""The domain limits as terminal events, with their one message table.
+
+Leaving the model's valid domain stops a run with status 1 and keeps everything computed up to
+the event (both backends locate the crossing and end on the state there):
+
+====  ===================  ============================================================
+code  event                distance (positive inside the domain)
+====  ===================  ============================================================
+0     ``min_length``       L - min_length [m]
+1     ``total_length``     Lt - L [m] (the beam fully deployed)
+2     ``max_deflection``   max_deflection_ratio L - |u(L)| [m] (small-deflection limit,
+                           the paper's assumption 3; u of the dynamic modes, eq 3)
+3     ``definiteness``     the solved block of Mt lost positive definiteness (not a
+                           distance: the kernel's Cholesky test, :mod:`flexarm.physics.solve`)
+====  ===================  ============================================================
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..drives import FREE as FREE_KIND
+from ..model.terms import DRIVE0, LMIN, LT, ND, RATIO
+from ..physics._jit import KERNEL, njit
+from ..physics.solve import profile
+from ..physics.state import tip_deflection
+
+__all__ = ["EVENTS", "event_message", "distances", "event_values", "LOST_DEFINITENESS"]
+
+#: (name, message with the limit's value and the time) per event code
+EVENTS = (
+    ("min_length", "free length reached min_length = {:.6g} m at t = {:.6g} s"),
+    ("total_length", "free length reached total_length = {:.6g} m at t = {:.6g} s (beam fully deployed)"),
+    ("max_deflection", "tip deflection exceeded max_deflection_ratio = {:.6g} of L at t = {:.6g} s "
+                       "(small-deflection limit)"),
+    ("definiteness", "mass matrix lost positive definiteness at t = {1:.6g} s (the second-order model left its "
+                     "validity domain; with quasi-static modes: or they did not converge, raise dynamic_modes)"),
+)
+LOST_DEFINITENESS = 3
+
+
+def event_message(code: int, P, t: float) -> str:
+    """The message of event ``code`` at time t [s], with the limit from the packed parameters."""
+    limit = (P[LMIN], P[LT], P[RATIO], 0.0)[code]
+    return EVENTS[code][1].format(limit, t)
+
+
+@njit(**KERNEL)
+def distances(t, y, P):
+    """Signed distances to the limits 0-2 at (t, y) (module table; y the ODE state)."""
+    L = y[0]
+    if int(P[DRIVE0]) != FREE_KIND:
+        L = profile(int(P[DRIVE0]), P, DRIVE0 + 1, t)[0]
+    u = tip_deflection(P, L, y, 2, int(P[ND]))
+    return L - P[LMIN], P[LT] - L, P[RATIO] * L - abs(u)
+
+
+def event_values(problem, t, y) -> np.ndarray:
+    """:func:`distances` for the plain path (a user length profile is evaluated in Python)."""
+    if problem.length.code() is None and problem.length.prescribed:
+        L = problem.length.evaluate(t)[0]
+        yy = np.array(y, dtype=float)
+        yy[0] = L
+        P = problem.P.copy()
+        P[DRIVE0] = FREE_KIND  # take L from y
+        return np.array(distances(float(t), yy, P))
+    return np.array(distances(float(t), np.ascontiguousarray(y, dtype=float), problem.P))
+

@@ -1,0 +1,457 @@
+r"""The public per-run object: :class:`Problem`, and the run defaults in one place.
+
+A Problem is one run's data (MuJoCo's mjData to the Model's mjModel): the model, the two
+drives, the state layout with its dynamic/quasi-static split, the output grid, the domain
+limits and the initial state, the packed parameter vector ``P`` the kernel reads (the model's
+terms plus this run's drives and limits), and a workspace of its own. It checks everything
+once, at construction, naming the bad parameter.
+
+The backend contract
+--------------------
+Every backend (:mod:`flexarm.integrate.scipy_steps` steps SciPy's solvers;
+:mod:`flexarm.integrate.dop853` is the compiled loop) is a function ``run(problem, **options)``
+that integrates ``problem.y0`` from ``problem.t0`` through ``problem.t_eval`` and returns a dict
+with the fields of :class:`flexarm.SimulationResult`:
+
+* ``t`` (m,), ``s``, ``sdot`` (m, k+2) full coordinates and rates on the output grid (prescribed
+  joints exact, quasi-static coordinates solved, their rates left to the caller), ``work``,
+  ``dissipated`` (m,) [J], ``force`` [N], ``torque`` [N m] (m,);
+* ``status`` 0 (reached t_end), 1 (a domain event, :data:`flexarm.integrate.events.EVENTS`,
+  or lost definiteness: the last row is the state at the event), -1 (step failure), 2
+  (interrupted: everything so far kept); ``message`` from :mod:`flexarm.results`' table or the
+  event table; ``t_event``, ``nfev``, ``njev``, ``nlu``, ``wall_time``.
+
+Rows are never invented past the last valid state.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import drives as _drives
+from ..model import Model
+from ..model import terms as _terms
+from ..model.checks import check_real
+
+__all__ = ["DEFAULTS", "METHODS", "IMPLICIT_METHODS", "Problem", "as_drive", "select_dynamic_modes",
+           "initial_state", "output_grid", "compiled_path_obstacle", "check_initial_state"]
+
+#: run defaults (one place; ``flexarm.simulate``, ``simulate_batch``, scenarios and the CLI read them)
+DEFAULTS = dict(
+    method="DOP853",            # SciPy's DOP853 tableau (compiled loop or SciPy's class)
+    rtol=1e-9,                  # [-]: SciPy's 1e-3 is far too loose for mm vibrations on m of motion
+    atol=1e-12,                 # [-]
+    max_step=math.inf,          # [s]
+    output_points=1000,         # output_step default = (t_end - t_start) / output_points
+    min_length_ratio=0.05,      # default min_length = 0.05 Lt [m] (frequencies grow as L^-2)
+    max_deflection_ratio=0.25,  # |u(L)|/L beyond which the small-deflection assumption fails
+    dynamic_modes="auto",       # see select_dynamic_modes
+    backend="auto",             # compiled path when it applies
+    qs_tol_factor=1e-2,         # quasi-static coordinates iterated to this fraction of rtol
+    auto_dynamic_ratio=50.0,    # "auto": modes with omega_i <= 50 omega_1 stay dynamic ...
+    auto_stiffness_gain=10.0,   # ... and the rest go quasi-static if that cuts omega_max >= 10x
+)
+#: integration methods: SciPy's OdeSolver classes of the same names (imported on first use)
+METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
+#: the methods that use a Jacobian: they get :meth:`Problem.jacobian` when all modes are dynamic
+IMPLICIT_METHODS = ("Radau", "BDF", "LSODA")
+#: the compiled path's method
+COMPILED_METHOD = "DOP853"
+
+
+def as_drive(value, name):
+    """A drive from a drive, a number (the joint locked there) or a callable f(t) -> (x, v, a)."""
+    if isinstance(value, _drives.Drive):
+        return value
+    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
+        return _drives.Constant(float(value))
+    if callable(value):
+        return _drives.UserProfile(value)
+    raise ValueError(f"{name} must be a drive (flexarm.drives), a number or a callable, got {value!r}")
+
+
+def compiled_path_obstacle(length, angle, method=DEFAULTS["method"], progress=None, atol=0.0) -> str | None:
+    """Why a run cannot take the compiled path, or None when it can (the one eligibility rule):
+    numba, DOP853, a scalar atol, no progress callback and built-in drives (Free only with a
+    constant load)."""
+    from ..physics._jit import AVAILABLE
+
+    if not AVAILABLE:
+        return "numba is not installed"
+    if method != COMPILED_METHOD:
+        return f"method {method!r} (the compiled path integrates with {COMPILED_METHOD} only)"
+    if progress is not None and progress is not False:
+        return "a progress callback"
+    if np.ndim(atol) != 0:
+        return "a per-component atol"
+    for name, d in (("length", length), ("angle", angle)):
+        if as_drive(d, name).code() is None:
+            return (f"the {name} drive {d!r} (built-in drives only: a user profile or a load callable "
+                    "needs Python at every step)")
+    return None
+
+
+def select_dynamic_modes(model: Model, dynamic_modes=DEFAULTS["dynamic_modes"]) -> int:
+    """The number nd of modes integrated dynamically; modes nd+1..k are quasi-static.
+
+    ``"all"`` (or None) integrates every mode; an int 1 <= nd <= k is taken as given.
+    ``"auto"``: an explicit integrator's step is bounded by the highest frequency,
+    omega_k = eps_k^2 sqrt(EI/(rho L^4)) (eq 43), so its cost grows as eps_k^2 ~ k^2 while the
+    tip response of modes far above the excitation is quasi-static. Modes with
+    omega_i <= 50 omega_1 (the first four clamped-free modes, at any L) stay dynamic, and the
+    rest become quasi-static when that makes the problem at least 10x less stiff
+    (omega_k >= 10 omega_nd, i.e. k >= 12); otherwise all modes stay dynamic.
+    """
+    k = model.n_modes
+    if dynamic_modes is None or (isinstance(dynamic_modes, str) and dynamic_modes == "all"):
+        return k
+    if isinstance(dynamic_modes, str):
+        if dynamic_modes != "auto":
+            raise ValueError(f"dynamic_modes must be 'auto', 'all' or an int in [1, n_modes={k}], "
+                             f"got {dynamic_modes!r}")
+        e2 = model.integrals.eps ** 2
+        nd = int(np.sum(e2 <= DEFAULTS["auto_dynamic_ratio"] * e2[0]))
+        if nd < k and e2[-1] >= DEFAULTS["auto_stiffness_gain"] * e2[nd - 1]:
+            return nd
+        return k
+    if isinstance(dynamic_modes, bool) or not isinstance(dynamic_modes, (int, np.integer)) \
+            or not 1 <= dynamic_modes <= k:
+        raise ValueError(f"dynamic_modes must be 'auto', 'all' or an int in [1, n_modes={k}], got {dynamic_modes!r}")
+    return int(dynamic_modes)
+
+
+def _vector(name, value, k):
+    arr = np.asarray(value, dtype=float).ravel()
+    if arr.size != k:
+        raise ValueError(f"{name} must have n_modes = {k} entries, got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr!r}")
+    return arr
+
+
+def initial_state(model: Model, length, angle, *, q0=None, q_rate0=None, tip_deflection=None,
+                  t0: float = 0.0) -> np.ndarray:
+    """Full ODE state y0 = [s0, sdot0, 0, 0] consistent with the drives at t0.
+
+    Modal coordinates come from a static tip deflection D (eqs 47-48) or from ``q0``
+    (default zero). ``q_rate0`` defaults to zero: the modal rates vanish, which is *not* a
+    deflection at rest when L_dot != 0, since du/dt = sum(Y_i qdot_i + (L_dot/L) g_i q_i /
+    sqrt(rho L)) (eq 12) and the shape itself stretches with the length.
+    """
+    length = as_drive(length, "length")
+    angle = as_drive(angle, "angle")
+    k = model.n_modes
+    vals = []
+    for d in (length, angle):
+        if d.prescribed:
+            p, v, _ = d.evaluate(t0)
+        else:
+            p, v = d.initial, d.rate
+        vals.append((p, v))
+    (L0, Ld0), (th0, thd0) = vals
+    model.check_length(L0, "initial length")
+    if tip_deflection is not None and q0 is not None:
+        raise ValueError("give either tip_deflection or q0, not both")
+    if tip_deflection is not None:
+        q = model.static_modal_coordinates(L0, tip_deflection)
+    elif q0 is not None:
+        q = _vector("q0", q0, k)
+    else:
+        q = np.zeros(k)
+    qd = np.zeros(k) if q_rate0 is None else _vector("q_rate0", q_rate0, k)
+    return np.concatenate([[L0, th0], q, [Ld0, thd0], qd, [0.0, 0.0]])
+
+
+def output_grid(t0: float, t_end: float, output_step=None, t_eval=None) -> np.ndarray:
+    """The output times: ``t_eval`` (checked) or t0, t0 + step, ..., t_end (the last point is
+    t_end exactly; default step (t_end - t0)/1000)."""
+    if t_eval is not None:
+        t_eval = np.asarray(t_eval, dtype=float)
+        if t_eval.ndim != 1 or t_eval.size == 0 or np.any(np.diff(t_eval) <= 0) or t_eval[0] < t0 \
+                or t_eval[-1] > t_end:
+            raise ValueError("t_eval must be increasing and lie within [t_start, t_end]")
+        return t_eval
+    step = ((t_end - t0) / DEFAULTS["output_points"] if output_step is None
+            else check_real("output_step", output_step, positive=True))
+    n_out = int(math.floor((t_end - t0) / step + 1e-9))
+    grid = np.minimum(t0 + step * np.arange(n_out + 1), t_end)  # round-off may overshoot t_end
+    if grid[-1] < t_end - 1e-12 * max(1.0, abs(t_end)):
+        grid = np.append(grid, t_end)
+    else:
+        grid[-1] = t_end
+    return grid
+
+
+class Problem:
+    """One run: model, drives, layout, output grid, limits, initial state, packed parameters.
+
+    Parameters
+    ----------
+    model : Model
+    length, angle : drive, number or callable
+        The prismatic (L [m]) and revolute (theta [rad]) joints' drives (see ``flexarm.simulate``).
+    t_end : float, optional
+        Final time [s]; without it the Problem is a frozen-time evaluator (no output grid).
+    t_start, q0, q_rate0, tip_deflection, output_step, t_eval, method, rtol, atol, max_step,
+    min_length, max_deflection_ratio, dynamic_modes
+        As in :func:`flexarm.simulate` (defaults: :data:`DEFAULTS`).
+
+    Attributes
+    ----------
+    n, nd, nr : int
+        k + 2 coordinates; nd dynamic modes; nr = nd + 2 integrated coordinates.
+    known, unknown : ndarray of int
+        Prescribed joints; unknown accelerations (free joints, then the dynamic modes).
+    P : ndarray
+        The model's terms with this run's drives, limits and mode split (model.terms slots).
+    y0 : ndarray
+        Initial ODE state [s_r, sdot_r, W, D] (when t_end is given).
+    """
+
+    def __init__(self, model: Model, length, angle, t_end=None, *, t_start=0.0, q0=None, q_rate0=None,
+                 tip_deflection=None, output_step=None, t_eval=None, method=DEFAULTS["method"],
+                 rtol=DEFAULTS["rtol"], atol=DEFAULTS["atol"], max_step=DEFAULTS["max_step"], min_length=None,
+                 max_deflection_ratio=DEFAULTS["max_deflection_ratio"], dynamic_modes=None):
+        if not isinstance(model, Model):
+            raise ValueError(f"model must be a flexarm.Model, got {type(model).__name__}")
+        self.model = model
+        self.length = length = as_drive(length, "length")
+        self.angle = angle = as_drive(angle, "angle")
+        self.drives = (length, angle)
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+        self.method = method
+        self.rtol = check_real("rtol", rtol, positive=True)
+        self.atol = check_real("atol", atol, positive=True) if np.ndim(atol) == 0 else np.asarray(atol, float)
+        self.max_step = float(max_step)
+        if not self.max_step > 0:
+            raise ValueError(f"max_step must be > 0, got {max_step!r}")
+        Lt = model.total_length
+        self.min_length = (DEFAULTS["min_length_ratio"] * Lt if min_length is None
+                           else check_real("min_length", min_length, positive=True))
+        if self.min_length >= Lt:
+            raise ValueError(f"min_length must be < total_length = {Lt}, got {self.min_length}")
+        self.max_deflection_ratio = check_real("max_deflection_ratio", max_deflection_ratio, positive=True)
+        k = model.n_modes
+        self.n = n = k + 2
+        self.nd = nd = k if dynamic_modes is None else select_dynamic_modes(model, dynamic_modes)
+        self.nr = nr = nd + 2
+        self.quasi_static = nd < k
+        self.known = np.array([j for j in (0, 1) if self.drives[j].prescribed], dtype=int)
+        self.free_joints = [j for j in (0, 1) if not self.drives[j].prescribed]
+        self.unknown = np.array(self.free_joints + list(range(2, nr)), dtype=int)
+        self.L_floor = 1e-6 * Lt
+        self.builtin = all(d.code() is not None for d in self.drives)
+        self.state_loads = [j for j in self.free_joints if self.drives[j].load_kind == "state"]
+        # the packed parameters of this run
+        P = np.array(model.terms)
+        P[_terms.LMIN], P[_terms.RATIO], P[_terms.ND] = self.min_length, self.max_deflection_ratio, nd
+        P[_terms.QSTOL], P[_terms.LFLOOR] = DEFAULTS["qs_tol_factor"] * self.rtol, self.L_floor
+        for j, d in enumerate(self.drives):
+            o = _terms.DRIVE0 + _terms.DRIVE_SLOTS * j
+            code = d.code()
+            if code is None:  # evaluated in Python (plain path); the kernel sees its kind only
+                code = (_drives.FREE if not d.prescribed else _drives.CONSTANT, (0.0,) * 5)
+            P[o] = code[0]
+            P[o + 1:o + 6] = code[1]
+        self.P = P
+        self._W = None
+        self.t0 = float(t_start)
+        self.t_end = None
+        if t_end is not None:
+            t_end = float(t_end)
+            if not (math.isfinite(self.t0) and math.isfinite(t_end) and t_end > self.t0):
+                raise ValueError(f"t_end must be finite and > t_start = {self.t0}, got {t_end!r}")
+            self.t_end = t_end
+            self.t_eval = output_grid(self.t0, t_end, output_step, t_eval)
+            y_full = initial_state(model, length, angle, q0=q0, q_rate0=q_rate0, tip_deflection=tip_deflection,
+                                   t0=self.t0)
+            if not (self.min_length <= y_full[0] <= Lt):
+                raise ValueError(f"initial length {y_full[0]:g} m is outside [min_length={self.min_length:g}, "
+                                 f"total_length={Lt:g}] m")
+            self.y0 = self.reduce(y_full)
+            self.check_initial()
+
+    # ---------------------------------------------------------------- layout
+    def reduce(self, y_full):
+        """The ODE state of this problem from a full state [s, sdot, W, D]."""
+        from ..physics.state import reduce_state
+
+        return reduce_state(np.asarray(y_full, dtype=float), self.n, self.nr)
+
+    def compiled_obstacle(self, progress=None) -> str | None:
+        """Why this run cannot take the compiled path (None if it can): :func:`compiled_path_obstacle`."""
+        return compiled_path_obstacle(self.length, self.angle, self.method, progress, self.atol)
+
+    # ---------------------------------------------------------------- evaluation
+    def workspace(self, dtype=float):
+        from ..physics.state import workspace
+
+        return workspace(self.n, dtype)
+
+    def _inputs(self, t, y, W, loads=None):
+        """Write y, the drives' values at t and the free joints' loads into W."""
+        from ..physics.state import ACC, SD, X_Q0, S, scalar_offset
+
+        n, nr = self.n, self.nr
+        oS, oV = S * n, SD * n
+        W[oS:oS + n] = 0.0
+        W[oV:oV + n] = 0.0
+        W[oS:oS + nr] = y[:nr]
+        W[oV:oV + nr] = y[nr:2 * nr]
+        for j in self.known:
+            W[oS + j], W[oV + j], W[ACC * n + j] = self.drives[j].evaluate(t)
+        xs = scalar_offset(n)
+        for j in self.free_joints:
+            if loads is not None:
+                W[xs + X_Q0 + j] = loads[j]
+            else:
+                W[xs + X_Q0 + j] = self.drives[j].value(t, W[oS:oS + n].real.copy(), W[oV:oV + n].real.copy())
+
+    def _solve(self, t, y, W, loads=None):
+        """Inputs, then the accelerations; state-feedback loads with quasi-static modes are
+        re-evaluated at the solved coordinates until they settle."""
+        from ..physics.solve import accelerations
+        from ..physics.state import SD, X_Q0, S, scalar_offset
+
+        self._inputs(t, y, W, loads)
+        ok = accelerations(self.P, W)
+        if self.quasi_static and self.state_loads and loads is None:
+            n = self.n
+            xs = scalar_offset(n)
+            for _ in range(20):
+                s = W[S * n:S * n + n].real.copy()
+                sd = W[SD * n:SD * n + n].real.copy()
+                new = {j: self.drives[j].value(t, s, sd) for j in self.state_loads}
+                if all(abs(new[j] - W[xs + X_Q0 + j].real) <= 1e-13 * max(1.0, abs(new[j])) for j in new):
+                    break
+                for j, v in new.items():
+                    W[xs + X_Q0 + j] = v
+                ok = accelerations(self.P, W)
+        return ok
+
+    def _pack(self, W, dy):
+        from ..physics.eom import dissipation
+        from ..physics.state import ACC, SD, X_Q0, X_Q1, scalar_offset
+
+        n, nr = self.n, self.nr
+        dy[:nr] = W[SD * n:SD * n + nr]
+        dy[nr:2 * nr] = W[ACC * n:ACC * n + nr]
+        xs = scalar_offset(n)
+        dy[2 * nr] = W[xs + X_Q0] * W[SD * n] + W[xs + X_Q1] * W[SD * n + 1]
+        dy[2 * nr + 1] = dissipation(self.P, W)
+        return dy
+
+    def evaluate(self, t, y, W=None):
+        """(ok, W): the kernel at (t, y); W then holds the full state, accelerations and loads."""
+        if W is None:
+            if self._W is None:
+                self._W = self.workspace()
+            W = self._W
+        if self.builtin:
+            from ..physics.solve import ode_rhs
+
+            dy = np.empty(len(y))
+            ok = ode_rhs(float(t), np.ascontiguousarray(y, dtype=float), dy, self.P, W)
+        else:
+            ok = self._solve(t, np.asarray(y, dtype=float), W)
+        return bool(ok), W
+
+    def rhs(self, t, y):
+        """dy/dt of the ODE state y = [s_r, sdot_r, W, D] (physics.state)."""
+        ok, W = self.evaluate(t, y)
+        return self._pack(W, np.empty(len(y)))
+
+    def valid(self, t, y) -> bool:
+        """Whether the solved block of Mt is positive definite at (t, y) (and the quasi-static
+        modes converge): the validity guard."""
+        return self.evaluate(t, y)[0]
+
+    def full_state(self, t, y):
+        """(s, sdot, (F, T)) at (t, y): full coordinates and rates, the joint loads."""
+        from ..physics.state import SD, X_Q0, S, scalar_offset
+
+        _, W = self.evaluate(t, y)
+        n = self.n
+        xs = scalar_offset(n)
+        return W[S * n:S * n + n].copy(), W[SD * n:SD * n + n].copy(), W[xs + X_Q0:xs + X_Q0 + 2].copy()
+
+    def check_initial(self):
+        """ValueError if the initial state is outside the model's domain: Mt not positive
+        definite, or a tip deflection beyond max_deflection_ratio of L."""
+        from .events import event_values
+
+        if not self.valid(self.t0, self.y0):
+            raise ValueError("the mass matrix is not positive definite at the initial state (outside the model's "
+                             "validity domain: check hub_inertia, tip_mass and the initial deflection)")
+        if event_values(self, self.t0, self.y0)[2] <= 0:
+            raise ValueError(f"initial tip deflection exceeds max_deflection_ratio = {self.max_deflection_ratio:g} "
+                             "of the initial length")
+
+    # ---------------------------------------------------------------- derivatives
+    def jacobian(self, t, y) -> np.ndarray:
+        """d(rhs)/dy (y.size, y.size) from the kernel's derivative mode (complex step,
+        :mod:`flexarm.physics.jacobian`): exact to round-off. Columns of prescribed joints'
+        components and of W, D are zero (the drives' values replace them). A state-feedback
+        load ``Free(load=f(t, s, sdot))`` enters through central finite differences of that
+        callable alone. Not for quasi-static modes (NotImplementedError)."""
+        from ..physics.jacobian import STEP
+
+        if self.quasi_static:
+            raise NotImplementedError("the Jacobian supports only all-dynamic problems (dynamic_modes = n_modes)")
+        y = np.asarray(y, dtype=float)
+        ny = y.size
+        n, nr = self.n, self.nr
+        # the real state: the loads of the free joints there
+        ok, W = self.evaluate(t, y)
+        from ..physics.state import SD, X_Q0, S, scalar_offset
+
+        xs = scalar_offset(n)
+        loads = W[xs + X_Q0:xs + X_Q0 + 2].real.copy()
+        s0, v0 = W[S * n:S * n + n].real.copy(), W[SD * n:SD * n + n].real.copy()
+        Wc = self.workspace(complex)
+        J = np.zeros((ny, ny))
+        cols = [*self.unknown, *(nr + self.unknown)]
+        for j in cols:
+            yc = y.astype(complex)
+            yc[j] += 1j * STEP
+            self._solve(t, yc, Wc, loads)
+            J[:, j] = self._pack(Wc, np.empty(ny, dtype=complex)).imag / STEP
+        for jnt in self.state_loads:
+            # df/dQ_jnt by the complex step, dQ/dy by central differences of the callable
+            lc = loads.astype(complex)
+            lc[jnt] += 1j * STEP
+            self._solve(t, y.astype(complex), Wc, lc)
+            dfdQ = self._pack(Wc, np.empty(ny, dtype=complex)).imag / STEP
+            J += np.outer(dfdQ, self._load_gradient(jnt, t, s0, v0))
+        return J
+
+    def _load_gradient(self, jnt, t, s, sdot):
+        """dQ/dy of a state-feedback load on the unknown components (central differences)."""
+        d = self.drives[jnt]
+        nr = self.nr
+        g = np.zeros(2 * nr + 2)
+        h0 = np.finfo(float).eps ** (1.0 / 3.0)
+        for x, off in ((s, 0), (sdot, nr)):
+            for j in self.unknown:
+                h = h0 * max(1.0, abs(x[j]))
+                xj = x[j]
+                x[j] = xj + h
+                fp = d.value(t, s.copy(), sdot.copy())
+                x[j] = xj - h
+                fm = d.value(t, s.copy(), sdot.copy())
+                x[j] = xj
+                g[off + j] = (fp - fm) / (2.0 * h)
+        if s[0] <= self.L_floor:
+            g[0] = 0.0
+        return g
+
+
+def check_initial_state(model: Model, length, angle, **initial) -> None:
+    """ValueError naming the problem if the drives and ``initial`` (q0, q_rate0,
+    tip_deflection, t_start, min_length, max_deflection_ratio, dynamic_modes) do not give a
+    valid initial state (for the scenario validator: no integration)."""
+    t0 = initial.pop("t_start", 0.0)
+    Problem(model, length, angle, t_end=float(t0) + 1.0, t_start=t0, **initial)

@@ -1,0 +1,134 @@
+"""Backend "plain": SciPy's solver classes stepping the kernel (any drive, any method).
+
+Fulfils the backend contract of :mod:`flexarm.integrate.problem`: each accepted step is
+checked against the domain events (located by Brent's method on the dense output) and the
+validity guard; outputs come from the dense output on the problem's grid; the joint loads
+and the quasi-static coordinates at the outputs are evaluated by the same kernel.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+from ..results import MSG_INTERRUPTED, MSG_NONFINITE, MSG_STEP_FAILED, MSG_SUCCESS
+from .events import LOST_DEFINITENESS, event_message, event_values
+from .problem import IMPLICIT_METHODS
+
+__all__ = ["run"]
+
+
+def _solver_class(name):
+    import scipy.integrate
+
+    return getattr(scipy.integrate, name)
+
+
+def _text_progress(t, t0, t_end):
+    frac = (t - t0) / (t_end - t0) if t_end > t0 else 1.0
+    bar = int(30 * frac)
+    sys.stderr.write(f"\r[{'#' * bar}{'.' * (30 - bar)}] {100 * frac:5.1f}%  t = {t:.4g} s")
+    if frac >= 1.0:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def run(problem, progress=None) -> dict:
+    """Integrate ``problem`` with SciPy's ``problem.method`` (the backend contract)."""
+    t0, t_end, t_eval = problem.t0, problem.t_end, problem.t_eval
+    extra = {}
+    if problem.method in IMPLICIT_METHODS and not problem.quasi_static:
+        extra["jac"] = lambda t, y: _jacobian(problem, t, y)
+    solver = _solver_class(problem.method)(problem.rhs, t0, problem.y0, t_end, rtol=problem.rtol,
+                                           atol=problem.atol, max_step=problem.max_step, **extra)
+    if progress is True:
+        progress_fn = lambda t, te: _text_progress(t, t0, te)  # noqa: E731
+    else:
+        progress_fn = progress if callable(progress) else None
+    ts, ys = [], []
+    i_out = 0
+    if t_eval[0] == t0:
+        ts.append(t0)
+        ys.append(problem.y0.copy())
+        i_out = 1
+    g_prev = event_values(problem, t0, problem.y0)
+    status, message, t_event = None, "", None
+    wall0 = time.perf_counter()
+    try:
+        while status is None:
+            status, message, t_event, g_prev, i_out = _advance(problem, solver, g_prev, i_out, ts, ys, progress_fn)
+    except KeyboardInterrupt:
+        status, message = 2, MSG_INTERRUPTED.format(ts[-1] if ts else t0)
+    wall = time.perf_counter() - wall0
+    # full states and the joint loads at the outputs (inverse dynamics), by the kernel
+    m = len(ts)
+    n = problem.n
+    Y = np.array(ys).reshape(m, 2 * problem.nr + 2)
+    S, SD, QF = np.empty((m, n)), np.empty((m, n)), np.empty((m, 2))
+    for i, (t, y) in enumerate(zip(ts, Y)):
+        S[i], SD[i], QF[i] = problem.full_state(t, y)
+    return dict(t=np.array(ts), s=S, sdot=SD, work=Y[:, -2], dissipated=Y[:, -1], force=QF[:, 0], torque=QF[:, 1],
+                status=status, message=message, nfev=solver.nfev, njev=getattr(solver, "njev", 0),
+                nlu=getattr(solver, "nlu", 0), wall_time=wall, t_event=t_event)
+
+
+def _jacobian(problem, t, y):
+    from .. import jacobian
+
+    return jacobian.rhs_jacobian(problem, t, y)  # looked up per call: tests count the calls
+
+
+def _advance(problem, solver, g_prev, i_out, ts, ys, progress_fn):
+    """One solver step: validity, events, dense output onto the grid, progress.
+
+    Returns (status or None, message, t_event, g_prev, i_out); appends to ts / ys."""
+    from scipy.optimize import brentq
+
+    status, message, t_event = None, "", None
+    try:
+        msg = solver.step()
+    except (np.linalg.LinAlgError, FloatingPointError) as exc:
+        return -1, MSG_STEP_FAILED.format(solver.t, exc), None, g_prev, i_out
+    if solver.status == "failed":
+        return -1, MSG_STEP_FAILED.format(solver.t, msg), None, g_prev, i_out
+    t_new = solver.t
+    if not np.all(np.isfinite(solver.y)):
+        return -1, MSG_NONFINITE.format(t_new), None, g_prev, i_out
+    if not problem.valid(t_new, solver.y):
+        # keep the outputs of the last valid step only
+        t_old = solver.t_old
+        if not ts or ts[-1] < t_old:
+            ts.append(t_old)
+            ys.append(solver.dense_output()(t_old))
+        return 1, event_message(LOST_DEFINITENESS, problem.P, t_old), t_old, g_prev, i_out
+    sol = solver.dense_output()
+    g_new = event_values(problem, t_new, solver.y)
+    crossed = np.nonzero((g_prev > 0) & (g_new <= 0))[0]
+    t_stop = t_new
+    if crossed.size:
+        roots = []
+        for e in crossed:
+            fe = lambda tt, e=e: event_values(problem, tt, sol(tt))[e]  # noqa: E731
+            roots.append(brentq(fe, solver.t_old, t_new, xtol=1e-12) if fe(solver.t_old) > 0 else solver.t_old)
+        e_first = int(crossed[int(np.argmin(roots))])
+        t_event = t_stop = float(min(roots))
+        status = 1
+        message = event_message(e_first, problem.P, t_event)
+    t_eval = problem.t_eval
+    j = i_out
+    while j < t_eval.size and t_eval[j] <= t_stop:
+        j += 1
+    if j > i_out:
+        ts.extend(t_eval[i_out:j])
+        ys.extend(sol(t_eval[i_out:j]).T)
+        i_out = j
+    if status == 1 and (not ts or ts[-1] < t_event):
+        ts.append(t_event)
+        ys.append(sol(t_event))
+    if progress_fn is not None:
+        progress_fn(t_stop, problem.t_end)
+    if status is None and solver.status == "finished":
+        status, message = 0, MSG_SUCCESS
+    return status, message, t_event, g_new, i_out

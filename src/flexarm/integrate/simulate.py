@@ -1,0 +1,121 @@
+"""``simulate()``: one run of the k+2 equations of motion, either drive type per joint.
+
+Feels like :func:`scipy.integrate.solve_ivp` (whose solver classes it steps on the plain
+path), with two differences that matter for this problem:
+
+* the defaults are tight (``rtol = 1e-9``, ``atol = 1e-12``, :data:`DEFAULTS`): SciPy's
+  ``rtol = 1e-3`` is far too loose for millimetre vibrations riding on metres of rigid motion;
+* leaving the valid domain (L below ``min_length`` or above Lt, a tip deflection beyond the
+  small-deflection range, a mass matrix that is no longer positive definite) is a terminal
+  event with a message, and the result keeps every output computed up to that point, as it
+  does on a step failure or Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import Model
+from ..results import SimulationResult
+from .problem import DEFAULTS, Problem, select_dynamic_modes
+
+__all__ = ["simulate", "quasi_static_rates"]
+
+
+def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
+             q0=None, q_rate0=None, tip_deflection=None, output_step=None, t_eval=None,
+             method: str = DEFAULTS["method"], rtol: float = DEFAULTS["rtol"], atol=DEFAULTS["atol"],
+             max_step: float = DEFAULTS["max_step"], min_length: float | None = None,
+             max_deflection_ratio: float = DEFAULTS["max_deflection_ratio"], progress=None,
+             backend: str = DEFAULTS["backend"], dynamic_modes=DEFAULTS["dynamic_modes"]) -> SimulationResult:
+    """Simulate the beam on its prismatic (L) and revolute (theta) joints.
+
+    Parameters
+    ----------
+    model : Model
+        The immutable model.
+    length, angle : Drive, float or callable
+        Drive of the prismatic joint (L [m]) and of the revolute joint (theta [rad]):
+        a prescribed profile from :mod:`flexarm.drives`, a number (joint locked there), a
+        callable ``f(t) -> (pos, vel, acc)``, or :class:`flexarm.drives.Free` for a
+        force-driven joint.
+    t_end : float
+        Final time [s].
+    t_start : float, default 0
+        Initial time [s].
+    q0, q_rate0 : array_like (k,), optional
+        Initial modal coordinates [m kg^1/2] and rates; default zero.
+    tip_deflection : float, optional
+        Initial static tip deflection D [m]; q0 from eqs (47)-(48). Excludes ``q0``.
+    output_step : float, optional
+        Spacing of the output grid [s]; default (t_end - t_start)/1000.
+    t_eval : array_like, optional
+        Explicit output times (overrides ``output_step``).
+    method : str, default "DOP853"
+        One of :data:`flexarm.integrate.METHODS` (SciPy's solver classes). The implicit ones
+        (Radau, BDF, LSODA) get the exact Jacobian of :meth:`flexarm.integrate.Problem.jacobian`
+        when all modes are dynamic.
+    rtol, atol : float
+        Relative and absolute tolerances (defaults 1e-9 and 1e-12; measured convergence of
+        the tip deflection in ``tests/test_simulate.py``).
+    max_step : float
+        Largest step [s].
+    min_length : float, optional
+        Smallest admissible free length [m]; default 0.05 Lt. L reaching it, or reaching Lt,
+        stops the run (status 1).
+    max_deflection_ratio : float, default 0.25
+        Stop (status 1) when |u(L)| exceeds this fraction of L: beyond it the
+        small-deflection assumption (the paper's assumption 3) no longer holds.
+    progress : bool or callable, optional
+        True draws a text bar on stderr; a callable is called as ``progress(t, t_end)``
+        after every step (plain path).
+    backend : {"auto", "fast", "plain"}
+        ``"fast"``: the compiled loop (:mod:`flexarm.integrate.dop853`; DOP853, built-in
+        drives, no progress callback). ``"plain"``: SciPy's solver classes stepping the same
+        kernel (:mod:`flexarm.integrate.scipy_steps`; any drive, any method). ``"auto"``
+        (default) takes the compiled path whenever it applies.
+    dynamic_modes : "auto", "all" or int, default "auto"
+        How many modes are integrated dynamically; the higher ones are quasi-static (their
+        inertia and rates neglected, their coordinates solved from their own equations at every
+        evaluation: the mode-acceleration method, :mod:`flexarm.physics.solve`). ``"auto"``
+        keeps all modes dynamic unless the problem is stiff (k >= 12 for the clamped-free
+        spectrum; :func:`flexarm.integrate.select_dynamic_modes`). The quasi-static modes'
+        rates in the result are the time derivative of their coordinates on the output grid
+        (``numpy.gradient``).
+
+    Returns
+    -------
+    SimulationResult
+        With ``status``/``message``/``success`` as in SciPy; partial data is kept on early
+        termination.
+    """
+    if backend not in ("auto", "fast", "plain"):
+        raise ValueError(f"backend must be 'auto', 'fast' or 'plain', got {backend!r}")
+    if not isinstance(model, Model):
+        raise ValueError(f"model must be a flexarm.Model, got {type(model).__name__}")
+    nd = select_dynamic_modes(model, dynamic_modes)
+    problem = Problem(model, length, angle, t_end, t_start=t_start, q0=q0, q_rate0=q_rate0,
+                      tip_deflection=tip_deflection, output_step=output_step, t_eval=t_eval, method=method,
+                      rtol=rtol, atol=atol, max_step=max_step, min_length=min_length,
+                      max_deflection_ratio=max_deflection_ratio, dynamic_modes=nd)
+    obstacle = problem.compiled_obstacle(progress) if backend != "plain" else "backend='plain'"
+    if backend == "fast" and obstacle is not None:
+        raise ValueError(f"backend='fast' cannot run this case: {obstacle}")
+    if obstacle is None:
+        from . import dop853
+
+        out, used = dop853.run(problem), "fast"
+    else:
+        from . import scipy_steps
+
+        out, used = scipy_steps.run(problem, progress), "plain"
+    quasi_static_rates(out["t"], out["s"], out["sdot"], nd)
+    return SimulationResult(model=model, method=problem.method, rtol=problem.rtol, atol=problem.atol, backend=used,
+                            dynamic_modes=nd, **out)
+
+
+def quasi_static_rates(t, S, SD, nd):
+    """Rates of the quasi-static modes (columns 2+nd..) as d/dt of their coordinates on the
+    output grid, in place (they are not integrated)."""
+    if S.shape[1] > 2 + nd and len(t) > 1:
+        SD[:, 2 + nd:] = np.gradient(S[:, 2 + nd:], t, axis=0, edge_order=2 if len(t) > 2 else 1)

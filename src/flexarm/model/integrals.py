@@ -1,0 +1,117 @@
+"""Dimensionless modal integrals of the paper's eqs (30)-(39), computed once per model.
+
+With Y_i = phi_i(xi)/sqrt(rho L), xi = x/L, every integral of eqs (30)-(39) is a power of
+L (and of rho) times a pure number. This module computes the pure numbers by composite
+Gauss-Legendre quadrature on xi in [0, 1]; the equations of motion only scale them.
+
+Notation (all dimensionless, ``g_i(xi) = -phi_i/2 + (1 - xi) phi_i'`` is the shape of the
+material derivative dY_i/dt = (Ldot/L) g_i / sqrt(rho L), eq 11):
+
+=========  =========================================  ====================================
+name       definition                                 paper
+=========  =========================================  ====================================
+a[i]       int xi phi_i                               a_i (eq 34); closed form 2/eps_i^2
+b[i]       int xi (1 - xi) phi_i'                     b_i (eq 35)
+c[i]       int phi_i                                  c_i (eq 36); closed form 2 s_i/eps_i
+d[i]       -a/2 + b - c                               d_i (eq 37)
+N[i, j]    int phi_i g_j                              N_ij (eq 33); skew-symmetric
+M[i, j]    int g_i g_j                                M_ij (eq 30)
+S[i, j]    int (1 - xi^2) phi_i' phi_j'               S_ij (eq 31)
+P[i, j]    int phi_i' phi_j'                          (consistent tip stiffening)
+tip[i]     phi_i(1) = 2 (-1)^(i+1)                    sqrt(rho L) Y_i(L)
+tip_slope  phi_i'(1)                                  Q_ij = L tip_slope_i tip_slope_j (eq 32)
+static[i]  int xi^2 (3 - xi) phi_i                    projection of eq (47), eq (48)
+H[i, j]    int (1 - xi) phi_i' phi_j'                 foreshortening w = -1/2 int u'^2:
+                                                      int_0^1 int_0^xi phi_i'phi_j' (consistent)
+=========  =========================================  ====================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .modes import cantilever_roots, mode_shapes
+
+__all__ = ["ModalIntegrals", "modal_integrals", "quadrature_rule"]
+
+
+def quadrature_rule(n_modes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Composite Gauss-Legendre nodes and weights on [0, 1], fine enough for ``n_modes``.
+
+    Each of the 16-point panels spans at most about a quarter wavelength of the highest
+    mode, so the integrals of products of two shapes are exact to round-off.
+    """
+    panels = max(16, 4 * int(n_modes))
+    x, w = np.polynomial.legendre.leggauss(16)
+    edges = np.linspace(0.0, 1.0, panels + 1)
+    half = 0.5 * np.diff(edges)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    nodes = (mid[:, None] + half[:, None] * x[None, :]).ravel()
+    weights = (half[:, None] * w[None, :]).ravel()
+    return nodes, weights
+
+
+@dataclass(frozen=True)
+class ModalIntegrals:
+    """Pure numbers of eqs (30)-(39) for ``n`` unit-norm cantilever modes (read-only arrays)."""
+
+    eps: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    d: np.ndarray
+    N: np.ndarray
+    M: np.ndarray
+    S: np.ndarray
+    P: np.ndarray
+    H: np.ndarray
+    tip: np.ndarray
+    tip_slope: np.ndarray
+    static: np.ndarray
+    mass_gram: np.ndarray       # int phi_i phi_j (identity to round-off; kept for tests)
+    curvature_gram: np.ndarray  # int phi_i'' phi_j'' (eps_i^4 delta_ij)
+
+    @property
+    def n(self) -> int:
+        return self.eps.size
+
+
+def modal_integrals(n_modes: int) -> ModalIntegrals:
+    """Compute all dimensionless modal integrals for ``n_modes`` modes (no L dependence)."""
+    eps = cantilever_roots(n_modes)
+    xi, w = quadrature_rule(n_modes)
+    phi = mode_shapes(eps, xi, 0)
+    dphi = mode_shapes(eps, xi, 1)
+    ddphi = mode_shapes(eps, xi, 2)
+    g = -0.5 * phi + (1.0 - xi) * dphi
+
+    def gram(f, h, weight=None):
+        ww = w if weight is None else w * weight
+        return (f * ww) @ h.T
+
+    a = phi @ (w * xi)
+    b = dphi @ (w * xi * (1.0 - xi))
+    c = phi @ w
+    ends = np.array([1.0])
+    arrays = dict(
+        eps=eps,
+        a=a,
+        b=b,
+        c=c,
+        d=-0.5 * a + b - c,
+        N=gram(phi, g),
+        M=gram(g, g),
+        S=gram(dphi, dphi, 1.0 - xi**2),
+        P=gram(dphi, dphi),
+        H=gram(dphi, dphi, 1.0 - xi),
+        tip=mode_shapes(eps, ends, 0)[:, 0],
+        tip_slope=mode_shapes(eps, ends, 1)[:, 0],
+        static=phi @ (w * xi**2 * (3.0 - xi)),
+        mass_gram=gram(phi, phi),
+        curvature_gram=gram(ddphi, ddphi),
+    )
+    for value in arrays.values():
+        value.setflags(write=False)
+    return ModalIntegrals(**arrays)

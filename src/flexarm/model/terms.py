@@ -1,0 +1,81 @@
+r"""The equations as data: every coefficient the kernel reads, packed once per model.
+
+:func:`build_terms` turns a :class:`~flexarm.model.Model` into one read-only float64 vector
+``P`` with named slots, computed once when the model is built (``Model.terms``). The kernel
+(:mod:`flexarm.physics.eom`) reads nothing else, so the effect switches are folded in here
+once, as 0/1 factors, and nowhere else.
+
+Layout (``k`` = n_modes; all offsets are module constants or :func:`offsets`):
+
+``P[0:NS]`` scalars
+    ``K`` k, ``RHO`` rho [kg/m], ``LT`` Lt [m], ``ME`` m_e [kg], ``JH`` Jh [kg m^2], ``MB`` rho Lt
+    [kg], ``EI`` [N m^2], ``G`` g [m/s^2], ``PTIP`` 1 for the paper's tip stiffening (eq 41),
+    ``CF``, ``CP``, ``AX``, ``GA``, ``GT`` the effect switches (centrifugal stiffening,
+    centripetal softening, axial inertia, gravity axial, gravity transverse) as 0/1, ``BK``
+    beta_K [s], ``DAMPED`` 0/1. Then the per-run slots, which a model leaves at neutral
+    values and :class:`flexarm.integrate.Problem` fills in its own copy: ``LMIN`` [m], ``RATIO``
+    [-], ``ND`` dynamic modes, ``QSTOL`` quasi-static tolerance [-], ``LFLOOR`` [m], and per
+    joint ``DRIVE0``/``DRIVE1`` + (kind, p0..p4) of the drive (:func:`flexarm.drives.profile`).
+``P[NS + (m k + j) k + i]``, m = ``MAT_M .. MAT_H``
+    the transposed modal matrices M, S, N, P, H of eqs 30-39 (element (i, j) of the matrix
+    at (m, j, i): the kernel's products run down contiguous memory).
+``P[NS + 5 k^2 + m k + i]``, m = ``VEC_D .. VEC_EPS2``
+    the vectors d, p = phi(1), phi'(1), c, a and eps^2 (eqs 30-39, 43).
+``P[NS + 5 k^2 + 6 k + i]``
+    the modal damping ratios zeta_i [-].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["build_terms", "offsets", "NS", "N_MATS", "N_VECS"]
+
+# model scalars
+K, RHO, LT, ME, JH, MB, EI, G, PTIP, CF, CP, AX, GA, GT, BK, DAMPED = range(16)
+# per-run slots (integrate.Problem)
+LMIN, RATIO, ND, QSTOL, LFLOOR = range(16, 21)
+DRIVE0 = 21          # length joint: kind, then 5 parameters
+DRIVE1 = 27          # angle joint: kind, then 5 parameters
+DRIVE_SLOTS = 6
+NS = 33
+# modal matrices (transposed) and vectors
+MAT_M, MAT_S, MAT_N, MAT_P, MAT_H = range(5)
+N_MATS = 5
+VEC_D, VEC_TIP, VEC_SLOPE, VEC_C, VEC_A, VEC_EPS2 = range(6)
+N_VECS = 6
+
+
+def offsets(k: int) -> tuple[int, int, int, int]:
+    """(matrices, vectors, damping ratios, total size) of the packed vector for k modes."""
+    om = NS
+    ov = om + N_MATS * k * k
+    oz = ov + N_VECS * k
+    return om, ov, oz, oz + k
+
+
+def build_terms(model) -> np.ndarray:
+    """The packed, read-only coefficient vector of ``model`` (module docstring)."""
+    I = model.integrals
+    e = model.effects
+    k = model.n_modes
+    om, ov, oz, size = offsets(k)
+    P = np.zeros(size)
+    P[K] = k
+    P[RHO], P[LT], P[ME], P[JH] = model.mass_per_length, model.total_length, model.tip_mass, model.hub_inertia
+    P[MB], P[EI], P[G] = model.beam_mass, model.flexural_rigidity, model.gravity
+    P[PTIP] = 1.0 if model.tip_stiffening == "paper" else 0.0
+    P[CF] = float(e["centrifugal_stiffening"])
+    P[CP] = float(e["centripetal_softening"])
+    P[AX] = float(e["axial_inertia"])
+    P[GA] = float(e["gravity_axial"])
+    P[GT] = float(e["gravity_transverse"])
+    P[BK] = model.stiffness_damping
+    P[DAMPED] = 1.0 if model.damped else 0.0
+    # neutral run slots: all modes dynamic, no limits (a Problem sets its own)
+    P[LMIN], P[RATIO], P[ND], P[QSTOL], P[LFLOOR] = 0.0, np.inf, k, 1e-11, 1e-6 * model.total_length
+    P[om:ov] = np.stack([I.M.T, I.S.T, I.N.T, I.P.T, I.H.T]).ravel()
+    P[ov:oz] = np.stack([I.d, I.tip, I.tip_slope, I.c, I.a, I.eps**2]).ravel()
+    P[oz:] = np.asarray(model.modal_damping, dtype=float)
+    P.flags.writeable = False
+    return P

@@ -1,0 +1,264 @@
+r"""Accelerations and joint loads from the equations of motion: the joint partition, the drive
+loads, the Cholesky solve and the one quasi-static iteration.
+
+Each joint is prescribed (its position, rate and acceleration known; its load Q_K = (Mt sddot +
+b)_K an output, the drive force F [N] or torque T [N m]) or free (its load known; its
+acceleration an unknown). The unknowns U (free joints and the nd dynamic modes) solve
+
+    Mt_UU sddot_U = (Q - b - Mt_UK sddot_K)_U                 (eqs 44-46 rearranged)
+
+by a Cholesky factorization, which doubles as the validity guard: the second-order energies can
+lose definiteness far outside the small-deflection domain (docs/theory.md), and the solve then
+reports failure instead of returning garbage.
+
+Quasi-static modes (nd < k): modes nd+1..k keep their stiffness but lose their inertia and
+rates (qddot_h = qdot_h = 0): the mode-acceleration method. Their rows become algebraic,
+r_h(q_h) = (Q - b - Mt sddot)_h = 0, solved at every evaluation by the corrections
+q_h <- q_h + r_h / kappa_h, kappa_h the diagonal of d(b_h + Mt_h0 L_ddot)/dq_h (the eq 43
+frequencies plus the diagonal of the stiffening terms), until the correction is below
+P[QSTOL] of the largest modal coordinate. One pass when all modes are dynamic.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import drives as _drives
+from ..model.terms import (AX, CF, CP, DRIVE0, DRIVE1, DRIVE_SLOTS, EI, GA, K, LFLOOR, MAT_H, MAT_M, MAT_N, MAT_P,
+                           MAT_S, ME, ND, PTIP, QSTOL, RHO, VEC_EPS2, VEC_SLOPE, VEC_TIP)
+from ..model.terms import G as GRAV
+from ._jit import KERNEL, njit
+from .eom import assemble, dissipation
+from .state import ACC, B, IDX, N_ROWS, RES, SD, X_Q0, X_Q1, S, X, offsets, scalar_offset
+
+__all__ = ["accelerations", "ode_rhs", "profile", "MAX_QS_PASSES"]
+
+FREE = _drives.FREE
+#: passes of the quasi-static iteration before it is declared not converged
+MAX_QS_PASSES = 41
+#: the built-in drive profiles (:func:`flexarm.drives.profile`), compiled
+profile = njit(**KERNEL)(_drives.profile)
+
+
+@njit(**KERNEL)
+def solve_pass(P, W):
+    """One solve at the assembled Mt, b: unknown accelerations into W[ACC], quasi-static
+    residuals into W[RES], prescribed joints' loads into W's Q slots. False if Mt_UU is not
+    positive definite."""
+    k = int(P[K])
+    n = k + 2
+    nd = int(P[ND])
+    nr = nd + 2
+    oM = N_ROWS * n
+    oA = oM + n * n
+    oX, oI, oACC, oB, oR = X * n, IDX * n, ACC * n, B * n, RES * n
+    xs = scalar_offset(n)
+    free0 = int(P[DRIVE0]) == FREE
+    free1 = int(P[DRIVE1]) == FREE
+    acc0 = W[oACC]
+    acc1 = W[oACC + 1]
+    # the unknowns: free joints, then the dynamic modes
+    nu = 0
+    if free0:
+        W[oI + nu] = 0
+        nu += 1
+    if free1:
+        W[oI + nu] = 1
+        nu += 1
+    for i in range(nd):
+        W[oI + nu] = 2 + i
+        nu += 1
+    if not free0 and not free1:
+        # both joints prescribed (the common case): the unknowns are the modes < nd
+        for a in range(nu):
+            W[oX + a] = -W[oB + 2 + a] - W[oM + (2 + a) * n] * acc0 - W[oM + (2 + a) * n + 1] * acc1
+            for c in range(nu):
+                W[oA + a * n + c] = W[oM + (2 + a) * n + 2 + c]
+    else:
+        for a in range(nu):
+            ia = int(W[oI + a].real)
+            val = -W[oB + ia]
+            if ia < 2:
+                val += W[xs + X_Q0 + ia]
+            if not free0:
+                val -= W[oM + ia * n] * acc0
+            if not free1:
+                val -= W[oM + ia * n + 1] * acc1
+            W[oX + a] = val
+            for c in range(nu):
+                W[oA + a * n + c] = W[oM + ia * n + int(W[oI + c].real)]
+    # Cholesky in place (lower), then the two triangular solves
+    for j in range(nu):
+        d = W[oA + j * n + j]
+        for m in range(j):
+            d -= W[oA + j * n + m] * W[oA + j * n + m]
+        if not d.real > 0.0:
+            return False
+        d = np.sqrt(d)
+        W[oA + j * n + j] = d
+        for i in range(j + 1, nu):
+            x = W[oA + i * n + j]
+            for m in range(j):
+                x -= W[oA + i * n + m] * W[oA + j * n + m]
+            W[oA + i * n + j] = x / d
+    for i in range(nu):
+        x = W[oX + i]
+        for m in range(i):
+            x -= W[oA + i * n + m] * W[oX + m]
+        W[oX + i] = x / W[oA + i * n + i]
+    for i in range(nu - 1, -1, -1):
+        x = W[oX + i]
+        for m in range(i + 1, nu):
+            x -= W[oA + m * n + i] * W[oX + m]
+        W[oX + i] = x / W[oA + i * n + i]
+    if not free0 and not free1:
+        for a in range(nu):
+            W[oACC + 2 + a] = W[oX + a]
+    else:
+        for a in range(nu):
+            W[oACC + int(W[oI + a].real)] = W[oX + a]
+    for i in range(nd, k):
+        W[oACC + 2 + i] = 0.0
+    # residuals of the quasi-static rows
+    for i in range(nd, k):
+        x = -W[oB + 2 + i]
+        for c in range(nr):
+            x -= W[oM + (2 + i) * n + c] * W[oACC + c]
+        W[oR + 2 + i] = x
+    # drive loads of prescribed joints: Q_K = (Mt sddot + b)_K (inverse dynamics)
+    if not free0:
+        x = W[oB]
+        for c in range(nr):
+            x += W[oM + c] * W[oACC + c]
+        W[xs + X_Q0] = x
+    if not free1:
+        x = W[oB + 1]
+        for c in range(nr):
+            x += W[oM + n + c] * W[oACC + c]
+        W[xs + X_Q1] = x
+    return True
+
+
+@njit(**KERNEL)
+def qs_correct(P, W):
+    """One correction of the quasi-static coordinates from their rows' residuals (module doc).
+    True if it was below P[QSTOL] of the largest modal coordinate (the accelerations of the
+    assembly that produced the residuals then stand)."""
+    k = int(P[K])
+    n = k + 2
+    nd = int(P[ND])
+    om, ov, oz, _ = offsets(k)
+    oS = S * n
+    L = W[oS]
+    l = W[SD * n]
+    w = W[SD * n + 1]
+    rho = P[RHO]
+    L2 = L * L
+    beta = P[ME] / (rho * L)
+    cf, cp, ax = P[CF], P[CP], P[AX]
+    Lacc = W[ACC * n]  # L_ddot: prescribed, or the free joint's value of this pass
+    EIr = P[EI] / (rho * L2 * L2)
+    gsin = P[GRAV] * np.sin(W[oS + 1]) if P[GA] > 0.5 else 0.0 * L
+    dmax = 0.0
+    qmax = 0.0
+    for i in range(nd, k):
+        p_i = P[ov + VEC_TIP * k + i]
+        d = (k + 1) * i
+        Mii, Sii, Nii = P[om + MAT_M * k * k + d], P[om + MAT_S * k * k + d], P[om + MAT_N * k * k + d]
+        Pii, Hii = P[om + MAT_P * k * k + d], P[om + MAT_H * k * k + d]
+        e2 = P[ov + VEC_EPS2 * k + i]
+        dgA = (2.0 * Mii + 0.5 * beta * p_i * p_i + ax * (2.0 * Hii + 4.0 * beta * Pii)) / L2
+        dCL = (beta * p_i * p_i - Nii + ax * (Hii + 2.0 * beta * Pii)) / L2
+        if P[PTIP] > 0.5:
+            sl = P[ov + VEC_SLOPE * k + i]
+            dct = 4.0 * beta * sl * sl
+        else:
+            dct = 2.0 * beta * Pii
+        dgD = cp * (2.0 + 2.0 * beta * p_i * p_i) - cf * (Sii + dct)
+        kap = (e2 * e2 * EIr + l * l * (dCL - 0.5 * dgA) - 0.5 * w * w * dgD - gsin / L * (Hii + beta * Pii)
+               + Lacc * (Nii - 0.5 * beta * p_i * p_i - ax * (Hii + beta * Pii)) / L)
+        dqi = W[RES * n + 2 + i] / kap
+        W[oS + 2 + i] += dqi
+        if abs(dqi.real) > dmax:
+            dmax = abs(dqi.real)
+    for i in range(k):
+        if abs(W[oS + 2 + i].real) > qmax:
+            qmax = abs(W[oS + 2 + i].real)
+    return dmax <= P[QSTOL] * qmax
+
+
+@njit(**KERNEL)
+def accelerations(P, W):
+    """sddot into W[ACC] and the joint loads into W's Q slots at the state W[S], W[SD]
+    (prescribed joints: their position, rate and acceleration set; free joints: their load set).
+
+    Quasi-static coordinates are solved into W[S] (their rates are zero). Returns False if the
+    solved block of Mt is not positive definite or the quasi-static modes did not converge.
+    A step may probe a little past a terminal event (L -> 0): L is floored at P[LFLOOR]."""
+    k = int(P[K])
+    n = k + 2
+    nd = int(P[ND])
+    oS = S * n
+    if W[oS].real < P[LFLOOR]:
+        W[oS] = P[LFLOOR]
+    for i in range(nd, k):
+        W[oS + 2 + i] = 0.0
+        W[SD * n + 2 + i] = 0.0
+    converged = nd == k
+    jq = nd
+    ok = True
+    for _ in range(MAX_QS_PASSES):
+        assemble(P, W, jq)
+        ok = solve_pass(P, W)
+        if converged or not ok:
+            break
+        converged = qs_correct(P, W)
+        if converged:
+            break
+        jq = k
+    return ok and converged
+
+
+@njit(**KERNEL)
+def set_drives(t, P, W):
+    """The built-in drives at time t: prescribed joints' (position, rate, acceleration) into
+    W[S], W[SD], W[ACC]; free joints' constant loads into W's Q slots."""
+    n = int(P[K]) + 2
+    xs = scalar_offset(n)
+    for jnt in range(2):
+        o = DRIVE0 + DRIVE_SLOTS * jnt
+        kind = int(P[o])
+        if kind == FREE:
+            W[xs + X_Q0 + jnt] = P[o + 3]  # parameters (initial, rate, load)
+        else:
+            pos, vel, acc = profile(kind, P, o + 1, t)
+            W[S * n + jnt] = pos
+            W[SD * n + jnt] = vel
+            W[ACC * n + jnt] = acc
+
+
+@njit(**KERNEL)
+def ode_rhs(t, y, dy, P, W):
+    """dy = f(t, y) for the ODE state y = [s_r, sdot_r, W, D] (physics.state) with built-in
+    drives; W' = F L_dot + T theta_dot (the joint loads' power), D' = sum c_i qdot_i^2. On
+    return W holds the full state, accelerations and loads at (t, y). False as
+    :func:`accelerations`."""
+    k = int(P[K])
+    n = k + 2
+    nd = int(P[ND])
+    nr = nd + 2
+    oS = S * n
+    oV = SD * n
+    for i in range(nr):
+        W[oS + i] = y[i]
+        W[oV + i] = y[nr + i]
+    set_drives(t, P, W)
+    ok = accelerations(P, W)
+    oACC = ACC * n
+    for i in range(nr):
+        dy[i] = W[oV + i]
+        dy[nr + i] = W[oACC + i]
+    xs = scalar_offset(n)
+    dy[2 * nr] = W[xs + X_Q0] * W[oV] + W[xs + X_Q1] * W[oV + 1]
+    dy[2 * nr + 1] = dissipation(P, W)
+    return ok

@@ -1,0 +1,116 @@
+r"""State and workspace layout (owned here, used everywhere), and the one tip-deflection formula.
+
+Generalized coordinates ``s = [L, theta, q_1, ..., q_k]``: index 0 = free length L [m],
+1 = hub angle theta [rad], 2.. = modal coordinates q_i [m kg^1/2] (eq 3 with the
+mass-normalized Y_i = phi_i(x/L)/sqrt(rho L)); rates ``sdot`` in the same order.
+
+ODE state ``y = [s_r, sdot_r, W, D]`` with ``s_r = [L, theta, q_1..q_nd]`` the integrated
+coordinates (nd dynamic modes; the higher ones are quasi-static and not integrated), W the work
+of the joint loads [J] and D the energy dissipated by damping [J].
+
+Workspace ``W`` (one vector per run, allocated by :func:`workspace`, real or complex): rows
+of n = k + 2 entries at ``row * n`` (``S`` full coordinates, ``SD`` full rates, ``ACC``
+accelerations, ``B`` bias, ``X`` solve vector, ``IDX`` unknown indices, ``RES`` quasi-static
+residuals, and the modal products ``MQ .. HV`` = M q, S q, N q, P q, H q, N v, P v, H v), then
+the matrices Mt (``mass_offset``) and the Cholesky factor (``factor_offset``), then scalar
+slots at ``scalar_offset(n) + X_*``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model import terms as _terms
+from ..model.terms import RHO, VEC_TIP
+from ._jit import KERNEL, njit
+
+__all__ = ["coordinate_names", "rate_names", "workspace", "as_params", "reduce_state", "tip_deflection",
+           "tip_deflection_rows", "ode_size"]
+
+#: :func:`flexarm.model.terms.offsets`, compiled: (matrices, vectors, damping ratios, size) of P
+offsets = njit(**KERNEL)(_terms.offsets)
+
+# rows of the workspace (each n = k + 2 long)
+S, SD, ACC, B, X, IDX, RES, MQ, SQ, NQ, PQ, HQ, NV, PV, HV = range(15)
+N_ROWS = 15
+# scalar slots after the matrices
+X_Q0, X_Q1, X_C, X_VS, X_VG, X_DISS = range(6)
+N_XSLOTS = 6
+
+
+def coordinate_names(k: int) -> list[str]:
+    """Labels of s: ``L`` [m], ``theta`` [rad], ``q1``.. [m kg^1/2]."""
+    return ["L", "theta", *(f"q{i + 1}" for i in range(k))]
+
+
+def rate_names(k: int) -> list[str]:
+    return ["L_rate", "theta_rate", *(f"q{i + 1}_rate" for i in range(k))]
+
+
+def ode_size(nd: int) -> int:
+    """Length of the ODE state [s_r, sdot_r, W, D] with nd dynamic modes."""
+    return 2 * (nd + 2) + 2
+
+
+@njit(**KERNEL)
+def mass_offset(n):
+    return N_ROWS * n
+
+
+@njit(**KERNEL)
+def factor_offset(n):
+    return N_ROWS * n + n * n
+
+
+@njit(**KERNEL)
+def scalar_offset(n):
+    return N_ROWS * n + 2 * n * n
+
+
+def as_params(P) -> np.ndarray:
+    """``P`` as the kernel's argument type: a writable C-contiguous float64 vector (a model's
+    read-only ``terms`` are copied, so that every caller compiles the same specialization)."""
+    if P.flags.writeable and P.flags.c_contiguous and P.dtype == np.float64:
+        return P
+    return np.array(P, dtype=np.float64)
+
+
+def workspace(n: int, dtype=float) -> np.ndarray:
+    """A fresh workspace for n = k + 2 coordinates (real, or complex for the derivative mode)."""
+    return np.zeros(N_ROWS * n + 2 * n * n + N_XSLOTS, dtype=dtype)
+
+
+def reduce_state(y_full, n: int, nr: int) -> np.ndarray:
+    """[s_r, sdot_r, W, D] of the first nr of n coordinates from a full state [s, sdot, W, D]."""
+    return np.concatenate([y_full[:nr], y_full[n:n + nr], y_full[2 * n:]])
+
+
+@njit(**KERNEL)
+def tip_deflection(P, L, x, o, nq):
+    """Transverse tip deflection u(L, t) = sum_i phi_i(1) q_i / sqrt(rho L) [m] in the hub frame
+    (eq 3 at x = L, with the mass-normalized Y_i), from the modal coordinates q_i = x[o + i] of
+    the first ``nq`` modes and the free length L [m]. The one place this formula is written."""
+    k = int(P[0])
+    ov = offsets(k)[1]
+    u = 0.0
+    for i in range(nq):
+        u += P[ov + VEC_TIP * k + i] * x[o + i]
+    return u / math.sqrt(P[RHO] * max(L, 1e-300))
+
+
+@njit(**KERNEL)
+def _tip_rows(P, S_rows, out):
+    k = int(P[0])
+    for r in range(S_rows.shape[0]):
+        out[r] = tip_deflection(P, S_rows[r, 0], S_rows[r], 2, k)
+
+
+def tip_deflection_rows(P, S_rows) -> np.ndarray:
+    """u(L, t) [m] for each row of an (m, k + 2) array of coordinates (:func:`tip_deflection`)."""
+    S_rows = np.ascontiguousarray(S_rows, dtype=float)
+    out = np.empty(S_rows.shape[0])
+    _tip_rows(as_params(P), S_rows, out)
+    return out
+
