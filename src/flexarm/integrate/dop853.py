@@ -123,7 +123,7 @@ def _record(t, y, W, P, Y, QF, i):
     Y[i, 2 * n + 1] = y[y.shape[0] - 1]
     for jnt in range(2):
         kind = int(P[DRIVE0 + DRIVE_SLOTS * jnt])
-        if kind == FREE:  # a free joint: its integrated position
+        if kind >= FREE:  # a free joint: its integrated position
             Y[i, jnt] = y[jnt]
         else:
             p, v, a = profile(kind, P, DRIVE0 + DRIVE_SLOTS * jnt + 1, t)

@@ -49,7 +49,7 @@ def event_message(code: int, P, t: float) -> str:
 def distances(t, y, P):
     """Signed distances to the limits 0-2 at (t, y) (module table; y the ODE state)."""
     L = y[0]
-    if int(P[DRIVE0]) != FREE_KIND:
+    if int(P[DRIVE0]) < FREE_KIND:  # a built-in profile: L is prescribed
         L = profile(int(P[DRIVE0]), P, DRIVE0 + 1, t)[0]
     u = tip_deflection(P, L, y, 2, int(P[ND]))
     return L - P[LMIN], P[LT] - L, P[RATIO] * L - abs(u)

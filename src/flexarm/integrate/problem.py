@@ -252,8 +252,10 @@ class Problem:
         for j, d in enumerate(self.drives):
             o = _terms.DRIVE0 + _terms.DRIVE_SLOTS * j
             code = d.code()
-            if code is None:  # evaluated in Python (plain path); the kernel sees its kind only
-                code = (_drives.FREE if not d.prescribed else _drives.CONSTANT, (0.0,) * 5)
+            if code is None:  # evaluated in Python (plain path) into the workspace's input slots
+                from ..physics.solve import USER_FREE, USER_PRESCRIBED
+
+                code = (USER_PRESCRIBED if d.prescribed else USER_FREE, (0.0,) * 5)
             P[o] = code[0]
             P[o + 1:o + 6] = code[1]
         self.P = P
@@ -291,78 +293,67 @@ class Problem:
 
         return workspace(self.n, dtype)
 
-    def _inputs(self, t, y, W, loads=None):
-        """Write y, the drives' values at t and the free joints' loads into W."""
-        from ..physics.state import ACC, SD, X_Q0, S, scalar_offset
+    def _inputs(self, t, W, loads=None):
+        """The user drives' values at t into W's input slots (physics.solve.set_drives); a
+        free joint's load callable is evaluated at the state W holds (``loads`` overrides)."""
+        from ..physics.state import SD, X_IN0, X_IN1, S, scalar_offset
 
-        n, nr = self.n, self.nr
-        oS, oV = S * n, SD * n
-        W[oS:oS + n] = 0.0
-        W[oV:oV + n] = 0.0
-        W[oS:oS + nr] = y[:nr]
-        W[oV:oV + nr] = y[nr:2 * nr]
-        for j in self.known:
-            W[oS + j], W[oV + j], W[ACC * n + j] = self.drives[j].evaluate(t)
+        n = self.n
         xs = scalar_offset(n)
-        for j in self.free_joints:
-            if loads is not None:
-                W[xs + X_Q0 + j] = loads[j]
+        for j, d in enumerate(self.drives):
+            if d.code() is not None:
+                continue
+            xi = xs + (X_IN0 if j == 0 else X_IN1)
+            if d.prescribed:
+                W[xi:xi + 3] = d.evaluate(t)
+            elif loads is not None:
+                W[xi + 3] = loads[j]
             else:
-                W[xs + X_Q0 + j] = self.drives[j].value(t, W[oS:oS + n].real.copy(), W[oV:oV + n].real.copy())
+                W[xi + 3] = d.value(t, W[S * n:S * n + n].real.copy(), W[SD * n:SD * n + n].real.copy())
 
-    def _solve(self, t, y, W, loads=None):
-        """Inputs, then the accelerations; state-feedback loads with quasi-static modes are
-        re-evaluated at the solved coordinates until they settle."""
-        from ..physics.solve import accelerations
-        from ..physics.state import SD, X_Q0, S, scalar_offset
+    def evaluate(self, t, y, W=None, dy=None, loads=None):
+        """(ok, W, dy): the kernel (:func:`flexarm.physics.solve.ode_rhs`) at (t, y); W then
+        holds the full state, accelerations and loads. A free joint's load callable sees the
+        state of y (its quasi-static coordinates solved; they are iterated with the load until
+        both settle)."""
+        from ..physics.solve import ode_rhs
+        from ..physics.state import SD, X_IN0, X_IN1, S, scalar_offset
 
-        self._inputs(t, y, W, loads)
-        ok = accelerations(self.P, W)
-        if self.quasi_static and self.state_loads and loads is None:
-            n = self.n
-            xs = scalar_offset(n)
-            for _ in range(20):
-                s = W[S * n:S * n + n].real.copy()
-                sd = W[SD * n:SD * n + n].real.copy()
-                new = {j: self.drives[j].value(t, s, sd) for j in self.state_loads}
-                if all(abs(new[j] - W[xs + X_Q0 + j].real) <= 1e-13 * max(1.0, abs(new[j])) for j in new):
-                    break
-                for j, v in new.items():
-                    W[xs + X_Q0 + j] = v
-                ok = accelerations(self.P, W)
-        return ok
-
-    def _pack(self, W, dy):
-        from ..physics.eom import dissipation
-        from ..physics.state import ACC, SD, X_Q0, X_Q1, scalar_offset
-
-        n, nr = self.n, self.nr
-        dy[:nr] = W[SD * n:SD * n + nr]
-        dy[nr:2 * nr] = W[ACC * n:ACC * n + nr]
-        xs = scalar_offset(n)
-        dy[2 * nr] = W[xs + X_Q0] * W[SD * n] + W[xs + X_Q1] * W[SD * n + 1]
-        dy[2 * nr + 1] = dissipation(self.P, W)
-        return dy
-
-    def evaluate(self, t, y, W=None):
-        """(ok, W): the kernel at (t, y); W then holds the full state, accelerations and loads."""
         if W is None:
             if self._W is None:
                 self._W = self.workspace()
             W = self._W
+        y = np.ascontiguousarray(y, dtype=W.dtype)
+        if dy is None:
+            dy = np.empty(y.size, dtype=W.dtype)
+        t = float(t)
         if self.builtin:
-            from ..physics.solve import ode_rhs
-
-            dy = np.empty(len(y))
-            ok = ode_rhs(float(t), np.ascontiguousarray(y, dtype=float), dy, self.P, W)
-        else:
-            ok = self._solve(t, np.asarray(y, dtype=float), W)
-        return bool(ok), W
+            return bool(ode_rhs(t, y, dy, self.P, W)), W, dy
+        n, nr = self.n, self.nr
+        if self.free_joints and loads is None:
+            # the load callables see s, sdot of y (and the drives' values of prescribed joints)
+            W[S * n:S * n + n] = 0.0
+            W[SD * n:SD * n + n] = 0.0
+            W[S * n:S * n + nr] = y[:nr]
+            W[SD * n:SD * n + nr] = y[nr:2 * nr]
+            for j in self.known:
+                W[S * n + j], W[SD * n + j], _ = self.drives[j].evaluate(t)
+        self._inputs(t, W, loads)
+        ok = ode_rhs(t, y, dy, self.P, W)
+        if self.quasi_static and self.state_loads and loads is None:
+            xs = scalar_offset(n)
+            for _ in range(20):
+                before = [W[xs + (X_IN0 if j == 0 else X_IN1) + 3].real for j in self.state_loads]
+                self._inputs(t, W)
+                after = [W[xs + (X_IN0 if j == 0 else X_IN1) + 3].real for j in self.state_loads]
+                if all(abs(a - b) <= 1e-13 * max(1.0, abs(a)) for a, b in zip(after, before)):
+                    break
+                ok = ode_rhs(t, y, dy, self.P, W)
+        return bool(ok), W, dy
 
     def rhs(self, t, y):
         """dy/dt of the ODE state y = [s_r, sdot_r, W, D] (physics.state)."""
-        ok, W = self.evaluate(t, y)
-        return self._pack(W, np.empty(len(y)))
+        return self.evaluate(t, y)[2].copy()
 
     def valid(self, t, y) -> bool:
         """Whether the solved block of Mt is positive definite at (t, y) (and the quasi-static
@@ -373,7 +364,7 @@ class Problem:
         """(s, sdot, (F, T)) at (t, y): full coordinates and rates, the joint loads."""
         from ..physics.state import SD, X_Q0, S, scalar_offset
 
-        _, W = self.evaluate(t, y)
+        _, W, _ = self.evaluate(t, y)
         n = self.n
         xs = scalar_offset(n)
         return W[S * n:S * n + n].copy(), W[SD * n:SD * n + n].copy(), W[xs + X_Q0:xs + X_Q0 + 2].copy()
@@ -404,27 +395,24 @@ class Problem:
         y = np.asarray(y, dtype=float)
         ny = y.size
         n, nr = self.n, self.nr
-        # the real state: the loads of the free joints there
-        ok, W = self.evaluate(t, y)
         from ..physics.state import SD, X_Q0, S, scalar_offset
 
+        # the real state and the free joints' loads there (held fixed in the complex evaluations)
+        _, W, _ = self.evaluate(t, y)
         xs = scalar_offset(n)
         loads = W[xs + X_Q0:xs + X_Q0 + 2].real.copy()
         s0, v0 = W[S * n:S * n + n].real.copy(), W[SD * n:SD * n + n].real.copy()
         Wc = self.workspace(complex)
         J = np.zeros((ny, ny))
-        cols = [*self.unknown, *(nr + self.unknown)]
-        for j in cols:
+        for j in [*self.unknown, *(nr + self.unknown)]:
             yc = y.astype(complex)
             yc[j] += 1j * STEP
-            self._solve(t, yc, Wc, loads)
-            J[:, j] = self._pack(Wc, np.empty(ny, dtype=complex)).imag / STEP
+            J[:, j] = self.evaluate(t, yc, Wc, loads=loads)[2].imag / STEP
         for jnt in self.state_loads:
             # df/dQ_jnt by the complex step, dQ/dy by central differences of the callable
             lc = loads.astype(complex)
             lc[jnt] += 1j * STEP
-            self._solve(t, y.astype(complex), Wc, lc)
-            dfdQ = self._pack(Wc, np.empty(ny, dtype=complex)).imag / STEP
+            dfdQ = self.evaluate(t, y.astype(complex), Wc, loads=lc)[2].imag / STEP
             J += np.outer(dfdQ, self._load_gradient(jnt, t, s0, v0))
         return J
 

@@ -55,7 +55,7 @@ from .state import (B, HQ, HV, MQ, N_ROWS, NQ, NV, PQ, PV, SD, SQ, X_C, X_DISS, 
 __all__ = ["assemble", "damping_coefficient", "dissipation", "equations"]
 
 
-@njit(**KERNEL)
+@njit(inline="always", **KERNEL)
 def damping_coefficient(P, i, L):
     """Modal damping c_i = 2 zeta_i omega_i + beta_K omega_i^2 [1/s] of mode i at free length L,
     omega_i = eps_i^2 sqrt(EI/(rho L^4)) (eq 43)."""
@@ -278,7 +278,7 @@ def assemble(P, W, jq):
     W[xs + X_VG] = Vg                         # V_g (eq 24 + consistent terms)
 
 
-@njit(**KERNEL)
+@njit(inline="always", **KERNEL)
 def dissipation(P, W):
     """Power dissipated by the modal damping, sum_i c_i qdot_i^2 [W], at the state in W."""
     if P[DAMPED] < 0.5:

@@ -29,18 +29,21 @@ from ..model.terms import (AX, CF, CP, DRIVE0, DRIVE1, DRIVE_SLOTS, EI, GA, K, L
 from ..model.terms import G as GRAV
 from ._jit import KERNEL, njit
 from .eom import assemble, dissipation
-from .state import ACC, B, IDX, N_ROWS, RES, SD, X_Q0, X_Q1, S, X, offsets, scalar_offset
+from .state import ACC, B, IDX, N_ROWS, RES, SD, X_IN0, X_IN1, X_Q0, X_Q1, S, X, offsets, scalar_offset
 
-__all__ = ["accelerations", "ode_rhs", "profile", "MAX_QS_PASSES"]
+__all__ = ["ode_rhs", "profile", "MAX_QS_PASSES", "USER_PRESCRIBED", "USER_FREE"]
 
 FREE = _drives.FREE
+#: drive kinds whose values Python writes into the workspace's input slots before each call
+#: (a user profile; a free joint whose load is a callable): see ode_rhs
+USER_PRESCRIBED, USER_FREE = 6, 7
 #: passes of the quasi-static iteration before it is declared not converged
 MAX_QS_PASSES = 41
 #: the built-in drive profiles (:func:`flexarm.drives.profile`), compiled
-profile = njit(**KERNEL)(_drives.profile)
+profile = njit(inline="always", **KERNEL)(_drives.profile)
 
 
-@njit(**KERNEL)
+@njit(inline="always", **KERNEL)
 def solve_pass(P, W):
     """One solve at the assembled Mt, b: unknown accelerations into W[ACC], quasi-static
     residuals into W[RES], prescribed joints' loads into W's Q slots. False if Mt_UU is not
@@ -53,8 +56,10 @@ def solve_pass(P, W):
     oA = oM + n * n
     oX, oI, oACC, oB, oR = X * n, IDX * n, ACC * n, B * n, RES * n
     xs = scalar_offset(n)
-    free0 = int(P[DRIVE0]) == FREE
-    free1 = int(P[DRIVE1]) == FREE
+    kind0 = int(P[DRIVE0])
+    kind1 = int(P[DRIVE1])
+    free0 = kind0 == FREE or kind0 == USER_FREE
+    free1 = kind1 == FREE or kind1 == USER_FREE
     acc0 = W[oACC]
     acc1 = W[oACC + 1]
     # the unknowns: free joints, then the dynamic modes
@@ -139,7 +144,7 @@ def solve_pass(P, W):
     return True
 
 
-@njit(**KERNEL)
+@njit(inline="always", **KERNEL)
 def qs_correct(P, W):
     """One correction of the quasi-static coordinates from their rows' residuals (module doc).
     True if it was below P[QSTOL] of the largest modal coordinate (the accelerations of the
@@ -187,7 +192,7 @@ def qs_correct(P, W):
     return dmax <= P[QSTOL] * qmax
 
 
-@njit(**KERNEL)
+@njit(inline="always", **KERNEL)
 def accelerations(P, W):
     """sddot into W[ACC] and the joint loads into W's Q slots at the state W[S], W[SD]
     (prescribed joints: their position, rate and acceleration set; free joints: their load set).
@@ -219,17 +224,26 @@ def accelerations(P, W):
     return ok and converged
 
 
-@njit(**KERNEL)
+@njit(inline="always", **KERNEL)
 def set_drives(t, P, W):
-    """The built-in drives at time t: prescribed joints' (position, rate, acceleration) into
-    W[S], W[SD], W[ACC]; free joints' constant loads into W's Q slots."""
+    """The drives at time t: prescribed joints' (position, rate, acceleration) into W[S],
+    W[SD], W[ACC]; free joints' loads into W's Q slots. Built-in drives are evaluated here
+    (:func:`profile`, the constant load in P); the user kinds take the values Python wrote into
+    the joint's input slots (position, rate, acceleration, load)."""
     n = int(P[K]) + 2
     xs = scalar_offset(n)
     for jnt in range(2):
         o = DRIVE0 + DRIVE_SLOTS * jnt
         kind = int(P[o])
+        xi = xs + (X_IN0 if jnt == 0 else X_IN1)
         if kind == FREE:
             W[xs + X_Q0 + jnt] = P[o + 3]  # parameters (initial, rate, load)
+        elif kind == USER_FREE:
+            W[xs + X_Q0 + jnt] = W[xi + 3]
+        elif kind == USER_PRESCRIBED:
+            W[S * n + jnt] = W[xi]
+            W[SD * n + jnt] = W[xi + 1]
+            W[ACC * n + jnt] = W[xi + 2]
         else:
             pos, vel, acc = profile(kind, P, o + 1, t)
             W[S * n + jnt] = pos
@@ -239,10 +253,11 @@ def set_drives(t, P, W):
 
 @njit(**KERNEL)
 def ode_rhs(t, y, dy, P, W):
-    """dy = f(t, y) for the ODE state y = [s_r, sdot_r, W, D] (physics.state) with built-in
-    drives; W' = F L_dot + T theta_dot (the joint loads' power), D' = sum c_i qdot_i^2. On
-    return W holds the full state, accelerations and loads at (t, y). False as
-    :func:`accelerations`."""
+    """dy = f(t, y) for the ODE state y = [s_r, sdot_r, W, D] (physics.state); W' = F L_dot +
+    T theta_dot (the joint loads' power), D' = sum c_i qdot_i^2. On return W holds the full
+    state, accelerations and loads at (t, y). False as :func:`accelerations`. The one entry
+    point of every path: the compiled loop, the SciPy path (user drives through the input
+    slots, :func:`set_drives`) and the derivative mode (complex y, dy and W)."""
     k = int(P[K])
     n = k + 2
     nd = int(P[ND])

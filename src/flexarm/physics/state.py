@@ -30,14 +30,16 @@ __all__ = ["coordinate_names", "rate_names", "workspace", "as_params", "reduce_s
            "tip_deflection_rows", "ode_size"]
 
 #: :func:`flexarm.model.terms.offsets`, compiled: (matrices, vectors, damping ratios, size) of P
-offsets = njit(**KERNEL)(_terms.offsets)
+offsets = njit(inline="always", **KERNEL)(_terms.offsets)
 
 # rows of the workspace (each n = k + 2 long)
 S, SD, ACC, B, X, IDX, RES, MQ, SQ, NQ, PQ, HQ, NV, PV, HV = range(15)
 N_ROWS = 15
 # scalar slots after the matrices
 X_Q0, X_Q1, X_C, X_VS, X_VG, X_DISS = range(6)
-N_XSLOTS = 6
+#: input slots of the joints with user drives: position, rate, acceleration, load (physics.solve)
+X_IN0, X_IN1 = 6, 10
+N_XSLOTS = 14
 
 
 def coordinate_names(k: int) -> list[str]:
@@ -54,17 +56,7 @@ def ode_size(nd: int) -> int:
     return 2 * (nd + 2) + 2
 
 
-@njit(**KERNEL)
-def mass_offset(n):
-    return N_ROWS * n
-
-
-@njit(**KERNEL)
-def factor_offset(n):
-    return N_ROWS * n + n * n
-
-
-@njit(**KERNEL)
+@njit(inline="always", **KERNEL)
 def scalar_offset(n):
     return N_ROWS * n + 2 * n * n
 
