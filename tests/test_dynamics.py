@@ -74,13 +74,25 @@ def test_against_independent_sympy_derivation(params, state):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("ref,script", [(REF, "sympy_derive.py"), (REF_CONSISTENT, "sympy_derive_consistent.py")])
-def test_sympy_reference_regenerates(ref, script):
-    """The stored references are reproducible from their scripts (run with -m slow)."""
-    stored = json.loads(ref.read_text())
-    subprocess.run([sys.executable, str(ref.parent / script)], check=True, cwd=ref.parents[2])
-    fresh = json.loads(ref.read_text())
+def test_sympy_reference_regenerates(ref, script, tmp_path):
+    """The stored references are reproducible from their scripts (run with -m slow).
+
+    The script writes into ``tmp_path`` (``--out``), never over the stored oracle: a run that
+    regenerated in place and then failed would leave a new oracle behind that every later run
+    compares against itself."""
+    stored_bytes = ref.read_bytes()
+    stored = json.loads(stored_bytes)
+    out = tmp_path / ref.name
+    subprocess.run([sys.executable, str(ref.parent / script), "--out", str(out)], check=True, cwd=ref.parents[2])
+    assert ref.read_bytes() == stored_bytes, f"{script} overwrote the stored reference {ref.name}"
+    fresh = json.loads(out.read_text())
+    assert [c["name"] for c in fresh["cases"]] == [c["name"] for c in stored["cases"]]
     for c0, c1 in zip(stored["cases"], fresh["cases"]):
+        assert c1["params"] == c0["params"], c0["name"]
+        assert len(c1["states"]) == len(c0["states"]), c0["name"]
         for s0, s1 in zip(c0["states"], c1["states"]):
+            np.testing.assert_allclose(s1["s"], s0["s"], rtol=1e-14, atol=0)
+            np.testing.assert_allclose(s1["sdot"], s0["sdot"], rtol=1e-14, atol=0)
             np.testing.assert_allclose(s1["M_eff"], s0["M_eff"], rtol=1e-12, atol=1e-14)
             np.testing.assert_allclose(s1["bias"], s0["bias"], rtol=1e-12, atol=1e-12)
 

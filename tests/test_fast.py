@@ -48,8 +48,17 @@ def assert_same(a, b, what=("tip_deflection", "length", "angle", "force", "torqu
 
 @pytest.mark.parametrize("name", sorted(MODELS))
 def test_prescribed_joints_agree(name):
+    # The beam swings from theta = -1.4 to -0.6 rad (below the horizontal), so gravity's axial
+    # load (sin theta) and its transverse load (cos theta: 0.17 -> 0.83 of g) both act and change
+    # during the run. Starting at theta = 0.2 instead, the gravity sag of the 1.5 kg tip mass
+    # took six of the nine variants past |u| = 0.25 L after 0.4 s of the 1.5 s: the comparison
+    # then covered a quarter of the run. Every variant must now stay in the domain (max |u|/L
+    # is 0.11-0.14 here) and reach t_end on both paths.
     model = flexarm.Model(**PAPER_BEAM, hub_inertia=0.5, tip_mass=1.5, gravity=9.81, n_modes=4, **MODELS[name])
-    a, b = both(model, Sinusoid(2.0, 0.3, 0.6), Smooth(0.2, 1.0, 1.5), 1.5, tip_deflection=-0.005, output_step=0.01)
+    a, b = both(model, Sinusoid(2.0, 0.3, 0.6), Smooth(-1.4, -0.6, 1.5), 1.5, tip_deflection=-0.005,
+                output_step=0.01)
+    assert a.status == 0 and b.status == 0, (a.message, b.message)
+    assert a.t[-1] == b.t[-1] == 1.5
     assert_same(a, b)
 
 

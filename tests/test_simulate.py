@@ -42,12 +42,15 @@ def test_jacobi_integral_conserved_and_drift_shrinks(params, t_end):
     assert drifts[1] < drifts[0] / 10
 
 
-def test_prescribed_energy_equals_drive_work():
+@pytest.mark.parametrize("backend,t_end", [("fast", 3.0), ("plain", 1.0)])
+def test_prescribed_energy_equals_drive_work(backend, t_end):
     # Prescribed joints: dh/dt = F L_dot + T theta_dot; the work W is integrated with the state.
+    # On both backends (the plain run shorter: its right-hand side is ~100x slower).
     model = flexarm.Model(**PAPER_BEAM, hub_inertia=0.5, tip_mass=1.0, gravity=9.81)
-    res = flexarm.simulate(model, Sinusoid(2.0, 0.4, 0.5), Smooth(0.0, 1.0, 2.0), 3.0,
-                           tip_deflection=-0.005, output_step=0.01)
-    assert res.success
+    res = flexarm.simulate(model, Sinusoid(2.0, 0.4, 0.5), Smooth(0.0, 1.0, 2.0), t_end,
+                           tip_deflection=-0.005, output_step=0.01, backend=backend)
+    assert res.success and res.backend == backend
+    assert res.t[-1] == t_end
     dh = res.jacobi_integral - res.jacobi_integral[0]
     assert np.max(np.abs(res.work)) > 10.0  # the drives do real work
     np.testing.assert_allclose(dh, res.work, rtol=0, atol=1e-8 * np.max(np.abs(res.work)))

@@ -3,7 +3,7 @@ r"""Independent symbolic reference for the sliding/rotating flexible beam
 (Al-Bedoor & Khulief, J. Sound Vib. 190(2), 1996), k = 2 modes.
 
 Run from the repository root:   python tests/reference/sympy_derive.py
-Writes tests/reference/sympy_k2.json (next to this file).
+Writes tests/reference/sympy_k2.json (next to this file), or PATH with --out PATH.
 
 Nothing is imported from src/; everything is derived here from the energies.
 
@@ -59,7 +59,11 @@ T0 = time.time()
 mp.mp.dps = 30
 K = 2
 HERE = os.path.dirname(os.path.abspath(__file__))
+# optional output path (default: next to this file), e.g. a temporary file for the test that
+# checks the stored reference regenerates without overwriting it: --out PATH
 OUT = os.path.join(HERE, "sympy_k2.json")
+if "--out" in sys.argv[1:]:
+    OUT = os.path.abspath(sys.argv[sys.argv.index("--out") + 1])
 
 # ----------------------------------------------------------------------------
 # 1. symbolic derivation

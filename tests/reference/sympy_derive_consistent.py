@@ -4,7 +4,7 @@ sliding/rotating flexible beam (Al-Bedoor & Khulief 1996 kinematics plus axial
 foreshortening), k = 2 modes.
 
 Run from the repository root:   python tests/reference/sympy_derive_consistent.py
-Writes tests/reference/sympy_consistent_k2.json (next to this file).
+Writes tests/reference/sympy_consistent_k2.json (next to this file), or PATH with --out PATH.
 
 Nothing is imported from src/; everything is derived here from the energies.
 Conventions (coordinates, shapes, material motion, quadrature) follow
@@ -42,6 +42,7 @@ Route
 """
 import json
 import os
+import sys
 import time
 
 import mpmath as mp
@@ -52,7 +53,11 @@ T0 = time.time()
 mp.mp.dps = 30
 K = 2
 HERE = os.path.dirname(os.path.abspath(__file__))
+# optional output path (default: next to this file), e.g. a temporary file for the test that
+# checks the stored reference regenerates without overwriting it: --out PATH
 OUT = os.path.join(HERE, "sympy_consistent_k2.json")
+if "--out" in sys.argv[1:]:
+    OUT = os.path.abspath(sys.argv[sys.argv.index("--out") + 1])
 OLD = os.path.join(HERE, "sympy_k2.json")
 EFFECTS = ["centrifugal", "centripetal", "axial_inertia", "gravity_axial", "gravity_transverse"]
 

@@ -125,16 +125,32 @@ def test_rotating_effects_switch():
     assert no_stiff < both < no_soft
 
 
-def test_modal_damping_decay_rate():
+@pytest.mark.parametrize("backend", ["plain", "fast"])
+def test_modal_damping_decay_rate(backend):
     # a single mode with ratio zeta decays as exp(-zeta omega t): logarithmic decrement
+    # delta = 2 pi zeta / sqrt(1 - zeta^2) per damped period; the underdamped oscillator's free
+    # response from rest, q(t) = q0 e^(-zeta w t)(cos w_d t + zeta/sqrt(1-zeta^2) sin w_d t),
+    # w_d = w sqrt(1 - zeta^2) (e.g. Meirovitch, Elements of Vibration Analysis, 1986, sec. 1.7),
+    # with w_1 = eps_1^2 sqrt(EI/(rho L^4)), eps_1 = 1.8751040687 (Blevins 1979, table 8-1).
+    # Both backends: the plain path's damping has its own implementation.
     L, zeta = 2.0, 0.02
     model = flexarm.Model(LT, RHO, EI, n_modes=3, modal_damping=[zeta, 0.0, 0.0])
-    w1 = model.natural_frequencies(L)[0]
+    w1 = 1.8751040687**2 * math.sqrt(EI / (RHO * L**4))
     t = np.linspace(0, 3.0, 3001)
-    res = flexarm.simulate(model, L, 0.0, 3.0, q0=[1e-3, 0, 0], t_eval=t)
+    res = flexarm.simulate(model, L, 0.0, 3.0, q0=[1e-3, 0, 0], t_eval=t, backend=backend)
+    assert res.status == 0 and res.backend == backend
     wd = w1 * math.sqrt(1 - zeta**2)
     expected = 1e-3 * np.exp(-zeta * w1 * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * t))
     np.testing.assert_allclose(res.q[:, 0], expected, atol=1e-9)
+    # the logarithmic decrement between successive maxima (every damped period T_d = 2 pi / w_d)
+    i = np.rint(np.arange(1, 5) * (2 * math.pi / wd) / (t[1] - t[0])).astype(int)
+    peaks = np.array([res.q[j - 3:j + 4, 0].max() for j in i])
+    delta = np.log(peaks[:-1] / peaks[1:])
+    np.testing.assert_allclose(delta, 2 * math.pi * zeta / math.sqrt(1 - zeta**2), rtol=2e-3)
+    # the dissipated energy equals the loss of the Jacobi integral (no joint work: joints locked)
+    h = res.jacobi_integral
+    np.testing.assert_allclose(h[0] - h, res.dissipated, rtol=0, atol=1e-7 * h[0])
+    assert res.dissipated[-1] > 0.5 * h[0]  # e^(-2 zeta w_1 t_end) = 0.23 of it is left
     # stiffness-proportional: c_1 = beta_K omega_1^2
     model = flexarm.Model(LT, RHO, EI, n_modes=3, stiffness_damping=1e-3)
     ma = modal_analysis(model, L)
