@@ -190,7 +190,7 @@ def test_leaving_the_definite_domain_stops_the_run_and_keeps_the_data():
         # ... and balance energy up to the stop (F = 0, and a locked hub does no work)
         h = r.jacobi_integral
         np.testing.assert_allclose(h - h[0], r.work, rtol=0, atol=1e-7 * amp(h))
-    n = min(len(a.t), len(b.t))
+    n = min(len(a.t), len(b.t)) - 1  # the grid points (the last row is the state at the stop)
     assert n > 20
     np.testing.assert_allclose(a.t[:n], b.t[:n], rtol=0, atol=1e-12)
     np.testing.assert_allclose(a.tip_deflection[:n], b.tip_deflection[:n], rtol=0,
@@ -212,13 +212,12 @@ def test_plain_guard_stops_a_step_that_crosses_into_the_indefinite_domain():
 
 
 @needs_numba
-@pytest.mark.xfail(strict=True, reason="known bug: at the integration tolerance neither path reports the loss "
-                   "of definiteness; both stall at the singular mass matrix and return status -1 'required step "
-                   "size is less than spacing between numbers'. The compiled loop rejects every step with an "
-                   "indefinite stage, so its status-1 code 3 after an accepted step is unreachable (it also "
-                   "returns -1 at rtol = 0.1, where the plain path reports status 1).")
 @pytest.mark.parametrize("backend", ["fast", "plain"])
 def test_leaving_the_definite_domain_is_reported_as_such(backend):
+    # Before the redesign both paths stalled at the singular mass matrix and returned status -1
+    # ("required step size is less than spacing between numbers"): the accelerations grow as
+    # 1/pivot there, so the steps collapse before a stage lands in the indefinite region. The
+    # guard now reads the solved block's smallest Cholesky pivot at the collapse.
     model = flexarm.Model(**HEAVY_TIP)
     r = flexarm.simulate(model, Free(1.0), Constant(0.0), 1.0, q_rate0=[0.5, 0.0], output_step=0.01,
                          backend=backend, **TOL)

@@ -21,10 +21,10 @@ import time
 import numpy as np
 
 from ..physics._jit import KERNEL, njit, prange
-from ..physics.solve import ode_rhs, profile
+from ..physics.solve import SINGULAR_PIVOT, ode_rhs, profile
 from ..drives import FREE
 from ..model.terms import DRIVE0, DRIVE_SLOTS, K
-from ..physics.state import N_XSLOTS, SD, X_Q0, X_Q1, S, scalar_offset
+from ..physics.state import N_XSLOTS, SD, X_PIVOT, X_Q0, X_Q1, S, scalar_offset
 from ..results import MSG_INTERRUPTED, MSG_STEP_FAILED, MSG_STEP_TOO_SMALL, MSG_SUCCESS
 from .events import LOST_DEFINITENESS, distances, event_message
 
@@ -202,9 +202,17 @@ def integrate(y0, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init):
         h = h_abs
         h_next = h_abs
         clamped = False
+        invalid = False  # a stage of this step left the definite domain
         while not accepted:
             if h_abs < min_step:
-                return i_out, -1, -1, t, nfev, h_abs
+                ode_rhs(t, y, f, P, W)
+                if not invalid and W[scalar_offset(n) + X_PIVOT] >= SINGULAR_PIVOT:
+                    return i_out, -1, -1, t, nfev, h_abs
+                # the step collapsed at the edge of the definite domain: stop there (validity guard)
+                if i_out == 0 or t > t_out[i_out - 1]:
+                    _record(t, y, W, P, Y, QF, i_out)
+                    i_out += 1
+                return i_out, 1, LOST_DEFINITENESS, t, nfev, h_abs
             h = h_abs
             clamped = False
             if t + h >= target - 1e-14 * max(1.0, abs(target)):
@@ -223,6 +231,7 @@ def integrate(y0, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init):
                 accepted = True
             else:
                 if not ok:
+                    invalid = True
                     h_abs *= 0.25
                 else:
                     h_abs *= max(0.2, 0.9 * err ** (-1.0 / 8.0))

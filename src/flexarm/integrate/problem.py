@@ -260,6 +260,7 @@ class Problem:
             P[o + 1:o + 6] = code[1]
         self.P = P
         self._W = None
+        self.left_domain = False  # set by rhs() at a state outside the definite domain
         self.t0 = float(t_start)
         self.t_end = None
         if t_end is not None:
@@ -352,13 +353,27 @@ class Problem:
         return bool(ok), W, dy
 
     def rhs(self, t, y):
-        """dy/dt of the ODE state y = [s_r, sdot_r, W, D] (physics.state)."""
-        return self.evaluate(t, y)[2].copy()
+        """dy/dt of the ODE state y = [s_r, sdot_r, W, D] (physics.state). Outside the definite
+        domain (the validity guard) the derivative is NaN, so that a solver rejects the step,
+        and :attr:`left_domain` is set."""
+        ok, _, dy = self.evaluate(t, y)
+        if not ok:
+            self.left_domain = True
+            return np.full(dy.size, np.nan)
+        return dy.copy()
 
     def valid(self, t, y) -> bool:
         """Whether the solved block of Mt is positive definite at (t, y) (and the quasi-static
         modes converge): the validity guard."""
         return self.evaluate(t, y)[0]
+
+    def pivot(self, t, y) -> float:
+        """Smallest Cholesky pivot of the solved block of Mt at (t, y), relative to its diagonal
+        entry: 1 for a diagonal matrix, 0 at the edge of the definite domain."""
+        from ..physics.state import X_PIVOT, scalar_offset
+
+        _, W, _ = self.evaluate(t, y)
+        return float(W[scalar_offset(self.n) + X_PIVOT].real)
 
     def full_state(self, t, y):
         """(s, sdot, (F, T)) at (t, y): full coordinates and rates, the joint loads."""

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..results import MSG_INTERRUPTED, MSG_NONFINITE, MSG_STEP_FAILED, MSG_SUCCESS
 from .events import LOST_DEFINITENESS, event_message, event_values
+from ..physics.solve import SINGULAR_PIVOT
 from .problem import IMPLICIT_METHODS
 
 __all__ = ["run"]
@@ -87,15 +88,24 @@ def _advance(problem, solver, g_prev, i_out, ts, ys, progress_fn):
     from scipy.optimize import brentq
 
     status, message, t_event = None, "", None
+    problem.left_domain = False
     try:
         msg = solver.step()
     except (np.linalg.LinAlgError, FloatingPointError) as exc:
         return -1, MSG_STEP_FAILED.format(solver.t, exc), None, g_prev, i_out
-    if solver.status == "failed":
-        return -1, MSG_STEP_FAILED.format(solver.t, msg), None, g_prev, i_out
+    if solver.status == "failed" or not np.all(np.isfinite(solver.y)):
+        if problem.left_domain or (np.all(np.isfinite(solver.y)) and problem.pivot(solver.t, solver.y) < SINGULAR_PIVOT):
+            # the steps collapsed at the edge of the definite domain: stop at the last valid state
+            t_last = solver.t_old if solver.t_old is not None and not np.all(np.isfinite(solver.y)) else solver.t
+            y_last = ys[-1] if (ts and ts[-1] == t_last) else None
+            if y_last is None and np.all(np.isfinite(solver.y)) and t_last == solver.t:
+                ts.append(t_last)
+                ys.append(solver.y.copy())
+            return 1, event_message(LOST_DEFINITENESS, problem.P, t_last), t_last, g_prev, i_out
+        if solver.status == "failed":
+            return -1, MSG_STEP_FAILED.format(solver.t, msg), None, g_prev, i_out
+        return -1, MSG_NONFINITE.format(solver.t), None, g_prev, i_out
     t_new = solver.t
-    if not np.all(np.isfinite(solver.y)):
-        return -1, MSG_NONFINITE.format(t_new), None, g_prev, i_out
     if not problem.valid(t_new, solver.y):
         # keep the outputs of the last valid step only
         t_old = solver.t_old

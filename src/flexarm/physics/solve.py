@@ -29,7 +29,7 @@ from ..model.terms import (AX, CF, CP, DRIVE0, DRIVE1, DRIVE_SLOTS, EI, GA, K, L
 from ..model.terms import G as GRAV
 from ._jit import KERNEL, njit
 from .eom import assemble, dissipation
-from .state import ACC, B, IDX, N_ROWS, RES, SD, X_IN0, X_IN1, X_Q0, X_Q1, S, X, offsets, scalar_offset
+from .state import ACC, B, IDX, N_ROWS, RES, SD, X_IN0, X_IN1, X_PIVOT, X_Q0, X_Q1, S, X, offsets, scalar_offset
 
 __all__ = ["ode_rhs", "profile", "MAX_QS_PASSES", "USER_PRESCRIBED", "USER_FREE"]
 
@@ -39,6 +39,10 @@ FREE = _drives.FREE
 USER_PRESCRIBED, USER_FREE = 6, 7
 #: passes of the quasi-static iteration before it is declared not converged
 MAX_QS_PASSES = 41
+#: a step-size collapse at a state whose smallest Cholesky pivot of the solved block is below
+#: this fraction of its diagonal entry is the edge of the definite domain (the accelerations
+#: grow as 1/pivot there), reported as the validity guard's event
+SINGULAR_PIVOT = 1e-4
 #: the built-in drive profiles (:func:`flexarm.drives.profile`), compiled
 profile = njit(inline="always", **KERNEL)(_drives.profile)
 
@@ -93,11 +97,16 @@ def solve_pass(P, W):
             for c in range(nu):
                 W[oA + a * n + c] = W[oM + ia * n + int(W[oI + c].real)]
     # Cholesky in place (lower), then the two triangular solves
+    pivot = 1.0
     for j in range(nu):
         d = W[oA + j * n + j]
+        diag = d.real
         for m in range(j):
             d -= W[oA + j * n + m] * W[oA + j * n + m]
+        if d.real < pivot * diag:
+            pivot = d.real / diag
         if not d.real > 0.0:
+            W[xs + X_PIVOT] = pivot
             return False
         d = np.sqrt(d)
         W[oA + j * n + j] = d
@@ -116,6 +125,7 @@ def solve_pass(P, W):
         for m in range(i + 1, nu):
             x -= W[oA + m * n + i] * W[oX + m]
         W[oX + i] = x / W[oA + i * n + i]
+    W[xs + X_PIVOT] = pivot
     if not free0 and not free1:
         for a in range(nu):
             W[oACC + 2 + a] = W[oX + a]

@@ -39,7 +39,9 @@ N_ROWS = 15
 X_Q0, X_Q1, X_C, X_VS, X_VG, X_DISS = range(6)
 #: input slots of the joints with user drives: position, rate, acceleration, load (physics.solve)
 X_IN0, X_IN1 = 6, 10
-N_XSLOTS = 14
+#: the solved block's smallest Cholesky pivot relative to its diagonal entry (conditioning)
+X_PIVOT = 14
+N_XSLOTS = 15
 
 
 def coordinate_names(k: int) -> list[str]:
