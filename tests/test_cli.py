@@ -200,17 +200,17 @@ def test_run_never_imports_pyplot_and_writes_the_same_files(worker, short, tmp_p
 
 def test_run_figure_helper_end_to_end(short, tmp_path, monkeypatch, capsys):
     # in-process, with the helper forced on: the helper writes the PNG, the command waits for it
-    from flexarm import cli
+    from flexarm import plot_worker
 
-    monkeypatch.setattr(cli, "_worker_wanted", lambda: True)
+    monkeypatch.setattr(plot_worker, "worker_wanted", lambda: True)
     started = []
-    real_init = cli._FigureWorker.__init__
+    real_init = plot_worker.FigureWorker.__init__
 
     def spy_init(self):
         real_init(self)
         started.append(self)
 
-    monkeypatch.setattr(cli._FigureWorker, "__init__", spy_init)
+    monkeypatch.setattr(plot_worker.FigureWorker, "__init__", spy_init)
     out = tmp_path / "w"
     assert main(["run", str(short), "--out", str(out)]) == EXIT_OK
     o, e = capsys.readouterr()
@@ -221,10 +221,10 @@ def test_run_figure_helper_end_to_end(short, tmp_path, monkeypatch, capsys):
 
 
 def test_run_falls_back_when_the_figure_helper_dies(short, tmp_path, monkeypatch, capsys):
-    from flexarm import cli
+    from flexarm import plot_worker
 
-    monkeypatch.setattr(cli, "_worker_wanted", lambda: True)
-    real_draw = cli._FigureWorker.draw
+    monkeypatch.setattr(plot_worker, "worker_wanted", lambda: True)
+    real_draw = plot_worker.FigureWorker.draw
     helpers = []
 
     def kill_then_draw(self, *a):
@@ -233,7 +233,7 @@ def test_run_falls_back_when_the_figure_helper_dies(short, tmp_path, monkeypatch
         self.proc.wait()
         return real_draw(self, *a)
 
-    monkeypatch.setattr(cli._FigureWorker, "draw", kill_then_draw)
+    monkeypatch.setattr(plot_worker.FigureWorker, "draw", kill_then_draw)
     out = tmp_path / "fb"
     assert main(["run", str(short), "--out", str(out), "-q"]) == EXIT_OK
     assert capsys.readouterr() == ("", "")
@@ -242,18 +242,18 @@ def test_run_falls_back_when_the_figure_helper_dies(short, tmp_path, monkeypatch
 
 
 def test_run_input_error_reaps_the_figure_helper(tmp_path, monkeypatch, capsys):
-    from flexarm import cli
+    from flexarm import plot_worker
 
-    monkeypatch.setattr(cli, "_worker_wanted", lambda: True)
+    monkeypatch.setattr(plot_worker, "worker_wanted", lambda: True)
     workers = []
-    real_exit = cli._FigureWorker.__exit__
+    real_exit = plot_worker.FigureWorker.__exit__
 
     def spy_exit(self, *exc):
         proc = self.proc
         real_exit(self, *exc)
         workers.append(proc)
 
-    monkeypatch.setattr(cli._FigureWorker, "__exit__", spy_exit)
+    monkeypatch.setattr(plot_worker.FigureWorker, "__exit__", spy_exit)
     assert main(_bad_key(tmp_path)) == EXIT_INPUT
     capsys.readouterr()
     (proc,) = workers

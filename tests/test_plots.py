@@ -244,3 +244,18 @@ def test_arm_geometry_consistent_with_result(res):
     np.testing.assert_allclose([xe, ye], [L * np.cos(th) - u * np.sin(th), L * np.sin(th) + u * np.cos(th)],
                                atol=1e-12)
     np.testing.assert_allclose(np.hypot(tx[0], ty[0]), res.model.total_length - L, atol=1e-12)
+
+
+# ----------------------------------------------------------------------------- Campbell
+def test_plot_campbell_png_and_csv(paper_model, tmp_path):
+    from flexarm.campbell_io import campbell_table, write_campbell_csv
+
+    table = campbell_table(paper_model, 1.8, 0.5, min_length=0.5, points=4)
+    assert table.freq_vs_length.shape == (4, 3) and table.freq_vs_rate.shape == (4, 3)
+    path = write_campbell_csv(table, tmp_path / "c.csv")
+    lines = path.read_text().splitlines()
+    assert lines[0] == "sweep,length,angle_rate,omega1,omega2,omega3" and len(lines) == 9
+    fig = plots.plot_campbell(table, path=tmp_path / "c.png", title="probe")
+    assert_valid_png(tmp_path / "c.png")
+    assert len(fig.axes) == 2 and "probe" in fig._suptitle.get_text()
+    assert fig.axes[0].get_yscale() == "log" and len(fig.axes[1].lines) == 4  # 3 modes + 1 per rev

@@ -306,6 +306,54 @@ def test_plot_writes_a_png(tmp_path):
     assert (tmp_path / "c.png").stat().st_size > 1000
 
 
+def test_plot_draws_into_given_axes(tmp_path):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from flexarm.plots import plot_sweep
+
+    sw = run_sweep(swept({"tip.mass": [0.0, 1.0]}), t_end=0.05)
+    fig = Figure()
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    assert plot_sweep(sw, ax=ax) is fig and len(ax.lines) == 1 and ax.get_xlabel() == "tip.mass [kg]"
+
+
+def test_initial_forms_in_the_batch():
+    # per-case q and q_rate go to the batch (a case without them starts from q = 0, at rest);
+    # a sweep that mixes tip_deflection and q runs the loop
+    sweep = {"initial": [{"q": [1e-3, 0.0, 0.0], "q_rate": [0.1, 0.0, 0.0]}, {}]}
+    batch, loop = run_sweep(swept(sweep), t_end=0.05), run_sweep(swept(sweep), t_end=0.05, batch=False)
+    assert batch.backend == "batch"
+    for a, b in zip(batch.results, loop.results):
+        assert_same_run(a, b)
+    mixed = run_sweep(swept({"initial": [{"tip_deflection": -0.005}, {"q": [1e-3, 0.0, 0.0]}]}), t_end=0.02)
+    assert mixed.backend == "loop" and "initial.q" in mixed.reason
+
+
+def test_core_bridge_matches_simulate():
+    # flexarm.scenario._core: the three names the core will provide (flexarm.integrate.problem)
+    from flexarm import drives, fast
+    from flexarm.scenario._core import DEFAULTS, check_initial_state, compiled_path_obstacle
+
+    assert {"method", "rtol", "atol", "max_step", "output_step", "min_length_ratio", "max_deflection_ratio",
+            "dynamic_modes"} <= set(DEFAULTS)
+    model = flexarm.Model(total_length=LT, mass_per_length=RHO, flexural_rigidity=EI)
+    length, angle = drives.ConstantRate(1.8, 0.5), drives.Constant(0.0)
+    check_initial_state(model, length, angle, tip_deflection=-0.005)
+    for kw in (dict(tip_deflection=-1.0), dict(min_length=2.0), dict(q0=[1.0]), dict(dynamic_modes=7)):
+        with pytest.raises(ValueError) as mine:
+            check_initial_state(model, length, angle, **kw)
+        with pytest.raises(ValueError) as ref:
+            flexarm.simulate(model, length, angle, 0.01, **kw)
+        assert str(mine.value) == str(ref.value)
+    if fast.AVAILABLE:
+        assert compiled_path_obstacle(length, angle) is None
+        assert "RK45" in compiled_path_obstacle(length, angle, method="RK45")
+        assert compiled_path_obstacle(length, angle, progress=print) is not None
+        assert compiled_path_obstacle(drives.UserProfile(lambda t: (1.8, 0.0, 0.0)), angle) is not None
+
+
 # ----------------------------------------------------------------------------- the example file
 def test_example_sweep_file():
     sc = load_scenario(SCENARIOS / "sweep_deploy_rate.toml")

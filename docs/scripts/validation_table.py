@@ -13,7 +13,7 @@ from scipy.optimize import brentq
 import flexarm
 from flexarm.analysis import frozen_frequencies, linearized_modal_matrices, static_equilibrium
 from flexarm.drives import ConstantRate, Free, SpinUp
-from flexarm.measure import measure_window
+from flexarm.paper.measure import measure_window
 
 ROOT = Path(__file__).parents[2]
 sys.path.insert(0, str(ROOT / "tests"))

@@ -23,18 +23,24 @@ integrators, matplotlib) happen inside the subcommands, so ``flexarm --help`` st
 
 Start-up matters (a later ``flexarm run`` of a paper case is mostly imports): figures are drawn
 without pyplot (:mod:`flexarm.plots`); ``run`` draws its PNG in a helper process that imports
-matplotlib while this one loads the scenario and simulates (:class:`_FigureWorker`, always
-joined before the command returns; ``FLEXARM_PLOT_WORKER=0`` draws in-process); a run that
+matplotlib while this one loads the scenario and simulates (:class:`flexarm.plot_worker.FigureWorker`,
+always joined before the command returns; ``FLEXARM_PLOT_WORKER=0`` draws in-process); a run that
 takes the compiled path gets no progress bar (a per-step callback would force the plain path,
 and the compiled run takes milliseconds); the summary is computed only when printed; and the
 cyclic garbage collector is off while a command runs (see :func:`main`).
+
+Each command is its arguments plus a call or two into the library: :mod:`flexarm.scenario`
+(load, run, sweep), :mod:`flexarm.paper` (reproduce), :mod:`flexarm.analysis` and
+:mod:`flexarm.campbell_io` (modes, campbell), :mod:`flexarm.plots` (figures). Whether a run takes
+the compiled path (no progress bar then) is asked of ``flexarm.scenario._core`` -- a private
+module of the scenario package, used here as a temporary bridge until the core provides
+``flexarm.integrate.problem``.
 """
 
 from __future__ import annotations
 
 import argparse
 import gc
-import os
 import sys
 from pathlib import Path
 
@@ -91,11 +97,11 @@ def _compiled(scenario) -> bool:
     """Whether the scenario runs on the compiled path (:mod:`flexarm.fast`) without a progress
     callback; anything unexpected counts as no."""
     try:
-        from . import fast
+        from .scenario._core import DEFAULTS, compiled_path_obstacle
 
         sim = scenario.data["simulation"]
-        length, angle = scenario.drives()
-        return bool(fast.eligible(length, angle, sim.get("method", "DOP853"), None, sim.get("atol", 0.0)))
+        return compiled_path_obstacle(*scenario.drives(), method=sim.get("method", DEFAULTS["method"]),
+                                      progress=None, atol=sim.get("atol", DEFAULTS["atol"])) is None
     except Exception:  # pragma: no cover - defensive: fall back to the progress bar
         return False
 
@@ -113,105 +119,10 @@ def _simulate(args, scenario, desc):
         prog.close()
 
 
-class _FigureWorker:
-    """``flexarm run``'s PNG drawn in a helper process, to overlap the matplotlib import
-    (~0.3 s) with the scenario load and the simulation on a second core.
-
-    Started first thing; it imports numpy and matplotlib, then waits for the curves on its
-    stdin, writes the PNG with :func:`flexarm.plots.plot_result` and exits. The command
-    always waits for it (or kills it, on an error) before returning: nothing outlives
-    ``flexarm run``. Not used with a single CPU, when matplotlib is already imported (an
-    in-process caller: nothing to gain, and its rcParams stay in force) or with
-    ``FLEXARM_PLOT_WORKER=0``; whenever the helper fails, the figure is drawn here instead.
-    """
-
-    def __init__(self):
-        self.proc = self.err = None
-        if not _worker_wanted():
-            return
-        import subprocess
-        import tempfile
-
-        from . import plots
-
-        # plots.py is loaded by its path: the helper needs numpy and matplotlib, not flexarm
-        # (and, a throwaway process like this one, no cyclic garbage collection: see main)
-        code = ("import gc; gc.disable(); import importlib.util as u, sys; "
-                "s = u.spec_from_file_location('flexarm_plot_worker', sys.argv[1]); m = u.module_from_spec(s); "
-                "s.loader.exec_module(m); rc = m._figure_worker(); gc.freeze(); sys.exit(rc)")
-        try:
-            self.err = tempfile.TemporaryFile()  # a file, not a pipe: the helper can never block on it
-            self.proc = subprocess.Popen([sys.executable, "-c", code, plots.__file__], stdin=subprocess.PIPE,
-                                         stdout=subprocess.PIPE, stderr=self.err)
-        except Exception:  # no usable interpreter (embedded Python, ...): draw in-process
-            self.close()
-
-    def draw(self, res, path, title) -> bool:
-        """Hand the curves to the helper; False if there is none or it went away."""
-        if self.proc is None:
-            return False
-        import pickle
-
-        job = dict(path=os.path.abspath(path), title=title,
-                   res=dict(t=res.t, tip_deflection=res.tip_deflection, length=res.length, angle=res.angle,
-                            force=res.force, torque=res.torque, success=res.success, message=res.message))
-        try:
-            self.proc.stdin.write(pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL))
-            self.proc.stdin.close()
-        except OSError:  # BrokenPipeError: the helper died (e.g. no matplotlib)
-            return False
-        return True
-
-    def wait(self) -> bool:
-        """Wait for the helper; True if it wrote the figure (it says so on its stdout, its
-        only output there). Its warnings go to our stderr."""
-        said = self.proc.stdout.read()  # until the helper exits
-        ok = self.proc.wait() == 0 and said == _WORKER_DONE
-        self.err.seek(0)
-        text = self.err.read().decode(errors="replace")
-        if ok and text:
-            sys.stderr.write(text)
-        return ok
-
-    def close(self):
-        """Kill the helper if it still runs (an error, an early exit) and reap it."""
-        if self.proc is not None:
-            if self.proc.poll() is None:
-                self.proc.kill()
-            self.proc.wait()
-            for fh in (self.proc.stdin, self.proc.stdout):
-                try:
-                    fh.close()
-                except OSError:  # pragma: no cover - broken pipe on flush
-                    pass
-        if self.err is not None:
-            self.err.close()
-        self.proc = self.err = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-
-_WORKER_DONE = b"flexarm: figure written\n"  # what plots._figure_worker prints when done
-
-
-def _worker_wanted() -> bool:
-    if "matplotlib" in sys.modules or os.environ.get("FLEXARM_PLOT_WORKER", "1") == "0":
-        return False
-    try:
-        n_cpus = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):  # pragma: no cover - not Linux
-        n_cpus = os.cpu_count() or 1
-    return n_cpus >= 2
-
-
 def cmd_run(args) -> int:
-    from .plots import plot_result
+    from .plot_worker import FigureWorker
 
-    with _FigureWorker() as worker:
+    with FigureWorker() as worker:
         sc = _load(args.scenario)
         stem = Path(args.scenario).stem
         if sc.sweep is not None and not args.quiet:
@@ -223,12 +134,11 @@ def cmd_run(args) -> int:
         csv = res.to_csv(out / f"{stem}.csv")
         png = out / f"{stem}.png"
         title = sc.title or stem
-        drawing = worker.draw(res, png, title)
+        handed = worker.draw(res, png, title)
         if not args.quiet:  # the summary's energies (a pass over every output point) while the PNG is drawn
             _say(args, title)
             _say(args, res.summary())
-        if not (drawing and worker.wait()):
-            plot_result(res, png, title=title)
+        worker.finish(handed, res, png, title)
     _say(args, f"wrote {csv} and {png}")
     if not res.success:
         print(f"flexarm: run stopped early: {res.message}", file=sys.stderr)
@@ -280,15 +190,13 @@ def cmd_sweep(args) -> int:
 def cmd_reproduce(args) -> int:
     import time
 
-    from .paper import FIGURES
-    from .reproduce import reproduce
+    from .paper.reproduce import count_runs, reproduce, select_figures
 
-    figs = args.figures or ["all"]
-    bad = [f for f in figs if f != "all" and f not in FIGURES]
-    if bad:
-        raise _UserError(f"unknown figure {bad[0]!r}; choose from {', '.join(FIGURES)} or all")
-    names = list(FIGURES) if "all" in figs else figs
-    n_runs = sum(len(FIGURES[n].curves) + len(FIGURES[n].baselines) for n in names)
+    try:
+        names = select_figures(args.figures)
+    except ValueError as exc:
+        raise _UserError(str(exc)) from None
+    n_runs = count_runs(names)
     bar = None
     if not args.quiet and sys.stderr.isatty():
         from tqdm import tqdm
@@ -342,54 +250,25 @@ def cmd_modes(args) -> int:
 
 
 def cmd_campbell(args) -> int:
-    import numpy as np
-
-    from .analysis import campbell, exact_cantilever_frequencies
-    from .plots import _figure
+    from .campbell_io import campbell_table, write_campbell_csv
+    from .plots import plot_campbell
+    from .scenario._core import DEFAULTS
 
     sc = _load(args.scenario)
     model = sc.model()
     stem = Path(args.scenario).stem
     L0 = sc.data["motion"]["length"]["initial"]
     W0 = float(sc.data["motion"]["angle"].get("rate", 0.0) or 0.0)
-    Lt = model.total_length
-    Lmin = sc.data["simulation"].get("min_length", 0.05 * Lt)
-    lengths = np.linspace(Lmin, 0.99 * Lt, args.points)
-    w1 = exact_cantilever_frequencies(model, L0)[0]
-    rates = np.linspace(0.0, max(2.0 * abs(W0), 1.5 * w1), args.points)
+    Lmin = sc.data["simulation"].get("min_length", DEFAULTS["min_length_ratio"] * model.total_length)
     try:
-        fL, fW = campbell(model, lengths, rates, L0, W0, hub=args.hub)
+        table = campbell_table(model, L0, W0, min_length=Lmin, points=args.points, hub=args.hub)
     except ValueError as exc:
         raise _UserError(str(exc)) from None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    k = model.n_modes
-    header = ",".join(["sweep", "length", "angle_rate"] + [f"omega{i + 1}" for i in range(k)])
-    rows = [("length", L, W0, *f) for L, f in zip(lengths, fL)] + [("angle_rate", L0, W, *f) for W, f in zip(rates, fW)]
-    csv = out / f"{stem}_campbell.csv"
-    with csv.open("w") as fh:
-        fh.write(header + "\n")
-        for r in rows:
-            fh.write(",".join([r[0]] + [repr(float(v)) for v in r[1:]]) + "\n")
+    csv = write_campbell_csv(table, out / f"{stem}_campbell.csv")
     png = out / f"{stem}_campbell.png"
-    fig = _figure(png, (10, 4))
-    axes = fig.subplots(1, 2)
-    for i in range(k):
-        axes[0].plot(lengths, fL[:, i], label=f"mode {i + 1}")
-        axes[1].plot(rates, fW[:, i], label=f"mode {i + 1}")
-    axes[0].set_xlabel("free length L [m]")
-    axes[0].set_title(f"hub rate {W0:g} rad/s, hub {args.hub}", fontsize=9)
-    axes[1].plot(rates, rates, "k:", lw=1, label="Ω (1 per rev)")
-    axes[1].set_xlabel("hub rate Ω [rad/s]")
-    axes[1].set_title(f"L = {L0:g} m, hub {args.hub}", fontsize=9)
-    for ax in axes:
-        ax.set_ylabel("frequency [rad/s]")
-        ax.set_yscale("log")
-        ax.grid(alpha=0.3)
-    axes[1].legend(fontsize=7)
-    fig.suptitle(f"Campbell diagram: {sc.title or stem} ({model.variant} model)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(png, dpi=100)
+    plot_campbell(table, path=png, title=sc.title or stem)
     _say(args, f"wrote {csv} and {png}")
     return EXIT_OK
 
@@ -529,13 +408,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--scale", type=_positive, default=20.0, help="deflection magnification (default 20)")
     r.add_argument("--fps", type=_positive, default=20.0, help="frames per second of simulated time (default 20)")
     r.set_defaults(func=cmd_animate)
+    p.commands = tuple(sub.choices)  # the subcommand names (main: no subcommand means reproduce)
     return p
 
 
 def main(argv=None) -> int:
     parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
-    commands = parser._subparsers._group_actions[0].choices
+    commands = parser.commands
     if not any(a in ("-h", "--help", "--version") for a in argv[:1]):
         # a leading -q/--quiet belongs to the subcommand; no subcommand means `reproduce`
         lead = [a for a in argv if a in ("-q", "--quiet")]

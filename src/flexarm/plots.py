@@ -1,10 +1,20 @@
-"""Figures and animations from results (matplotlib, Agg backend). No physics here.
+"""Every figure of flexarm, from results (matplotlib, Agg canvas for files). No physics here.
 
-matplotlib is imported inside the functions, so ``import flexarm`` and ``flexarm --help``
-never pay for it. A figure written to a file is a plain :class:`matplotlib.figure.Figure`
-on an Agg canvas: pyplot (its global figure registry and backend machinery) is neither
-imported nor touched, the caller's backend stays as it is, and nothing needs closing.
-Without a path the figure is a pyplot one, for interactive use (``plt.show()``, notebooks).
+Figures: :func:`plot_result` (one simulation), :func:`plot_paper_figure` (one of the paper's
+figures), :func:`plot_frequencies` (frequencies against a parameter), :func:`plot_sweep` (the
+cases of a sweep), :func:`plot_campbell` (a Campbell table) and :func:`animate` (GIF/MP4).
+
+Conventions: matplotlib is imported inside the functions, so ``import flexarm`` and ``flexarm
+--help`` never pay for it. A figure written to a file is a plain
+:class:`matplotlib.figure.Figure` on an Agg canvas (:func:`new_figure`): pyplot (its global
+figure registry and backend machinery) is neither imported nor touched, and nothing needs
+closing. Without a path the figure is a pyplot one, for interactive use (``plt.show()``,
+notebooks), on whatever backend the user has: no function here ever switches it. The
+single-axes figures take ``ax=`` to draw into the caller's axes (the caller then owns layout and
+titles of the figure). Every function returns its figure; with ``path`` it also writes it
+(:func:`save_figure`). This module imports nothing from flexarm (``flexarm run``'s figure
+helper loads it by its path, :mod:`flexarm.plot_worker`), and the result objects are
+duck-typed (anything with the attributes used).
 """
 
 from __future__ import annotations
@@ -13,23 +23,17 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plot_result", "plot_paper_figure", "animate", "plot_frequencies"]
+__all__ = ["plot_result", "plot_paper_figure", "plot_frequencies", "plot_sweep", "plot_campbell", "animate",
+           "new_figure", "save_figure"]
 
 
-def _plt():
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
-        matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _figure(path, figsize):
-    """A new figure: pyplot-free on an Agg canvas when it goes to ``path``, else a pyplot one."""
+def new_figure(path, figsize):
+    """A new figure: pyplot-free on an Agg canvas when it goes to ``path``, else a pyplot one
+    (on the user's backend)."""
     if path is None:
-        return _plt().figure(figsize=figsize)
+        import matplotlib.pyplot as plt
+
+        return plt.figure(figsize=figsize)
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -38,10 +42,23 @@ def _figure(path, figsize):
     return fig
 
 
-def _save(fig, path, dpi):
+def save_figure(fig, path, dpi):
+    """Write ``fig`` to ``path`` (if not None) at ``dpi``; returns ``fig``."""
     if path is not None:
         fig.savefig(path, dpi=dpi)
     return fig
+
+
+def _target(ax, path, figsize):
+    """(figure, axes, own): the caller's axes and their figure, or a new figure with one axes."""
+    if ax is not None:
+        return ax.figure, ax, False
+    fig = new_figure(path, figsize)
+    return fig, fig.subplots(), True
+
+
+def _is_real(value) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
 
 # plot_result's fixed margins (fractions of 7.5 in): room for tick labels of up to about eight
@@ -52,7 +69,7 @@ _RESULT_MARGINS = dict(left=0.14, right=0.86, bottom=0.075, top=0.94, hspace=0.1
 def plot_result(res, path=None, title=None):
     """Tip deflection [mm], joint motion (L [m], theta [rad]) and drive loads (F [N], T [N m])
     against time [s]. Returns the figure; writes it to ``path`` when given."""
-    fig = _figure(path, (7.5, 7.5))
+    fig = new_figure(path, (7.5, 7.5))
     axes = fig.subplots(3, 1, sharex=True)
     t = res.t
     axes[0].plot(t, res.tip_deflection * 1e3, color="C0")
@@ -76,35 +93,14 @@ def plot_result(res, path=None, title=None):
     status = "" if res.success else f"  (stopped: {res.message})"
     fig.suptitle((title or "flexarm simulation") + status, fontsize=10)
     fig.subplots_adjust(**_RESULT_MARGINS)
-    return _save(fig, path, 110)
+    return save_figure(fig, path, 110)
 
 
-def _figure_worker() -> int:
-    """``flexarm run``'s figure helper process (:class:`flexarm.cli._FigureWorker`): import
-    matplotlib, then read one pickled job (curves, path, title) from stdin, draw it and say so
-    on stdout."""
-    import pickle
-    import sys
-    from types import SimpleNamespace
-
-    import matplotlib.backends.backend_agg  # noqa: F401 - the imports are the point: before the job arrives
-    import matplotlib.figure  # noqa: F401
-
-    data = sys.stdin.buffer.read()
-    if not data:  # the command ended without a figure to draw
-        return 0
-    job = pickle.loads(data)
-    plot_result(SimpleNamespace(**job["res"]), job["path"], title=job["title"])
-    sys.stdout.buffer.write(b"flexarm: figure written\n")  # flexarm.cli._WORKER_DONE
-    sys.stdout.flush()
-    return 0
-
-
-def plot_paper_figure(figure, results, path=None):
+def plot_paper_figure(figure, results, path=None, *, ax=None):
     """One of the paper's figures: tip deflection [mm] against time [s], one line per curve,
-    the caption's legend words; ``results`` maps curve key -> SimulationResult."""
-    fig = _figure(path, (7.0, 4.0))
-    ax = fig.subplots()
+    the caption's legend words; ``figure`` a :class:`flexarm.paper.PaperFigure`, ``results``
+    maps curve key -> SimulationResult."""
+    fig, ax, own = _target(ax, path, (7.0, 4.0))
     for c in figure.curves:
         r = results[c.key]
         ax.plot(r.t, r.tip_deflection * 1e3, c.style, color="k", lw=1.2 if c.style == "-" else 1.5, label=c.label)
@@ -113,14 +109,14 @@ def plot_paper_figure(figure, results, path=None):
     ax.set_title(f"{figure.name.replace('fig', 'Figure ')}. {figure.caption}", fontsize=10)
     ax.legend(fontsize=8, loc="best")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return _save(fig, path, 100)
+    if own:
+        fig.tight_layout()
+    return save_figure(fig, path, 100)
 
 
-def plot_frequencies(x, freqs, reference=None, xlabel="", path=None, title=None):
+def plot_frequencies(x, freqs, reference=None, xlabel="", path=None, title=None, *, ax=None):
     """Frequencies [rad/s] against a parameter (Campbell-style); ``freqs`` is (n_x, k)."""
-    fig = _figure(path, (6.5, 4.0))
-    ax = fig.subplots()
+    fig, ax, own = _target(ax, path, (6.5, 4.0))
     freqs = np.atleast_2d(freqs)
     for i in range(freqs.shape[1]):
         ax.plot(x, freqs[:, i], "-", label=f"mode {i + 1}")
@@ -132,8 +128,91 @@ def plot_frequencies(x, freqs, reference=None, xlabel="", path=None, title=None)
     ax.legend(fontsize=8)
     if title:
         ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    return _save(fig, path, 100)
+    if own:
+        fig.tight_layout()
+    return save_figure(fig, path, 100)
+
+
+def plot_sweep(sweep, ax=None, path=None, title=None):
+    """The cases of a sweep (:class:`flexarm.scenario.SweepResult`): max |tip deflection| [mm]
+    against the first swept key, one line per value of the other keys (grid; a single line for
+    zip), the cases that stopped early marked with a red cross. Non-numeric values of the first
+    key (strings, tables) are placed side by side with their TOML text as tick labels. Returns
+    the figure (``ax``'s when given); writes it to ``path`` when given."""
+    fig, ax, own = _target(ax, path, (7.0, 4.5))
+    peak = [r["max_abs_tip_deflection"] * 1e3 for r in sweep.table()]
+    fmt = sweep.format_value
+    if not sweep.keys:
+        xkey, xs = "case", list(range(len(sweep)))
+    else:
+        xkey, xs = sweep.keys[0], [p[sweep.keys[0]] for p in sweep.params]
+    numeric = all(_is_real(x) for x in xs)
+    if numeric:
+        xpos = [float(x) for x in xs]
+    else:
+        labels = list(dict.fromkeys(fmt(x) for x in xs))
+        xpos = [labels.index(fmt(x)) for x in xs]
+        ax.set_xticks(range(len(labels)))
+        ax.set_xticklabels(labels, rotation=20 if max(map(len, labels)) > 8 else 0, fontsize=8)
+    groups: dict = {}
+    others = sweep.keys[1:] if sweep.mode == "grid" else []
+    units = {k: sweep.unit(k) for k in others}
+    for i, p in enumerate(sweep.params):
+        label = ", ".join(f"{k} = {fmt(p[k])}" + (f" {units[k]}" if units[k] and _is_real(p[k]) else "")
+                          for k in others)
+        groups.setdefault(label, []).append(i)
+    for label, idx in groups.items():
+        if numeric:
+            idx = sorted(idx, key=lambda i: xpos[i])
+        ax.plot([xpos[i] for i in idx], [peak[i] for i in idx], "o-", ms=4, label=label or None)
+    stopped = sweep.stopped
+    if stopped:
+        ax.plot([xpos[i] for i in stopped], [peak[i] for i in stopped], "x", color="red", ms=9, mew=2,
+                label="stopped early")
+    unit = sweep.unit(xkey) if sweep.keys else ""
+    ax.set_xlabel(f"{xkey} [{unit}]" if unit else xkey)
+    ax.set_ylabel("max |tip deflection| [mm]")
+    ax.grid(alpha=0.3)
+    if any(groups) or stopped:
+        ax.legend(fontsize=7)
+    name = title or sweep.scenario.title or "flexarm sweep"
+    ax.set_title(f"{name}\n{len(sweep)} cases ({sweep.mode}), backend {sweep.backend}", fontsize=9)
+    if own:
+        fig.tight_layout()
+    return save_figure(fig, path, 100)
+
+
+def plot_campbell(table, ax=None, path=None, title=None):
+    """A Campbell table (:func:`flexarm.campbell_io.campbell_table`) in two panels: the
+    frequencies [rad/s, log scale] against the free length L [m] (left) and against the hub
+    rate [rad/s] with the 1-per-rev line (right). ``ax``: a pair of axes to draw into (the
+    caller's figure, no suptitle); else a new figure titled "Campbell diagram: <title>
+    (<variant> model)". Returns the figure; writes it to ``path`` when given."""
+    if ax is None:
+        fig = new_figure(path, (10, 4))
+        axes = fig.subplots(1, 2)
+    else:
+        axes = list(ax)
+        fig = axes[0].figure
+    lengths, rates = table.lengths, table.rates
+    for i in range(table.n_modes):
+        axes[0].plot(lengths, table.freq_vs_length[:, i], label=f"mode {i + 1}")
+        axes[1].plot(rates, table.freq_vs_rate[:, i], label=f"mode {i + 1}")
+    axes[0].set_xlabel("free length L [m]")
+    axes[0].set_title(f"hub rate {table.rate:g} rad/s, hub {table.hub}", fontsize=9)
+    axes[1].plot(rates, rates, "k:", lw=1, label="Ω (1 per rev)")
+    axes[1].set_xlabel("hub rate Ω [rad/s]")
+    axes[1].set_title(f"L = {table.length:g} m, hub {table.hub}", fontsize=9)
+    for a in axes:
+        a.set_ylabel("frequency [rad/s]")
+        a.set_yscale("log")
+        a.grid(alpha=0.3)
+    axes[1].legend(fontsize=7)
+    if ax is None:
+        what = f": {title}" if title else ""
+        fig.suptitle(f"Campbell diagram{what} ({table.variant} model)", fontsize=10)
+        fig.tight_layout()
+    return save_figure(fig, path, 100)
 
 
 def _arm_geometry(res, i, scale, n_points=60):
@@ -169,7 +248,7 @@ def animate(res, path, scale=10.0, fps=20, n_frames=None, dpi=80):
     idx = np.unique(np.linspace(0, nt - 1, n_frames).round().astype(int))
     m = res.model
     R = m.total_length * 1.05
-    fig = _figure(path, (5.5, 5.5))
+    fig = new_figure(path, (5.5, 5.5))
     ax = fig.subplots()
     ax.set_xlim(-R, R)
     ax.set_ylim(-R, R)

@@ -1,7 +1,7 @@
 """The paper's qualitative statements about its Figures 2-7 (AK96 section 3), each tested
 with the measure named in the test, on the scenario files of scenarios/paper.
 
-Measures (flexarm.measure): local period = twice the mean spacing of crossings of the window's
+Measures (flexarm.paper.measure): local period = twice the mean spacing of crossings of the window's
 mid-level; amplitude = half the peak-to-peak range in the window. Fig. 4's expected trend is
 the adiabatic (slowly varying length) result of validation-cases V7: period ~ L^2 and tip
 amplitude ~ L^(1/2), an independent closed-form limit.
@@ -10,9 +10,9 @@ amplitude ~ L^(1/2), an independent closed-form limit.
 import numpy as np
 import pytest
 
-from flexarm.measure import measure_window
+from flexarm.paper.measure import measure_window
 from flexarm.paper import FIGURES, load_paper_scenario
-from flexarm.reproduce import run_figure
+from flexarm.paper.reproduce import run_figure
 
 _cache = {}
 

@@ -15,7 +15,7 @@ import pytest
 
 import flexarm
 from flexarm.drives import ConstantRate
-from flexarm.measure import measure_window
+from flexarm.paper.measure import measure_window
 
 DATA = Path(__file__).parents[1] / "data" / "exudyn"
 PAPER_BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)

@@ -52,7 +52,7 @@ def scenario_path(key: str):
 
 
 def load_paper_scenario(key: str):
-    from .scenario import load_scenario
+    from ..scenario import load_scenario
 
     with resources.as_file(scenario_path(key)) as p:
         return load_scenario(p)

@@ -1,0 +1,465 @@
+"""The :class:`Scenario` object and the functions that make one (:func:`load_scenario`,
+:func:`default_scenario`) or run one (:func:`run_scenario`), and the expansion of a ``[sweep]``
+table into its validated cases (:meth:`Scenario.cases`). The file format is described in
+:mod:`flexarm.scenario`; the checks live in :mod:`~flexarm.scenario.validate`, the TOML
+reading and writing in :mod:`~flexarm.scenario.tomlio`, running the cases of a sweep in
+:mod:`~flexarm.scenario.sweep`.
+
+A scenario becomes a :class:`flexarm.Model` (:meth:`Scenario.model`), two drives
+(:meth:`Scenario.drives`) and the keyword arguments of :func:`flexarm.simulate`
+(:meth:`Scenario.simulate_kwargs`); :meth:`Scenario.run` makes that one call.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import itertools
+import math
+import os
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ..model import Model
+from ..results import SimulationResult
+from ..simulate import simulate
+from .schema import (
+    JOINT_INFO,
+    JOINTS,
+    PROFILES,
+    RUN_ALIASES,
+    Field,
+    ScenarioError,
+    comments,
+    covers,
+    describe,
+    join_key,
+    scenario_keys,
+)
+from .tomlio import dump_toml, format_value, parse_toml
+from .validate import Validator
+
+__all__ = ["Scenario", "load_scenario", "run_scenario", "default_scenario", "split_overrides", "plain_value",
+           "SWEEP_MODES", "MAX_SWEEP_CASES"]
+
+
+# ----------------------------------------------------------------------------- Scenario
+class Scenario:
+    """A validated scenario (see :mod:`flexarm.scenario` for the file format).
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed TOML content (as from :func:`tomllib.load`).
+    source : str or Path, optional
+        The file it came from (used in error messages and kept as ``source``).
+
+    Raises
+    ------
+    ScenarioError
+        For any unknown key, wrong type, missing or out-of-range value.
+
+    Attributes
+    ----------
+    data : dict
+        The normalized content (a copy): numbers as float, defaults filled in for
+        ``hub``, ``tip``, ``environment``, ``model`` and the optional profile keys;
+        ``simulation`` and ``initial`` hold only the keys given; ``sweep`` (last, when the
+        scenario has one) the normalized ``[sweep]`` table.
+    source : Path or None
+        The file the scenario was loaded from (kept by :meth:`replace`).
+    title, description : str or None
+    """
+
+    __hash__ = None
+
+    def __init__(self, data: Mapping, source=None, *, _context: str | None = None):
+        self._source = Path(source) if source is not None else None
+        context = _context if _context is not None else (str(self._source) if self._source else None)
+        sweep = None
+        if isinstance(data, Mapping) and "sweep" in data:
+            sweep = data["sweep"]
+            data = {k: v for k, v in data.items() if k != "sweep"}
+        self._data, self._model, self._drives = Validator(context).run(data)
+        self._base, self._cases = self, None
+        if sweep is not None:
+            base = Scenario._validated(copy.deepcopy(self._data), self._model, self._drives, self._source)
+            self._data["sweep"], self._cases = _build_sweep(sweep, base, context)
+            self._base = base
+
+    @classmethod
+    def _validated(cls, data, model, drives, source) -> "Scenario":
+        obj = cls.__new__(cls)
+        obj._source, obj._data, obj._model, obj._drives = source, data, model, drives
+        obj._base, obj._cases = obj, None
+        return obj
+
+    # ---- construction
+    @classmethod
+    def from_toml(cls, text: str, source=None) -> "Scenario":
+        """Parse and validate TOML text (``source`` names it in error messages)."""
+        return cls(parse_toml(text, source), source)
+
+    # ---- views
+    @property
+    def data(self) -> dict:
+        return copy.deepcopy(self._data)
+
+    @property
+    def source(self) -> Path | None:
+        return self._source
+
+    @property
+    def title(self) -> str | None:
+        return self._data.get("title")
+
+    @property
+    def description(self) -> str | None:
+        return self._data.get("description")
+
+    @property
+    def sweep(self) -> dict | None:
+        """The normalized ``[sweep]`` table (``{"mode": ..., "<dotted key>": [values], ...}``,
+        a copy), or None when the scenario has none."""
+        sweep = self._data.get("sweep")
+        return copy.deepcopy(sweep) if sweep is not None else None
+
+    def base(self) -> "Scenario":
+        """The base case: this scenario without its ``[sweep]`` table (itself if it has none)."""
+        return self._base
+
+    def cases(self) -> list[tuple[dict, "Scenario"]]:
+        """The cases of the ``[sweep]`` table: a list of ``(params, scenario)``.
+
+        ``params`` maps each swept dotted key (in the order of the table) to the case's value,
+        normalized as in :attr:`data` (e.g. ``{"motion.length.rate": 0.1, "tip.mass": 1.0}``);
+        ``scenario`` is the validated case (``base().replace(**params)``, without a sweep).
+        Order: ``mode = "grid"`` as :func:`itertools.product` over the keys in the order given
+        (the last key varies fastest); ``mode = "zip"`` the i-th value of every key. Without a
+        ``[sweep]`` table, one case: ``[({}, self)]``.
+        """
+        if self._cases is None:
+            return [({}, self)]
+        return [(copy.deepcopy(params), case) for params, case in self._cases]
+
+    def model(self) -> Model:
+        """The :class:`flexarm.Model` of ``[beam]``, ``[hub]``, ``[tip]``, ``[environment]``
+        and ``[model]``."""
+        return self._model
+
+    def drives(self) -> tuple:
+        """``(length_drive, angle_drive)``: the :mod:`flexarm.drives` objects of
+        ``[motion.length]`` (L [m]) and ``[motion.angle]`` (theta [rad])."""
+        return self._drives
+
+    def simulate_kwargs(self) -> dict:
+        """Keyword arguments for :func:`flexarm.simulate` (after model, length, angle):
+        ``t_end`` and whichever of ``output_step``, ``rtol``, ``atol``, ``method``,
+        ``min_length``, ``max_deflection_ratio`` the file gives, plus ``tip_deflection``
+        (D [m], eq 47) or ``q0`` and ``q_rate0`` [m kg^1/2 (/s)] from ``[initial]``."""
+        kwargs = dict(self._data["simulation"])
+        init = self._data["initial"]
+        if "tip_deflection" in init:
+            kwargs["tip_deflection"] = init["tip_deflection"]
+        if "q" in init:
+            kwargs["q0"] = list(init["q"])
+        if "q_rate" in init:
+            kwargs["q_rate0"] = list(init["q_rate"])
+        return kwargs
+
+    # ---- running and changing
+    def run(self, **overrides) -> SimulationResult:
+        """Simulate the scenario.
+
+        ``overrides`` are either scenario keys (dotted, passed as ``**{"motion.length.rate":
+        0.1}``; the plain names ``t_end``, ``output_step``, ``rtol``, ``atol``, ``method``,
+        ``min_length``, ``max_deflection_ratio`` mean ``simulation.<name>``, and
+        ``tip_deflection``, ``q0``, ``q_rate0`` mean ``initial.tip_deflection``, ``initial.q``,
+        ``initial.q_rate``), applied with :meth:`replace` and validated; or any other
+        keyword of :func:`flexarm.simulate` (``progress``, ``t_eval``, ``max_step``, ...),
+        passed through.
+
+        A scenario with a ``[sweep]`` table runs its base case (:meth:`base`); :func:`run_sweep`
+        runs the cases.
+        """
+        changes, passthrough = split_overrides(overrides)
+        base = self._base
+        scenario = base.replace(changes) if changes else base
+        length, angle = scenario.drives()
+        kwargs = scenario.simulate_kwargs()
+        kwargs.update(passthrough)
+        return simulate(scenario.model(), length, angle, **kwargs)
+
+    def replace(self, overrides: Mapping | None = None, /, **dotted) -> "Scenario":
+        """A new, re-validated scenario with dotted keys changed.
+
+        ``sc.replace(**{"motion.length.rate": 0.1, "simulation.t_end": 1.0})`` or
+        ``sc.replace({"motion.length.rate": 0.1})``. A value ``None`` removes the key (its
+        default applies again); a dict replaces a whole table. Changing a joint's
+        ``profile`` drops that table's keys the new profile does not take, and setting
+        ``initial.tip_deflection`` drops ``initial.q`` (and vice versa), unless those keys
+        are set in the same call.
+
+        The ``[sweep]`` table: ``sweep=None`` removes it (the same as :meth:`base`), a dict
+        replaces it, ``"sweep.mode"`` sets its mode and ``"sweep.<dotted key>"`` one swept key
+        (an array of values, or None to drop the key); every case is validated again.
+        """
+        changes = dict(overrides or {})
+        changes.update(dotted)
+        data = copy.deepcopy(self._data)
+        context = f"{self._source} with overrides" if self._source else "overrides"
+        for key, value in changes.items():
+            if key == "sweep" or (isinstance(key, str) and key.startswith("sweep.")):
+                if key == "sweep":
+                    data.pop("sweep", None)
+                    if value is not None:
+                        data["sweep"] = plain_value(value)
+                else:
+                    sweep = data.setdefault("sweep", {})
+                    if not isinstance(sweep, dict):
+                        raise ScenarioError("sweep", f"is a value, not a table (setting {key})", context)
+                    if value is None:
+                        sweep.pop(key[len("sweep."):], None)
+                    else:
+                        sweep[key[len("sweep."):]] = plain_value(value)
+                continue
+            parts = key.split(".") if isinstance(key, str) else [""]
+            if not all(parts):
+                raise ScenarioError(repr(key), "not a dotted scenario key", context)
+            node = data
+            for i, part in enumerate(parts[:-1]):
+                sub = node.get(part)
+                if sub is None:
+                    sub = node[part] = {}
+                elif not isinstance(sub, dict):
+                    raise ScenarioError(".".join(parts[: i + 1]), f"is a value, not a table (setting {key})",
+                                        context)
+                node = sub
+            if value is None:
+                node.pop(parts[-1], None)
+            else:
+                node[parts[-1]] = plain_value(value)
+        # consequences of a profile change or of switching the initial-deflection form
+        for joint in JOINTS:
+            key = f"motion.{joint}.profile"
+            table = data.get("motion", {}).get(joint)
+            if key in changes and isinstance(table, dict) and table.get("profile") in PROFILES:
+                profile = table["profile"]
+                keep = {"profile", *PROFILES[profile]}
+                if profile == "free":
+                    keep.add(JOINT_INFO[joint][3])
+                for k in list(table):
+                    if k not in keep and f"motion.{joint}.{k}" not in changes:
+                        del table[k]
+        init = data.get("initial")
+        if isinstance(init, dict):
+            for given, other in (("tip_deflection", "q"), ("q", "tip_deflection")):
+                if changes.get(f"initial.{given}") is not None and f"initial.{other}" not in changes:
+                    init.pop(other, None)
+        return Scenario(data, self._source, _context=context)
+
+    # ---- output
+    def to_toml(self) -> str:
+        """The normalized scenario as TOML text (with unit comments);
+        ``load_scenario(tomllib.loads(sc.to_toml()))`` equals ``sc``."""
+        header = "# flexarm scenario (SI units; Al-Bedoor & Khulief 1996)"
+        return dump_toml(self._data, comments(self._data), header)
+
+    def __eq__(self, other):
+        if not isinstance(other, Scenario):
+            return NotImplemented
+        return self._data == other._data
+
+    def __repr__(self):
+        src = f", source={str(self._source)!r}" if self._source else ""
+        return f"Scenario(title={self.title!r}{src})"
+
+
+def split_overrides(overrides: Mapping) -> tuple[dict, dict]:
+    """(scenario changes by dotted key, other keywords of flexarm.simulate): the keywords of
+    :meth:`Scenario.run` and :func:`flexarm.scenario.run_sweep`."""
+    changes, passthrough = {}, {}
+    for key, value in overrides.items():
+        if "." in key:
+            changes[key] = value
+        elif key in RUN_ALIASES:
+            changes[RUN_ALIASES[key]] = value
+        else:
+            passthrough[key] = value
+    return changes, passthrough
+
+
+def plain_value(value):
+    """Overrides as plain TOML-like values (dicts, lists, scalars)."""
+    if isinstance(value, Mapping):
+        return {k: plain_value(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [plain_value(v) for v in value]
+    return value
+
+
+# ----------------------------------------------------------------------------- functions
+def load_scenario(path_or_dict) -> Scenario:
+    """Load and validate one scenario.
+
+    Parameters
+    ----------
+    path_or_dict : str, os.PathLike, mapping or Scenario
+        A path to a ``.toml`` file, an already-parsed dict (as from :func:`tomllib.load`),
+        or a :class:`Scenario` (returned as is).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        Invalid TOML or an invalid scenario; the message starts with the dotted key (or the
+        file name for a TOML syntax error) and names the file.
+    OSError
+        The file cannot be read.
+    """
+    if isinstance(path_or_dict, Scenario):
+        return path_or_dict
+    if isinstance(path_or_dict, Mapping):
+        return Scenario(path_or_dict)
+    if isinstance(path_or_dict, (str, os.PathLike)):
+        path = Path(path_or_dict)
+        raw = path.read_bytes()
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ScenarioError(None, f"not UTF-8 text: {exc}", str(path)) from exc
+        return Scenario(parse_toml(text, str(path)), path)
+    raise TypeError(f"load_scenario expects a path, a dict or a Scenario, got {type(path_or_dict).__name__}")
+
+
+def run_scenario(scenario_or_path_or_dict, **overrides) -> SimulationResult:
+    """Load (if needed) and simulate a scenario; ``overrides`` as in :meth:`Scenario.run`."""
+    return load_scenario(scenario_or_path_or_dict).run(**overrides)
+
+
+def default_scenario() -> Scenario:
+    """The built-in scenario ``flexarm/data/default.toml``: the paper's Fig. 2 fast deployment.
+
+    Paper beam (Lt = 3.657 m, rho = 4.015 kg/m, EI = 756.65 N m^2), Jh = 0, m_e = 0, g = 0,
+    k = 3 modes, tip stiffening "paper"; L = 1.8 + 0.5 t [m], theta = 0 fixed; initial static
+    tip deflection D = -0.005 m (eq 47); t_end = 3.6 s, output every 0.005 s.
+    """
+    resource = resources.files("flexarm").joinpath("data").joinpath("default.toml")
+    source = Path(resource) if isinstance(resource, os.PathLike) else None
+    name = str(source) if source else "flexarm/data/default.toml"
+    data = parse_toml(resource.read_text(encoding="utf-8"), name)
+    return Scenario(data, source)
+
+
+# ----------------------------------------------------------------------------- [sweep] expansion
+#: the values of ``[sweep] mode``
+SWEEP_MODES = ("grid", "zip")
+#: the largest number of cases a ``[sweep]`` table may make (each case is validated on loading)
+MAX_SWEEP_CASES = 10_000
+
+
+def _lookup(data: dict, key: str, default):
+    node = data
+    try:
+        for part in key.split("."):
+            node = node[part]
+    except (KeyError, TypeError):
+        return default
+    return copy.deepcopy(node)
+
+
+def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list]:
+    """Validate a raw ``[sweep]`` table against the validated base case; returns the normalized
+    table and the list of (params, case scenario)."""
+
+    def error(key, reason):
+        return ScenarioError(key, reason, context)
+
+    if not isinstance(raw, Mapping):
+        raise error("sweep", f"expected a table, got {describe(raw)}")
+    mode = Validator(context).value("sweep.mode", Field("choice", choices=SWEEP_MODES), raw.get("mode", "grid"))
+    swept: dict = {}
+
+    def flatten(prefix, table):
+        for k, v in table.items():
+            if not isinstance(k, str):
+                raise error(join_key("sweep", prefix), f"keys must be strings, got {k!r}")
+            key = join_key(prefix, k)
+            if isinstance(v, Mapping):  # an unquoted dotted key (tip.mass = [...]) is a nested table in TOML
+                flatten(key, v)
+            else:
+                swept[key] = v
+
+    flatten("", {k: v for k, v in raw.items() if k != "mode"})
+    if not swept:
+        raise error("sweep", 'names no key to sweep (add e.g. "tip.mass" = [0.0, 1.0] to [sweep])')
+    known = scenario_keys()
+    for key, values in swept.items():
+        if key not in known:
+            close = difflib.get_close_matches(key, known, n=1)
+            hint = (f"did you mean {close[0]!r}?" if close else
+                    "expected a dotted scenario key such as 'motion.length.rate' or 'tip.mass'")
+            raise error(f"sweep.{key}", f"unknown scenario key ({hint})")
+        if isinstance(values, np.ndarray):
+            values = values.tolist()
+        if not isinstance(values, (list, tuple)) or len(values) == 0:
+            raise error(f"sweep.{key}", f"must be a non-empty array of values, got {describe(values)}")
+        for j, v in enumerate(values):
+            if v is None:
+                raise error(f"sweep.{key}[{j}]", "expected a value, got None")
+        swept[key] = [plain_value(v) for v in values]
+    keys = list(swept)
+    for a in keys:
+        for b in keys:
+            if b.startswith(a + "."):
+                raise error(f"sweep.{b}", f"overlaps sweep.{a}: sweep a table or its keys, not both")
+    sizes = [len(swept[k]) for k in keys]
+    if mode == "zip":
+        if len(set(sizes)) > 1:
+            lengths = ", ".join(f"{k}: {n}" for k, n in zip(keys, sizes))
+            raise error("sweep", f"zip needs arrays of equal lengths, got {lengths}")
+        n_cases = sizes[0]
+        combos = ((i,) * len(keys) for i in range(n_cases))
+    else:
+        n_cases = math.prod(sizes)
+        combos = itertools.product(*(range(n) for n in sizes))
+    if n_cases > MAX_SWEEP_CASES:
+        shape = " x ".join(map(str, sizes))
+        raise error("sweep", f"{n_cases} cases (grid {shape}); at most {MAX_SWEEP_CASES}: split the sweep")
+    normalized = [[None] * n for n in sizes]
+    cases = []
+    for ci, idx in enumerate(combos):
+        changes = {k: swept[k][idx[j]] for j, k in enumerate(keys)}
+        try:
+            case = base.replace(changes)
+        except ScenarioError as exc:
+            raise _case_error(exc, keys, idx, ci, changes, context) from None
+        params = {}
+        for j, k in enumerate(keys):
+            params[k] = _lookup(case._data, k, changes[k])
+            if normalized[j][idx[j]] is None:
+                normalized[j][idx[j]] = params[k]
+        cases.append((params, case))
+    table = {"mode": mode}
+    table.update({k: normalized[j] for j, k in enumerate(keys)})
+    return table, cases
+
+
+def _case_error(exc: ScenarioError, keys, idx, ci, changes, context) -> ScenarioError:
+    """A case's validation error, keyed by the swept value at fault when there is one."""
+    where = ", ".join(f"{k} = {format_value(v)}" for k, v in changes.items())
+    reason = exc.reason if exc.reason is not None else str(exc)
+    for j, k in enumerate(keys):
+        if covers(k, exc.key):
+            text = reason if exc.key == k else f"{exc.key}: {reason}"
+            if len(keys) > 1:
+                text += f" (case {ci}: {where})"
+            return ScenarioError(f"sweep.{k}[{idx[j]}]", text, context)
+    what = f"{exc.key}: {reason}" if exc.key else reason
+    return ScenarioError("sweep", f"case {ci} ({where}): {what}", context)

@@ -1,0 +1,303 @@
+"""The scenario validator: one raw scenario dict (as parsed from TOML) in; the normalized dict,
+the :class:`flexarm.Model` and the two :mod:`flexarm.drives` out, or a :class:`ScenarioError`
+whose message starts with the dotted key at fault.
+
+The checks come from the tables of :mod:`flexarm.scenario.schema` (kinds, ranges, required
+keys, profiles), plus the cross-checks of one scenario (initial length in (0, total_length)
+and above ``simulation.min_length``, ``dynamic_modes <= n_modes``, the initial deflection
+within the small-deflection limit). The run defaults they need (default ``min_length``
+ratio, ``max_deflection_ratio``) come from :data:`flexarm.scenario._core.DEFAULTS`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from .. import drives as _drives
+from ..model import EFFECTS, Model
+from ._core import DEFAULTS
+from .schema import (
+    DRIVE_CLASSES,
+    JOINT_INFO,
+    JOINTS,
+    MODEL_KEYS,
+    PROFILES,
+    REQUIRED_TABLES,
+    TABLES,
+    TOP_SCALARS,
+    Field,
+    ScenarioError,
+    describe,
+    field_unit,
+    is_real,
+    join_key,
+)
+
+__all__ = ["Validator"]
+
+
+class Validator:
+    """Checks one raw scenario dict and builds the normalized dict, the Model and the drives."""
+
+    def __init__(self, context: str | None):
+        self.context = context
+
+    def error(self, key, reason) -> ScenarioError:
+        return ScenarioError(key, reason, self.context)
+
+    # ---- generic checks
+    def table(self, key, value) -> Mapping:
+        if not isinstance(value, Mapping):
+            raise self.error(key, f"expected a table, got {describe(value)}")
+        for k in value:
+            if not isinstance(k, str):
+                raise self.error(key, f"keys must be strings, got {k!r}")
+        return value
+
+    def unknown(self, prefix, table: Mapping, allowed) -> None:
+        allowed = list(allowed)
+        for k in table:
+            if k in allowed:
+                continue
+            kind = "table" if isinstance(table[k], Mapping) else "key"
+            close = difflib.get_close_matches(k, allowed, n=1)
+            hint = f"did you mean {close[0]!r}?" if close else f"expected one of: {', '.join(allowed)}"
+            raise self.error(join_key(prefix, k), f"unknown {kind} ({hint})")
+
+    def value(self, key, field: Field, value, unit=None):
+        unit = field.unit if unit is None else unit
+        kind = field.kind
+        if kind == "number":
+            return self.number(key, value, field.check, unit)
+        if kind == "integer":
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+                raise self.error(key, f"expected an integer, got {describe(value)}")
+            value = int(value)
+            if key == "model.n_modes" and value < 1:
+                raise self.error(key, f"must be >= 1, got {value!r}")
+            return value
+        if kind == "string":
+            if not isinstance(value, str):
+                raise self.error(key, f"expected a string, got {describe(value)}")
+            return value
+        if kind == "choice":
+            if not isinstance(value, str):
+                raise self.error(key, f"expected a string (one of {', '.join(map(repr, field.choices))}), "
+                                      f"got {describe(value)}")
+            if value not in field.choices:
+                close = difflib.get_close_matches(value, field.choices, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                what = key.rsplit(".", 1)[-1]
+                raise self.error(key, f"unknown {what} {value!r} (expected one of "
+                                      f"{', '.join(map(repr, field.choices))}{hint})")
+            return value
+        if kind == "modes":
+            if isinstance(value, str):
+                if value not in ("auto", "all"):
+                    raise self.error(key, f"expected \"auto\", \"all\" or an integer >= 1, got {value!r}")
+                return value
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise self.error(key, f"expected \"auto\", \"all\" or an integer >= 1, got {describe(value)}")
+            return int(value)
+        if kind == "boolean":
+            if not isinstance(value, (bool, np.bool_)):
+                raise self.error(key, f"expected true or false, got {describe(value)}")
+            return bool(value)
+        if kind == "number_or_vector":
+            if isinstance(value, (list, tuple, np.ndarray)):
+                return [self.number(f"{key}[{i}]", v, "nonnegative", unit) for i, v in enumerate(value)]
+            return self.number(key, value, "nonnegative", unit)
+        if kind == "vector":
+            if not isinstance(value, (list, tuple, np.ndarray)) or np.ndim(value) != 1:
+                raise self.error(key, f"expected an array of numbers [{unit}], got {describe(value)}")
+            return [self.number(f"{key}[{i}]", v, "", unit) for i, v in enumerate(value)]
+        raise AssertionError(kind)  # pragma: no cover
+
+    def number(self, key, value, check="", unit=""):
+        if not is_real(value):
+            hint = ""
+            if isinstance(value, str):
+                try:
+                    float(value)
+                    hint = "; write numbers without quotes"
+                except ValueError:
+                    pass
+            u = f" [{unit}]" if unit and unit != "-" else ""
+            raise self.error(key, f"expected a number{u}, got {describe(value)}{hint}")
+        try:
+            x = float(value)
+        except OverflowError:
+            x = math.inf
+        if not math.isfinite(x):
+            raise self.error(key, f"must be finite, got {x!r}")
+        if check == "positive" and x <= 0.0:
+            raise self.error(key, f"must be > 0, got {x!r}")
+        if check == "nonnegative" and x < 0.0:
+            raise self.error(key, f"must be >= 0, got {x!r}")
+        return x
+
+    def fields(self, prefix, raw: Mapping, spec: dict[str, Field], joint=None) -> dict:
+        out = {}
+        for name, field in spec.items():
+            key = join_key(prefix, name)
+            if name in raw:
+                out[name] = self.value(key, field, raw[name], field_unit(field, joint))
+            elif field.required:
+                unit = field_unit(field, joint)
+                u = f" [{unit}]" if unit and unit != "-" else ""
+                raise self.error(key, f"missing required key ({field.doc}{u})")
+            elif field.default is not None:
+                out[name] = field.default
+        return out
+
+    def from_value_error(self, exc: ValueError, mapping: dict, fallback: str) -> ScenarioError:
+        """Re-key a ValueError of a Model or drive constructor ("name must be ...")."""
+        msg = str(exc)
+        name = msg.split(" ", 1)[0]
+        if name in mapping:
+            return self.error(mapping[name], msg[len(name):].strip())
+        return self.error(fallback, msg)
+
+    # ---- the scenario
+    def run(self, raw) -> tuple[dict, Model, tuple]:
+        raw = self.table("scenario", raw)
+        self.unknown("", raw, [*TOP_SCALARS, *TABLES, "sweep"])  # (Scenario takes [sweep] off first)
+        data: dict = {}
+        for name, field in TOP_SCALARS.items():
+            if name in raw:
+                data[name] = self.value(name, field, raw[name])
+        for name in REQUIRED_TABLES:
+            if name not in raw:
+                if name == "motion":
+                    raise self.error("motion", "missing required tables [motion.length] (the prismatic "
+                                               "joint) and [motion.angle] (the revolute joint)")
+                keys = [k for k, f in TABLES[name].items() if f.required]
+                raise self.error(name, f"missing required table [{name}] (keys {', '.join(keys)})")
+        for name, spec in TABLES.items():
+            if name == "motion":
+                data["motion"] = self.motion(raw["motion"])
+                continue
+            table = self.table(name, raw.get(name, {}))
+            self.unknown(name, table, spec)
+            data[name] = self.fields(name, table, spec)
+
+        # cross-checks
+        Lt = data["beam"]["total_length"]
+        sim = data["simulation"]
+        nd = sim.get("dynamic_modes")
+        if isinstance(nd, int) and nd > data["model"]["n_modes"]:
+            raise self.error("simulation.dynamic_modes", f"must be <= model.n_modes = {data['model']['n_modes']}, "
+                                                         f"got {nd}")
+        if "min_length" in sim and sim["min_length"] >= Lt:
+            raise self.error("simulation.min_length",
+                             f"must be < beam.total_length = {Lt:g} m, got {sim['min_length']!r}")
+        L0 = data["motion"]["length"]["initial"]
+        min_ratio = DEFAULTS["min_length_ratio"]
+        if not 0.0 < L0 < Lt:
+            raise self.error("motion.length.initial",
+                             f"initial free length must lie in (0, beam.total_length = {Lt:g}) m, got {L0!r}")
+        if "min_length" in sim:
+            if L0 < sim["min_length"]:
+                raise self.error("motion.length.initial", f"initial free length {L0:g} m is below "
+                                                          f"simulation.min_length = {sim['min_length']:g} m")
+        elif L0 < min_ratio * Lt:
+            raise self.error("motion.length.initial",
+                             f"initial free length {L0:g} m is below the default simulation.min_length = "
+                             f"{min_ratio:g} beam.total_length = {min_ratio * Lt:g}"
+                             f" m (set simulation.min_length to allow it)")
+        init = data["initial"]
+        if "tip_deflection" in init and "q" in init:
+            raise self.error("initial.tip_deflection",
+                             "give either initial.tip_deflection or initial.q, not both")
+
+        beam, m = data["beam"], data["model"]
+        try:
+            model = Model(
+                total_length=beam["total_length"], mass_per_length=beam["mass_per_length"],
+                flexural_rigidity=beam["flexural_rigidity"], hub_inertia=data["hub"]["inertia"],
+                tip_mass=data["tip"]["mass"], gravity=data["environment"]["gravity"],
+                n_modes=m["n_modes"], variant=m["variant"],
+                **{name: m[name] for name in ("tip_stiffening", "modal_damping", "stiffness_damping", *EFFECTS)
+                   if name in m},
+            )
+        except ValueError as exc:
+            raise self.from_value_error(exc, MODEL_KEYS, "model") from exc
+        k = model.n_modes
+        for name in ("q", "q_rate"):
+            if name in init and len(init[name]) != k:
+                raise self.error(f"initial.{name}",
+                                 f"must have model.n_modes = {k} entries, got {len(init[name])}")
+        # an initial state beyond the small-deflection limit would never trigger simulate's event
+        ratio = sim.get("max_deflection_ratio", DEFAULTS["max_deflection_ratio"])
+        if "tip_deflection" in init or "q" in init:
+            key = "initial.tip_deflection" if "tip_deflection" in init else "initial.q"
+            u = (abs(init["tip_deflection"]) if "tip_deflection" in init else
+                 abs(float(np.dot(model.integrals.tip, init["q"]))) / math.sqrt(model.mass_per_length * L0))
+            if u > ratio * L0:
+                raise self.error(key, f"initial tip deflection {u:g} m exceeds simulation.max_deflection_ratio"
+                                      f" = {ratio:g} of the initial length {L0:g} m (small-deflection limit)")
+        drives = tuple(self.drive(j, data["motion"][j]) for j in JOINTS)
+        return data, model, drives
+
+    def motion(self, raw) -> dict:
+        motion = self.table("motion", raw)
+        self.unknown("motion", motion, JOINTS)
+        out = {}
+        for joint in JOINTS:
+            if joint not in motion:
+                other = "angle" if joint == "length" else "length"
+                given = f"; only [motion.{other}] is given" if other in motion else ""
+                raise self.error(f"motion.{joint}", f"missing required table [motion.{joint}] (the "
+                                                    f"{JOINT_INFO[joint][0]}{given})")
+            out[joint] = self.joint(joint, motion[joint])
+        return out
+
+    def joint(self, joint, raw) -> dict:
+        prefix = f"motion.{joint}"
+        table = self.table(prefix, raw)
+        names = tuple(PROFILES)
+        if "profile" not in table:
+            raise self.error(f"{prefix}.profile", f"missing required key (one of {', '.join(map(repr, names))})")
+        profile = self.value(f"{prefix}.profile", Field("choice", choices=names), table["profile"])
+        spec = PROFILES[profile]
+        desc, _, _, load_key, load_unit, load_doc = JOINT_INFO[joint]
+        other_joint = "angle" if joint == "length" else "length"
+        other_load = JOINT_INFO[other_joint][3]
+        allowed = ["profile", *spec] + ([load_key] if profile == "free" else [])
+        all_profile_keys = {k for s in PROFILES.values() for k in s}
+        for k in table:
+            if k in allowed:
+                continue
+            key = f"{prefix}.{k}"
+            if k == other_load:
+                raise self.error(key, f"{k!r} belongs to motion.{other_joint}; motion.{joint} (the {desc}) "
+                                      f"takes {load_key!r} [{load_unit}] (with profile = 'free')")
+            if k == load_key:
+                raise self.error(key, f"only profile 'free' takes an applied {load_key}, "
+                                      f"profile is {profile!r}")
+            if k in all_profile_keys:
+                raise self.error(key, f"not a key of profile {profile!r} (its keys: {', '.join(allowed)})")
+        self.unknown(prefix, table, allowed)
+        out = {"profile": profile}
+        out.update(self.fields(prefix, table, spec, joint))
+        if profile == "free":
+            out[load_key] = (self.number(f"{prefix}.{load_key}", table[load_key], "", load_unit)
+                             if load_key in table else 0.0)
+        return out
+
+    def drive(self, joint, spec: dict):
+        prefix = f"motion.{joint}"
+        params = {k: v for k, v in spec.items() if k != "profile"}
+        mapping = {name: f"{prefix}.{name}" for name in params}
+        try:
+            if spec["profile"] == "free":
+                load_key = JOINT_INFO[joint][3]
+                mapping["load"] = f"{prefix}.{load_key}"
+                return _drives.Free(initial=params["initial"], rate=params["rate"], load=params[load_key])
+            return DRIVE_CLASSES[spec["profile"]](**params)
+        except ValueError as exc:
+            raise self.from_value_error(exc, mapping, prefix) from exc
