@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 import flexarm
 from flexarm.drives import ConstantRate, Free, Sinusoid, Smooth
 from flexarm.jacobian import bias_derivatives, mass_matrix_derivatives, rhs_jacobian
-from flexarm.integrate import Problem as _System, initial_state
+from flexarm.integrate import Problem, initial_state
 
 PAPER_BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)
 BASE = dict(hub_inertia=0.5, tip_mass=1.5, gravity=9.81)
@@ -79,7 +79,7 @@ def random_case(rng, model, config):
         angle = Smooth(th0, th0 + 1.0, 1.5)
     else:
         angle = Free(th0, thd, load=feedback_torque if rng.random() < 0.7 else -1.0)
-    system = _System(model, length, angle)
+    system = Problem(model, length, angle)
     y = np.concatenate([[L0, th0], 1e-3 * rng.standard_normal(k), [Ld, thd], 0.05 * rng.standard_normal(k),
                         [rng.normal(), rng.normal()]])
     return system, t, y
@@ -218,7 +218,7 @@ def test_check_fails_on_a_wrong_term(piece):
             else _one_case(config=("free", "free"))
     Jfd = fd_jacobian(system, t, y)
     assert mismatch(rhs_jacobian(system, t, y), Jfd) < TOL
-    wrong = _System(system.model, system.length, system.angle)
+    wrong = Problem(system.model, system.length, system.angle)
     wrong.P = system.P.copy()
     wrong.P[slot] *= 1.001
     assert mismatch(rhs_jacobian(wrong, t, y), Jfd) > TOL, piece
@@ -247,7 +247,7 @@ def test_check_sees_every_switch(switch):
 
 def test_quasi_static_not_supported():
     model = make_model(4)
-    system = _System(model, Sinusoid(2.0, 0.2, 0.5), Smooth(0.0, 1.0, 1.0), dynamic_modes=2)
+    system = Problem(model, Sinusoid(2.0, 0.2, 0.5), Smooth(0.0, 1.0, 1.0), dynamic_modes=2)
     y = system.reduce(initial_state(model, Sinusoid(2.0, 0.2, 0.5), Smooth(0.0, 1.0, 1.0)))
     with pytest.raises(NotImplementedError):
         rhs_jacobian(system, 0.1, y)
@@ -255,7 +255,7 @@ def test_quasi_static_not_supported():
 
 def test_length_floor_column_is_zero():
     model = make_model(2)
-    system = _System(model, Free(1.0), Smooth(0.0, 1.0, 1.0))
+    system = Problem(model, Free(1.0), Smooth(0.0, 1.0, 1.0))
     y = initial_state(model, Free(1.0, 0.1), Smooth(0.0, 1.0, 1.0), q0=[1e-9, 0.0])
     y[0] = 0.5 * system.L_floor
     J = rhs_jacobian(system, 0.3, y)
@@ -268,7 +268,7 @@ def test_radau_with_jacobian_matches_dop853():
     t_end = 0.5
     t_eval = np.linspace(0.0, t_end, 51)
     ref = flexarm.simulate(model, length, angle, t_end, backend="plain", t_eval=t_eval, tip_deflection=-0.004)
-    system = _System(model, length, angle)
+    system = Problem(model, length, angle)
     y0 = initial_state(model, length, angle, tip_deflection=-0.004)
     sol = solve_ivp(system.rhs, (0.0, t_end), y0, method="Radau", t_eval=t_eval, rtol=1e-8, atol=1e-11,
                     jac=lambda t, y: rhs_jacobian(system, t, y))

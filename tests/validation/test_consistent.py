@@ -10,7 +10,7 @@ from scipy.optimize import brentq
 import flexarm
 from flexarm.analysis import frozen_frequencies, modal_analysis, static_equilibrium
 from flexarm.drives import Constant
-from flexarm.integrate import Problem as _System, initial_state
+from flexarm.integrate import Problem, initial_state
 
 RHO, EI, LT = 4.015, 756.65, 3.657
 
@@ -87,7 +87,7 @@ def test_axial_inertia_equals_gravity_along_the_beam():
         model = flexarm.Model(LT, RHO, EI, tip_mass=0.7, gravity=g, n_modes=k, gravity_transverse=False,
                               **switches)
         drive_L = flexarm.drives.UserProfile(lambda t, A=accel: (L + 0.5 * A * t * t, A * t, A))
-        sysm = _System(model, drive_L, Constant(math.pi / 2))
+        sysm = Problem(model, drive_L, Constant(math.pi / 2))
         y = initial_state(model, drive_L, Constant(math.pi / 2), q0=q)
         n = k + 2
         return sysm.rhs(0.0, y)[n + 2:2 * n]  # the modal accelerations

@@ -44,7 +44,8 @@ DEFAULTS = dict(
     rtol=1e-9,                  # [-]: SciPy's 1e-3 is far too loose for mm vibrations on m of motion
     atol=1e-12,                 # [-]
     max_step=math.inf,          # [s]
-    output_points=1000,         # output_step default = (t_end - t_start) / output_points
+    output_step=None,           # [s]; None: (t_end - t_start) / output_points
+    output_points=1000,
     min_length_ratio=0.05,      # default min_length = 0.05 Lt [m] (frequencies grow as L^-2)
     max_deflection_ratio=0.25,  # |u(L)|/L beyond which the small-deflection assumption fails
     dynamic_modes="auto",       # see select_dynamic_modes
@@ -452,9 +453,14 @@ class Problem:
         return g
 
 
-def check_initial_state(model: Model, length, angle, **initial) -> None:
-    """ValueError naming the problem if the drives and ``initial`` (q0, q_rate0,
-    tip_deflection, t_start, min_length, max_deflection_ratio, dynamic_modes) do not give a
-    valid initial state (for the scenario validator: no integration)."""
-    t0 = initial.pop("t_start", 0.0)
-    Problem(model, length, angle, t_end=float(t0) + 1.0, t_start=t0, **initial)
+def check_initial_state(model: Model, length, angle, *, t_start=0.0, q0=None, q_rate0=None, tip_deflection=None,
+                        min_length=None, max_deflection_ratio=None, dynamic_modes=None) -> None:
+    """Raise the ValueError :func:`flexarm.simulate` would raise for this initial state (for the
+    scenario validator and sweeps: no integration). None means the default (:data:`DEFAULTS`):
+    initial length outside [min_length, total_length], mass matrix not positive definite,
+    initial tip deflection beyond the small-deflection limit, bad initial vectors."""
+    t0 = float(t_start)
+    ratio = DEFAULTS["max_deflection_ratio"] if max_deflection_ratio is None else max_deflection_ratio
+    nd = select_dynamic_modes(model, DEFAULTS["dynamic_modes"] if dynamic_modes is None else dynamic_modes)
+    Problem(model, length, angle, t_end=t0 + 1.0, t_start=t0, q0=q0, q_rate0=q_rate0, tip_deflection=tip_deflection,
+            min_length=min_length, max_deflection_ratio=ratio, dynamic_modes=nd)
