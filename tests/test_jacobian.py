@@ -283,16 +283,14 @@ def test_radau_with_jacobian_matches_dop853():
 
 
 def test_simulate_passes_the_analytic_jacobian_to_implicit_methods(monkeypatch):
-    import flexarm.jacobian as fj
-
     calls = []
-    real = fj.rhs_jacobian
+    real = Problem.jacobian
 
     def counting(system, t, y):
         calls.append(t)
         return real(system, t, y)
 
-    monkeypatch.setattr(fj, "rhs_jacobian", counting)
+    monkeypatch.setattr(Problem, "jacobian", counting)
     model = flexarm.Model(3.657, 4.015, 756.65, tip_mass=0.5, n_modes=3)
     kw = dict(tip_deflection=-0.004, output_step=0.01)
     r = flexarm.simulate(model, ConstantRate(2.0, 0.3), Smooth(0.0, 0.2, 0.4), 0.4, method="Radau", rtol=1e-8,

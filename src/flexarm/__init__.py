@@ -12,7 +12,7 @@ throughout. The public API:
 True
 """
 
-from . import drives, dynamics
+from . import drives, dynamics  # noqa: F401  (flexarm.dynamics: the (model, state) entry points)
 from .drives import Constant, ConstantRate, Free, Sinusoid, Smooth, SpinUp, UserProfile
 from .model import Model
 from .results import SimulationResult

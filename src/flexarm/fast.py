@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from .integrate.batch import simulate_batch
 from .integrate.problem import compiled_path_obstacle
-from .physics._jit import AVAILABLE
+from .physics.jit import AVAILABLE
 
 __all__ = ["AVAILABLE", "eligible", "encode_drive", "simulate_batch"]
 

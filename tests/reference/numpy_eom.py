@@ -22,7 +22,7 @@ class Assembler:
     only; the model is never modified.
     """
 
-    def __init__(self, model: Model):
+    def __init__(self, model):
         I = model.integrals
         k = model.n_modes
         self.k = k

@@ -42,7 +42,7 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
         :func:`flexarm.simulate`: every case is a :class:`~flexarm.integrate.Problem` checked
         as a single run is, then all run in a numba ``prange`` loop (``NUMBA_NUM_THREADS``).
     """
-    from ..physics._jit import AVAILABLE
+    from ..physics.jit import AVAILABLE
     from . import dop853
     from .problem import select_dynamic_modes
     from .simulate import quasi_static_rates

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from ..physics._jit import KERNEL, njit, prange
+from ..physics.jit import KERNEL, njit, prange
 from ..physics.solve import SINGULAR_PIVOT, ode_rhs, profile
 from ..drives import FREE
 from ..model.terms import DRIVE0, DRIVE_SLOTS, K

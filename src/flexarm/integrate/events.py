@@ -21,7 +21,7 @@ import numpy as np
 
 from ..drives import FREE as FREE_KIND
 from ..model.terms import DRIVE0, LMIN, LT, ND, RATIO
-from ..physics._jit import KERNEL, njit
+from ..physics.jit import KERNEL, njit
 from ..physics.solve import profile
 from ..physics.state import tip_deflection
 

@@ -77,7 +77,7 @@ def compiled_path_obstacle(length, angle, method=DEFAULTS["method"], progress=No
     """Why a run cannot take the compiled path, or None when it can (the one eligibility rule):
     numba, DOP853, a scalar atol, no progress callback and built-in drives (Free only with a
     constant load)."""
-    from ..physics._jit import AVAILABLE
+    from ..physics.jit import AVAILABLE
 
     if not AVAILABLE:
         return "numba is not installed"
@@ -236,7 +236,7 @@ class Problem:
             raise ValueError(f"min_length must be < total_length = {Lt}, got {self.min_length}")
         self.max_deflection_ratio = check_real("max_deflection_ratio", max_deflection_ratio, positive=True)
         k = model.n_modes
-        self.n = n = k + 2
+        self.n = k + 2
         self.nd = nd = k if dynamic_modes is None else select_dynamic_modes(model, dynamic_modes)
         self.nr = nr = nd + 2
         self.quasi_static = nd < k

@@ -41,7 +41,7 @@ def run(problem, progress=None) -> dict:
     t0, t_end, t_eval = problem.t0, problem.t_end, problem.t_eval
     extra = {}
     if problem.method in IMPLICIT_METHODS and not problem.quasi_static:
-        extra["jac"] = lambda t, y: _jacobian(problem, t, y)
+        extra["jac"] = problem.jacobian
     solver = _solver_class(problem.method)(problem.rhs, t0, problem.y0, t_end, rtol=problem.rtol,
                                            atol=problem.atol, max_step=problem.max_step, **extra)
     if progress is True:
@@ -73,12 +73,6 @@ def run(problem, progress=None) -> dict:
     return dict(t=np.array(ts), s=S, sdot=SD, work=Y[:, -2], dissipated=Y[:, -1], force=QF[:, 0], torque=QF[:, 1],
                 status=status, message=message, nfev=solver.nfev, njev=getattr(solver, "njev", 0),
                 nlu=getattr(solver, "nlu", 0), wall_time=wall, t_event=t_event)
-
-
-def _jacobian(problem, t, y):
-    from .. import jacobian
-
-    return jacobian.rhs_jacobian(problem, t, y)  # looked up per call: tests count the calls
 
 
 def _advance(problem, solver, g_prev, i_out, ts, ys, progress_fn):

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.terms import K
-from ._jit import KERNEL, njit
+from .jit import KERNEL, njit
 from .eom import assemble
 from .state import N_ROWS, N_XSLOTS, SD, X_C, X_VG, X_VS, S, as_params, scalar_offset
 

@@ -48,21 +48,29 @@ import numpy as np
 from ..model.terms import (AX, BK, CF, CP, DAMPED, EI, GA, GT, JH, K, LT, MAT_H, MAT_M, MAT_N, MAT_P, MAT_S, MB, ME,
                            ND, PTIP, RHO, VEC_A, VEC_C, VEC_D, VEC_EPS2, VEC_SLOPE, VEC_TIP)
 from ..model.terms import G as GRAV
-from ._jit import KERNEL, njit
+from .jit import KERNEL, njit
 from .state import (B, HQ, HV, MQ, N_ROWS, NQ, NV, PQ, PV, SD, SQ, X_C, X_DISS, X_VG, X_VS, S, offsets,
                     scalar_offset)
 
-__all__ = ["assemble", "damping_coefficient", "dissipation", "equations"]
+__all__ = ["assemble", "omega_squared", "damping_coefficient", "dissipation", "equations"]
+
+
+@njit(inline="always", **KERNEL)
+def omega_squared(P, i, L):
+    """omega_i^2 = eps_i^4 EI / (rho L^4) [1/s^2]: the clamped-free frequency of mode i at free
+    length L (eqs 41-43); the kernel's one expression of it."""
+    k = int(P[K])
+    e2 = P[offsets(k)[1] + VEC_EPS2 * k + i]
+    L2 = L * L
+    return e2 * e2 * P[EI] / (P[RHO] * L2 * L2)
 
 
 @njit(inline="always", **KERNEL)
 def damping_coefficient(P, i, L):
-    """Modal damping c_i = 2 zeta_i omega_i + beta_K omega_i^2 [1/s] of mode i at free length L,
-    omega_i = eps_i^2 sqrt(EI/(rho L^4)) (eq 43)."""
+    """Modal damping c_i = 2 zeta_i omega_i + beta_K omega_i^2 [1/s] of mode i at free length L."""
     k = int(P[K])
-    om, ov, oz, _ = offsets(k)
-    omi = P[ov + VEC_EPS2 * k + i] * np.sqrt(P[EI] / (P[RHO] * L * L * L * L))
-    return 2.0 * P[oz + i] * omi + P[BK] * omi * omi
+    om2 = omega_squared(P, i, L)
+    return 2.0 * P[offsets(k)[2] + i] * np.sqrt(om2) + P[BK] * om2
 
 
 @njit(**KERNEL)
@@ -149,8 +157,7 @@ def assemble(P, W, jq):
                 W[oNV + i] += P[mN + c] * vj
                 W[oPV + i] += P[mP + c] * vj
                 W[oHV + i] += P[mH + c] * vj
-    vD, vT, vS, vC, vA, vE = ov + VEC_D * k, ov + VEC_TIP * k, ov + VEC_SLOPE * k, ov + VEC_C * k, ov + VEC_A * k, \
-        ov + VEC_EPS2 * k
+    vD, vT, vS, vC, vA = ov + VEC_D * k, ov + VEC_TIP * k, ov + VEC_SLOPE * k, ov + VEC_C * k, ov + VEC_A * k
     dq = 0.0 * L      # d.q
     pq = 0.0 * L      # p.q = phi(1).q (tip)
     sq = 0.0 * L      # phi'(1).q (tip slope)
@@ -217,7 +224,6 @@ def assemble(P, W, jq):
     ELv = 0.0 * L
     gDv = 0.0 * L
     om2q2 = 0.0 * L
-    EIr = P[EI] * iL2 * iL2 / rho
     oB = B * n
     damped = P[DAMPED] > 0.5
     for i in range(k):
@@ -233,8 +239,7 @@ def assemble(P, W, jq):
         gD = cp * (2.0 * qi + 2.0 * beta * pq * p_i) - cf * (W[oSQ + i] + gct)
         EL = r * (1.5 * P[vA + i] + 0.5 * beta * p_i)
         CL = (beta * pq * p_i - W[oNQ + i] + ax * (W[oHQ + i] + 2.0 * beta * W[oPQ + i])) * iL2
-        e2 = P[vE + i]
-        om2 = e2 * e2 * EIr                  # omega_i^2 (eq 43)
+        om2 = omega_squared(P, i, L)         # bending stiffness (eq 43)
         gAv += gA * vi
         gBv += gB * vi
         ELv += EL * vi

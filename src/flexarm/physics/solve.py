@@ -24,11 +24,11 @@ from __future__ import annotations
 import numpy as np
 
 from .. import drives as _drives
-from ..model.terms import (AX, CF, CP, DRIVE0, DRIVE1, DRIVE_SLOTS, EI, GA, K, LFLOOR, MAT_H, MAT_M, MAT_N, MAT_P,
-                           MAT_S, ME, ND, PTIP, QSTOL, RHO, VEC_EPS2, VEC_SLOPE, VEC_TIP)
+from ..model.terms import (AX, CF, CP, DRIVE0, DRIVE1, DRIVE_SLOTS, GA, K, LFLOOR, MAT_H, MAT_M, MAT_N, MAT_P,
+                           MAT_S, ME, ND, PTIP, QSTOL, RHO, VEC_SLOPE, VEC_TIP)
 from ..model.terms import G as GRAV
-from ._jit import KERNEL, njit
-from .eom import assemble, dissipation
+from .jit import KERNEL, njit
+from .eom import assemble, dissipation, omega_squared
 from .state import ACC, B, IDX, N_ROWS, RES, SD, X_IN0, X_IN1, X_PIVOT, X_Q0, X_Q1, S, X, offsets, scalar_offset
 
 __all__ = ["ode_rhs", "profile", "MAX_QS_PASSES", "USER_PRESCRIBED", "USER_FREE"]
@@ -172,7 +172,6 @@ def qs_correct(P, W):
     beta = P[ME] / (rho * L)
     cf, cp, ax = P[CF], P[CP], P[AX]
     Lacc = W[ACC * n]  # L_ddot: prescribed, or the free joint's value of this pass
-    EIr = P[EI] / (rho * L2 * L2)
     gsin = P[GRAV] * np.sin(W[oS + 1]) if P[GA] > 0.5 else 0.0 * L
     dmax = 0.0
     qmax = 0.0
@@ -181,7 +180,6 @@ def qs_correct(P, W):
         d = (k + 1) * i
         Mii, Sii, Nii = P[om + MAT_M * k * k + d], P[om + MAT_S * k * k + d], P[om + MAT_N * k * k + d]
         Pii, Hii = P[om + MAT_P * k * k + d], P[om + MAT_H * k * k + d]
-        e2 = P[ov + VEC_EPS2 * k + i]
         dgA = (2.0 * Mii + 0.5 * beta * p_i * p_i + ax * (2.0 * Hii + 4.0 * beta * Pii)) / L2
         dCL = (beta * p_i * p_i - Nii + ax * (Hii + 2.0 * beta * Pii)) / L2
         if P[PTIP] > 0.5:
@@ -190,7 +188,7 @@ def qs_correct(P, W):
         else:
             dct = 2.0 * beta * Pii
         dgD = cp * (2.0 + 2.0 * beta * p_i * p_i) - cf * (Sii + dct)
-        kap = (e2 * e2 * EIr + l * l * (dCL - 0.5 * dgA) - 0.5 * w * w * dgD - gsin / L * (Hii + beta * Pii)
+        kap = (omega_squared(P, i, L) + l * l * (dCL - 0.5 * dgA) - 0.5 * w * w * dgD - gsin / L * (Hii + beta * Pii)
                + Lacc * (Nii - 0.5 * beta * p_i * p_i - ax * (Hii + beta * Pii)) / L)
         dqi = W[RES * n + 2 + i] / kap
         W[oS + 2 + i] += dqi

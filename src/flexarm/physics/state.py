@@ -24,7 +24,7 @@ import numpy as np
 
 from ..model import terms as _terms
 from ..model.terms import RHO, VEC_TIP
-from ._jit import KERNEL, njit
+from .jit import KERNEL, njit
 
 __all__ = ["coordinate_names", "rate_names", "workspace", "as_params", "reduce_state", "tip_deflection",
            "tip_deflection_rows", "ode_size"]

@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import drives as _drives
 from ..model import EFFECTS, Model
+from ..dynamics import tip_deflection
 from ..integrate.problem import DEFAULTS
 from .schema import (
     DRIVE_CLASSES,
@@ -236,7 +237,7 @@ class Validator:
         if "tip_deflection" in init or "q" in init:
             key = "initial.tip_deflection" if "tip_deflection" in init else "initial.q"
             u = (abs(init["tip_deflection"]) if "tip_deflection" in init else
-                 abs(float(np.dot(model.integrals.tip, init["q"]))) / math.sqrt(model.mass_per_length * L0))
+                 abs(tip_deflection(model, np.r_[L0, 0.0, init["q"]])))
             if u > ratio * L0:
                 raise self.error(key, f"initial tip deflection {u:g} m exceeds simulation.max_deflection_ratio"
                                       f" = {ratio:g} of the initial length {L0:g} m (small-deflection limit)")

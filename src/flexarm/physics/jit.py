@@ -15,7 +15,8 @@ except ImportError:  # pragma: no cover - exercised only without numba
         return lambda f: f
 
 #: options of every kernel function: cached machine code, NumPy's floating-point error model
-#: (a division by zero gives inf/nan, as in NumPy, instead of raising)
-KERNEL = dict(cache=True, error_model="numpy")
+#: (a division by zero gives inf/nan, as in NumPy, instead of raising), released GIL (threads run
+#: side by side: a run owns its workspace)
+KERNEL = dict(cache=True, error_model="numpy", nogil=True)
 
 __all__ = ["njit", "prange", "AVAILABLE", "KERNEL"]

@@ -1,0 +1,279 @@
+"""The package's structure, checked from its source so that it cannot quietly decay.
+
+* Layering: every import in ``src/flexarm`` (module level and inside functions, parsed with
+  ``ast``) goes to the same floor or a lower one: model -> drives -> physics -> results ->
+  integrate -> library entry points -> clients; ``plots`` and ``plot_worker`` import nothing
+  from flexarm (leaves anyone may use). No import cycle between modules.
+* No private name (``_x``) is imported from another flexarm module.
+* Model and data apart: a Model holds no cache and its terms are read-only; two threads
+  simulating with one shared Model give the results of serial runs.
+* The one kernel against the independent NumPy oracle (tests/reference/numpy_eom.py) at random
+  states, for every variant and effect switch.
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import flexarm
+from flexarm.drives import ConstantRate, Free, Sinusoid, Smooth
+
+SRC = Path(flexarm.__file__).parent
+sys.path.insert(0, str(Path(__file__).parent / "reference"))
+import numpy_eom  # noqa: E402
+
+#: floor of each module (by prefix, longest match first); equal floors may import each other
+#: only within one subpackage
+FLOORS = [
+    ("flexarm.model", 0),
+    ("flexarm.drives", 1),
+    ("flexarm.physics", 2),
+    ("flexarm.results", 3),
+    ("flexarm.integrate", 4),
+    ("flexarm.dynamics", 5), ("flexarm.jacobian", 5), ("flexarm.analysis", 5), ("flexarm.fast", 5),
+    ("flexarm.modes", 5), ("flexarm.integrals", 5),
+    ("flexarm.scenario", 6), ("flexarm.campbell_io", 6),
+    ("flexarm.paper", 7),
+    ("flexarm.measure", 8), ("flexarm.reproduce", 8),
+    ("flexarm.cli", 9), ("flexarm.__main__", 10),
+]
+LEAVES = ("flexarm.plots", "flexarm.plot_worker")
+
+
+def module_name(path: Path) -> str:
+    rel = path.relative_to(SRC.parent).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def floor(mod: str):
+    if mod == "flexarm" or mod in LEAVES or any(mod.startswith(leaf + ".") for leaf in LEAVES):
+        return None
+    best = None
+    for prefix, level in FLOORS:
+        if (mod == prefix or mod.startswith(prefix + ".")) and (best is None or len(prefix) > len(best[0])):
+            best = (prefix, level)
+    assert best is not None, f"{mod} has no floor in FLOORS: add it"
+    return best[1]
+
+
+def imports(path: Path):
+    """(line, imported module, imported names) of every flexarm import in a file."""
+    mod = module_name(path)
+    package = mod if path.name == "__init__.py" else mod.rsplit(".", 1)[0]
+    tree = ast.parse(path.read_text(), str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.split(".")[0] == "flexarm":
+                    yield node.lineno, a.name, []
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[:len(base) - (node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if target.split(".")[0] != "flexarm":
+                continue
+            names = [a.name for a in node.names]
+            if node.module is None or target == "flexarm":  # from . import x: x may be a module
+                for name in names:
+                    sub = f"{target}.{name}"
+                    if (SRC.parent / (sub.replace(".", "/") + ".py")).exists() or \
+                            (SRC.parent / sub.replace(".", "/") / "__init__.py").exists():
+                        yield node.lineno, sub, []
+                    else:
+                        yield node.lineno, target, [name]
+            else:
+                yield node.lineno, target, names
+
+
+FILES = sorted(p for p in SRC.rglob("*.py") if "__pycache__" not in p.parts)
+
+
+def edges():
+    for path in FILES:
+        src = module_name(path)
+        for line, target, names in imports(path):
+            yield path, line, src, target, names
+
+
+def test_every_module_has_a_floor():
+    for path in FILES:
+        floor(module_name(path))
+
+
+def test_no_import_goes_up_a_floor():
+    bad = []
+    for path, line, src, target, _ in edges():
+        if target == "flexarm":
+            if src not in ("flexarm.cli", "flexarm.__main__"):  # the version string
+                bad.append(f"{path.name}:{line} {src} imports the package root")
+            continue
+        if target in LEAVES or any(target.startswith(leaf + ".") for leaf in LEAVES):
+            continue
+        if src in LEAVES:
+            bad.append(f"{path.name}:{line} leaf {src} imports {target}")
+            continue
+        fs, ft = floor(src), floor(target)
+        if fs is None:
+            continue
+        same_package = src.split(".")[:2] == target.split(".")[:2]
+        if ft > fs or (ft == fs and not same_package and fs != 5):
+            bad.append(f"{path.relative_to(SRC)}:{line} {src} (floor {fs}) imports {target} (floor {ft})")
+    assert not bad, "\n".join(bad)
+
+
+def test_no_import_cycle():
+    graph = {}
+    for _, _, src, target, _ in edges():
+        if target != src and target != "flexarm" and not (src == "flexarm" or target.startswith(src + ".")):
+            graph.setdefault(src, set()).add(target)
+    # a package's __init__ re-exporting its modules is not a cycle with them
+    state, stack, cycles = {}, [], []
+
+    def visit(u):
+        state[u] = 1
+        stack.append(u)
+        for v in graph.get(u, ()):
+            if v.startswith(u + ".") or u.startswith(v + ".") and v.count(".") < u.count("."):
+                continue  # a package and its own modules
+            if state.get(v) == 1:
+                cycles.append(stack[stack.index(v):] + [v])
+            elif not state.get(v):
+                visit(v)
+        stack.pop()
+        state[u] = 2
+
+    for u in list(graph):
+        if not state.get(u):
+            visit(u)
+    assert not cycles, cycles
+
+
+def test_no_private_name_crosses_a_module_border():
+    bad = [f"{path.relative_to(SRC)}:{line} imports {target}.{name}"
+           for path, line, src, target, names in edges() for name in names
+           if name.startswith("_") and not name.startswith("__") and target != src]
+    assert not bad, "\n".join(bad)
+
+
+def test_the_checks_see_a_violation(tmp_path):
+    """The parser resolves relative and function-level imports (so the layering test can fail)."""
+    path = SRC / "physics" / "eom.py"
+    found = {t for _, t, _ in imports(path)}
+    assert "flexarm.model.terms" in found and "flexarm.physics.jit" in found
+    inner = {t for _, t, _ in imports(SRC / "integrate" / "simulate.py")}
+    assert "flexarm.integrate.dop853" in inner  # imported inside simulate()
+    assert floor("flexarm.integrate.problem") > floor("flexarm.physics.eom") > floor("flexarm.model.terms")
+
+
+# ------------------------------------------------------------------ model and data apart
+PAPER_BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)
+
+
+def test_model_holds_no_cache_and_its_terms_are_read_only():
+    model = flexarm.Model(**PAPER_BEAM)
+    assert not hasattr(model, "_cache")
+    assert not model.terms.flags.writeable
+    before = model.terms.copy()
+    flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.0, 0.2, tip_deflection=-0.005, backend="plain")
+    flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.0, 0.2, tip_deflection=-0.005)
+    np.testing.assert_array_equal(model.terms, before)
+    with pytest.raises(ValueError):
+        model.terms[0] = 1.0
+
+
+@pytest.mark.parametrize("backend", ["plain", "fast"])
+def test_two_threads_sharing_a_model_match_serial_runs(backend):
+    model = flexarm.Model(**PAPER_BEAM, tip_mass=0.5, modal_damping=0.01)
+    cases = [
+        (Sinusoid(2.0, 0.2, 0.5), Smooth(0.0, 0.3, 1.0), dict(tip_deflection=-0.004)),
+        (Free(1.8, 0.1, -2.0), Sinusoid(-0.2, 0.05, 0.5), dict(q0=[1e-3, 0.0, 2e-5])),
+    ]
+    kw = dict(output_step=0.01, rtol=1e-8, atol=1e-11, backend=backend)
+    t_end = 0.6 if backend == "plain" else 2.0
+    serial = [flexarm.simulate(model, a, b, t_end, **c, **kw) for a, b, c in cases]
+    out = [None, None]
+
+    def run(i):
+        a, b, c = cases[i]
+        # interleave: each thread runs its case three times
+        for _ in range(3):
+            out[i] = flexarm.simulate(model, a, b, t_end, **c, **kw)
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    for ser, par in zip(serial, out):
+        assert ser.status == 0 and par.status == 0
+        np.testing.assert_array_equal(par.s, ser.s)
+        np.testing.assert_array_equal(par.force, ser.force)
+        np.testing.assert_array_equal(par.torque, ser.torque)
+
+
+# ------------------------------------------------------------------ the kernel vs the oracle
+VARIANTS = {
+    "paper": dict(variant="paper"),
+    "paper-tip-consistent": dict(variant="paper", tip_stiffening="consistent"),
+    "consistent": dict(),
+    "no-centrifugal": dict(centrifugal_stiffening=False),
+    "no-centripetal": dict(centripetal_softening=False),
+    "no-axial-inertia": dict(axial_inertia=False),
+    "no-gravity-axial": dict(gravity_axial=False),
+    "no-gravity-transverse": dict(gravity_transverse=False),
+    "damped": dict(modal_damping=0.03, stiffness_damping=2e-4),
+}
+
+
+@pytest.mark.parametrize("name", list(VARIANTS))
+def test_kernel_matches_the_numpy_oracle(name):
+    rng = np.random.default_rng(list(VARIANTS).index(name))
+    for k in (1, 3, 9, 12):  # both product loops of the kernel (k <= 8 and k > 8)
+        model = flexarm.Model(**PAPER_BEAM, n_modes=k, tip_mass=1.3, hub_inertia=0.4, gravity=9.81, **VARIANTS[name])
+        oracle = numpy_eom.Assembler(model)
+        for _ in range(3):
+            s = np.r_[rng.uniform(0.3, 3.4), rng.uniform(-3, 3), 1e-3 * rng.standard_normal(k)]
+            v = np.r_[rng.uniform(-1, 1, 2), 0.05 * rng.standard_normal(k)]
+            M_ref, b_ref = (x.copy() for x in oracle(s, v))
+            M, b = flexarm.dynamics.equations(model, s, v)
+            np.testing.assert_allclose(M, M_ref, rtol=0, atol=1e-13 * np.abs(M_ref).max())
+            np.testing.assert_allclose(b, b_ref, rtol=0, atol=1e-12 * np.abs(b_ref).max())
+            # the energies of the kernel's rows: kinetic from the oracle's Mt and c
+            c = oracle.centrifugal_coefficient(s)
+            T_ref = 0.5 * v @ M_ref @ v + 0.5 * c * v[1] ** 2
+            assert flexarm.dynamics.kinetic_energy(model, s, v) == pytest.approx(T_ref, rel=1e-12, abs=1e-14)
+            Vs, Vg = oracle.potential(s)
+            assert flexarm.dynamics.strain_energy(model, s) == pytest.approx(Vs, rel=1e-12, abs=1e-15)
+            assert flexarm.dynamics.gravity_energy(model, s) == pytest.approx(Vg, rel=1e-12, abs=1e-12)
+
+
+def test_oracle_comparison_bites():
+    """A 1e-6 change of one packed coefficient of the kernel (a tip-mass term, the N matrix)
+    is seen by the oracle comparison above."""
+    from flexarm.model import terms as T
+    from flexarm.physics.eom import equations
+
+    model = flexarm.Model(**PAPER_BEAM, n_modes=3, tip_mass=1.3, gravity=9.81)
+    s = np.r_[1.7, 0.4, 2e-3, -4e-4, 1e-4]
+    v = np.r_[0.6, 0.9, 0.05, -0.02, 0.01]
+    M_ref, b_ref = (x.copy() for x in numpy_eom.Assembler(model)(s, v))
+    k = 3
+    om, ov, _, _ = T.offsets(k)
+    for slot in (T.ME, om + (T.MAT_N * k + 1) * k + 0, ov + T.VEC_A * k + 2):
+        P = np.array(model.terms)
+        P[slot] *= 1 + 1e-6
+        M, b = equations(P, s, v)
+        err = max(np.abs(M - M_ref).max() / np.abs(M_ref).max(), np.abs(b - b_ref).max() / np.abs(b_ref).max())
+        assert err > 1e-12, slot
