@@ -277,3 +277,21 @@ def test_oracle_comparison_bites():
         M, b = equations(P, s, v)
         err = max(np.abs(M - M_ref).max() / np.abs(M_ref).max(), np.abs(b - b_ref).max() / np.abs(b_ref).max())
         assert err > 1e-12, slot
+
+
+def test_stale_machine_code_is_removed_when_a_kernel_source_changes(tmp_path):
+    """numba keys its cache on each function's own file; the guard hashes every kernel source so
+    that an edit of the kernel also drops the cached integrator loop that embeds it."""
+    from flexarm.physics.jit import KERNEL_SOURCES, invalidate_stale_cache
+
+    for name in KERNEL_SOURCES:
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(f"# {name}\n")
+    cache = tmp_path / "integrate" / "__pycache__"
+    cache.mkdir(parents=True)
+    invalidate_stale_cache(tmp_path)               # first run: stamp written
+    (cache / "dop853.integrate-1.py311.nbi").write_text("index")
+    assert invalidate_stale_cache(tmp_path) is False and (cache / "dop853.integrate-1.py311.nbi").exists()
+    (tmp_path / "physics" / "eom.py").write_text("# a changed term\n")
+    assert invalidate_stale_cache(tmp_path) is True
+    assert not (cache / "dop853.integrate-1.py311.nbi").exists()

@@ -24,6 +24,16 @@ __all__ = ["frozen_frequencies", "linearized_modal_matrices", "exact_cantilever_
            "modal_analysis", "ModalAnalysis", "campbell"]
 
 
+def _steady_state(model: Model, length, angle, angle_rate):
+    """(s, sdot) of the steady motion: L frozen, theta at ``angle`` turning at ``angle_rate``, q = 0."""
+    k = model.n_modes
+    s0 = np.zeros(k + 2)
+    s0[0], s0[1] = model.check_length(length), angle
+    sd0 = np.zeros(k + 2)
+    sd0[1] = angle_rate
+    return s0, sd0
+
+
 def linearized_modal_matrices(model: Model, length: float, angle_rate: float = 0.0, angle: float = 0.0):
     """(M, G, K) of the modal equations linearized about q = 0, q' = 0 at fixed L, theta' = Omega.
 
@@ -37,14 +47,10 @@ def linearized_modal_matrices(model: Model, length: float, angle_rate: float = 0
     angle : float
         Hub angle theta [rad] (matters only with gravity; rigid-body gravity does not load q).
     """
-    L = model.check_length(length)
-    k = model.n_modes
-    s0 = np.zeros(k + 2)
-    s0[0], s0[1] = L, angle
-    sd0 = np.zeros(k + 2)
-    sd0[1] = angle_rate
     from .dynamics import mass_matrix
     from .jacobian import bias_derivatives
+
+    s0, sd0 = _steady_state(model, length, angle, angle_rate)
 
     M = mass_matrix(model, s0)[2:, 2:]
     _, dbs, dbv = bias_derivatives(model, s0, sd0)
@@ -105,14 +111,9 @@ def static_equilibrium(model: Model, length: float, angle: float = 0.0, angle_ra
     model) this is the sag; without any load it is zero."""
     from .dynamics import bias_forces
 
-    L = model.check_length(length)
-    k = model.n_modes
-    s0 = np.zeros(k + 2)
-    s0[0], s0[1] = L, angle
-    sd0 = np.zeros(k + 2)
-    sd0[1] = angle_rate
+    s0, sd0 = _steady_state(model, length, angle, angle_rate)
     f = bias_forces(model, s0, sd0)[2:]
-    _, _, K = linearized_modal_matrices(model, L, angle_rate, angle)
+    _, _, K = linearized_modal_matrices(model, s0[0], angle_rate, angle)
     return np.linalg.solve(K, -f)
 
 

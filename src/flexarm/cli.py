@@ -93,7 +93,7 @@ class _Progress:
 
 
 def _compiled(scenario) -> bool:
-    """Whether the scenario runs on the compiled path (:mod:`flexarm.fast`) without a progress
+    """Whether the scenario runs on the compiled path (:mod:`flexarm.integrate.dop853`) without a progress
     callback; anything unexpected counts as no."""
     try:
         from .integrate.problem import DEFAULTS, compiled_path_obstacle

@@ -46,30 +46,35 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.terms import (AX, BK, CF, CP, DAMPED, EI, GA, GT, JH, K, LT, MAT_H, MAT_M, MAT_N, MAT_P, MAT_S, MB, ME,
-                           ND, PTIP, RHO, VEC_A, VEC_C, VEC_D, VEC_EPS2, VEC_SLOPE, VEC_TIP)
+                           N_MATS, ND, PTIP, RHO, VEC_A, VEC_C, VEC_D, VEC_EPS2, VEC_SLOPE, VEC_TIP)
 from ..model.terms import G as GRAV
 from .jit import KERNEL, njit
 from .state import (B, HQ, HV, MQ, N_ROWS, NQ, NV, PQ, PV, SD, SQ, X_C, X_DISS, X_VG, X_VS, S, offsets,
                     scalar_offset)
 
-__all__ = ["assemble", "omega_squared", "damping_coefficient", "dissipation", "equations"]
+__all__ = ["assemble", "bending_scale", "omega_squared", "damping_coefficient", "dissipation", "equations"]
 
 
 @njit(inline="always", **KERNEL)
-def omega_squared(P, i, L):
-    """omega_i^2 = eps_i^4 EI / (rho L^4) [1/s^2]: the clamped-free frequency of mode i at free
-    length L (eqs 41-43); the kernel's one expression of it."""
+def bending_scale(P, L):
+    """EI / (rho L^4) [1/s^2] at free length L: omega_i^2 = eps_i^4 times this (eq 43)."""
+    L2 = L * L
+    return P[EI] / (P[RHO] * L2 * L2)
+
+
+@njit(inline="always", **KERNEL)
+def omega_squared(P, i, scale):
+    """omega_i^2 = eps_i^4 EI / (rho L^4) [1/s^2]: the clamped-free frequency of mode i (eqs
+    41-43), ``scale`` = :func:`bending_scale`; the kernel's one expression of it."""
     k = int(P[K])
     e2 = P[offsets(k)[1] + VEC_EPS2 * k + i]
-    L2 = L * L
-    return e2 * e2 * P[EI] / (P[RHO] * L2 * L2)
+    return e2 * e2 * scale
 
 
 @njit(inline="always", **KERNEL)
-def damping_coefficient(P, i, L):
-    """Modal damping c_i = 2 zeta_i omega_i + beta_K omega_i^2 [1/s] of mode i at free length L."""
+def damping_coefficient(P, i, om2):
+    """Modal damping c_i = 2 zeta_i omega_i + beta_K omega_i^2 [1/s] of mode i, from omega_i^2."""
     k = int(P[K])
-    om2 = omega_squared(P, i, L)
     return 2.0 * P[offsets(k)[2] + i] * np.sqrt(om2) + P[BK] * om2
 
 
@@ -131,32 +136,32 @@ def assemble(P, W, jq):
             W[oNV + i] = b2
             W[oPV + i] = b3
             W[oHV + i] = b4
-    else:  # axpy down contiguous columns: vectorizes for many modes
+    else:  # axpy down contiguous columns, on 2-D views (worth their set-up for many modes): vectorizes
+        mats = P[om:ov].reshape((N_MATS, k, k))  # mats[m, j, i] = element (i, j) of matrix m
+        R = W[:N_ROWS * n].reshape((N_ROWS, n))
         for i in range(k):
-            W[oMQ + i] = 0.0
-            W[oSQ + i] = 0.0
-            W[oNQ + i] = 0.0
-            W[oPQ + i] = 0.0
-            W[oHQ + i] = 0.0
-            W[oNV + i] = 0.0
-            W[oPV + i] = 0.0
-            W[oHV + i] = 0.0
+            R[MQ, i] = 0.0
+            R[SQ, i] = 0.0
+            R[NQ, i] = 0.0
+            R[PQ, i] = 0.0
+            R[HQ, i] = 0.0
+            R[NV, i] = 0.0
+            R[PV, i] = 0.0
+            R[HV, i] = 0.0
         for j in range(jq):
-            qj = W[oS + 2 + j]
+            qj = R[S, 2 + j]
             for i in range(k):
-                c = j * k + i
-                W[oMQ + i] += P[mM + c] * qj
-                W[oSQ + i] += P[mS + c] * qj
-                W[oNQ + i] += P[mN + c] * qj
-                W[oPQ + i] += P[mP + c] * qj
-                W[oHQ + i] += P[mH + c] * qj
+                R[MQ, i] += mats[MAT_M, j, i] * qj
+                R[SQ, i] += mats[MAT_S, j, i] * qj
+                R[NQ, i] += mats[MAT_N, j, i] * qj
+                R[PQ, i] += mats[MAT_P, j, i] * qj
+                R[HQ, i] += mats[MAT_H, j, i] * qj
         for j in range(nd):
-            vj = W[oV + 2 + j]
+            vj = R[SD, 2 + j]
             for i in range(k):
-                c = j * k + i
-                W[oNV + i] += P[mN + c] * vj
-                W[oPV + i] += P[mP + c] * vj
-                W[oHV + i] += P[mH + c] * vj
+                R[NV, i] += mats[MAT_N, j, i] * vj
+                R[PV, i] += mats[MAT_P, j, i] * vj
+                R[HV, i] += mats[MAT_H, j, i] * vj
     vD, vT, vS, vC, vA = ov + VEC_D * k, ov + VEC_TIP * k, ov + VEC_SLOPE * k, ov + VEC_C * k, ov + VEC_A * k
     dq = 0.0 * L      # d.q
     pq = 0.0 * L      # p.q = phi(1).q (tip)
@@ -226,6 +231,7 @@ def assemble(P, W, jq):
     om2q2 = 0.0 * L
     oB = B * n
     damped = P[DAMPED] > 0.5
+    EIr = bending_scale(P, L)
     for i in range(k):
         p_i = P[vT + i]
         vi = W[oV + 2 + i]
@@ -239,7 +245,7 @@ def assemble(P, W, jq):
         gD = cp * (2.0 * qi + 2.0 * beta * pq * p_i) - cf * (W[oSQ + i] + gct)
         EL = r * (1.5 * P[vA + i] + 0.5 * beta * p_i)
         CL = (beta * pq * p_i - W[oNQ + i] + ax * (W[oHQ + i] + 2.0 * beta * W[oPQ + i])) * iL2
-        om2 = omega_squared(P, i, L)         # bending stiffness (eq 43)
+        om2 = omega_squared(P, i, EIr)         # bending stiffness (eq 43)
         gAv += gA * vi
         gBv += gB * vi
         ELv += EL * vi
@@ -250,7 +256,7 @@ def assemble(P, W, jq):
         bq = (l * l * (CL - 0.5 * gA) + l * w * (EL - gB) + (2.0 * l * iL) * W[oNV + i]
               - (beta * iL) * l * pv * p_i - 0.5 * w * w * gD + om2 * qi)
         if damped:
-            bq += damping_coefficient(P, i, L) * vi
+            bq += damping_coefficient(P, i, om2) * vi
         W[oB + 2 + i] = bq
     # L row (eq 44) and theta row (eq 45); the (1/L) v^T N v terms cancel (N skew), Hb does not
     W[oB] = (0.5 * A_L * l * l + l * gAv + w * gBv - 0.5 * D_L * w * w - w * ELv
@@ -291,11 +297,11 @@ def dissipation(P, W):
     k = int(P[K])
     n = k + 2
     nd = int(P[ND])
-    L = W[S * n]
+    EIr = bending_scale(P, W[S * n])
     out = 0.0 * W[0]
     for i in range(nd):
         vi = W[SD * n + 2 + i]
-        out += damping_coefficient(P, i, L) * vi * vi
+        out += damping_coefficient(P, i, omega_squared(P, i, EIr)) * vi * vi
     W[scalar_offset(n) + X_DISS] = out
     return out
 

@@ -28,8 +28,8 @@ from ..model.terms import (AX, CF, CP, DRIVE0, DRIVE1, DRIVE_SLOTS, GA, K, LFLOO
                            MAT_S, ME, ND, PTIP, QSTOL, RHO, VEC_SLOPE, VEC_TIP)
 from ..model.terms import G as GRAV
 from .jit import KERNEL, njit
-from .eom import assemble, dissipation, omega_squared
-from .state import ACC, B, IDX, N_ROWS, RES, SD, X_IN0, X_IN1, X_PIVOT, X_Q0, X_Q1, S, X, offsets, scalar_offset
+from .eom import assemble, bending_scale, dissipation, omega_squared
+from .state import ACC, B, IDX, N_ROWS, RES, SD, X_IN0, X_IN1, X_PASSES, X_PIVOT, X_Q0, X_Q1, S, X, offsets, scalar_offset
 
 __all__ = ["ode_rhs", "profile", "MAX_QS_PASSES", "USER_PRESCRIBED", "USER_FREE"]
 
@@ -172,6 +172,7 @@ def qs_correct(P, W):
     beta = P[ME] / (rho * L)
     cf, cp, ax = P[CF], P[CP], P[AX]
     Lacc = W[ACC * n]  # L_ddot: prescribed, or the free joint's value of this pass
+    EIr = bending_scale(P, L)
     gsin = P[GRAV] * np.sin(W[oS + 1]) if P[GA] > 0.5 else 0.0 * L
     dmax = 0.0
     qmax = 0.0
@@ -188,7 +189,7 @@ def qs_correct(P, W):
         else:
             dct = 2.0 * beta * Pii
         dgD = cp * (2.0 + 2.0 * beta * p_i * p_i) - cf * (Sii + dct)
-        kap = (omega_squared(P, i, L) + l * l * (dCL - 0.5 * dgA) - 0.5 * w * w * dgD - gsin / L * (Hii + beta * Pii)
+        kap = (omega_squared(P, i, EIr) + l * l * (dCL - 0.5 * dgA) - 0.5 * w * w * dgD - gsin / L * (Hii + beta * Pii)
                + Lacc * (Nii - 0.5 * beta * p_i * p_i - ax * (Hii + beta * Pii)) / L)
         dqi = W[RES * n + 2 + i] / kap
         W[oS + 2 + i] += dqi
@@ -220,7 +221,9 @@ def accelerations(P, W):
     converged = nd == k
     jq = nd
     ok = True
+    passes = 0
     for _ in range(MAX_QS_PASSES):
+        passes += 1
         assemble(P, W, jq)
         ok = solve_pass(P, W)
         if converged or not ok:
@@ -229,6 +232,7 @@ def accelerations(P, W):
         if converged:
             break
         jq = k
+    W[scalar_offset(n) + X_PASSES] = passes
     return ok and converged
 
 

@@ -41,7 +41,9 @@ X_Q0, X_Q1, X_C, X_VS, X_VG, X_DISS = range(6)
 X_IN0, X_IN1 = 6, 10
 #: the solved block's smallest Cholesky pivot relative to its diagonal entry (conditioning)
 X_PIVOT = 14
-N_XSLOTS = 15
+#: passes of the quasi-static iteration in the last evaluation (1 when all modes are dynamic)
+X_PASSES = 15
+N_XSLOTS = 16
 
 
 def coordinate_names(k: int) -> list[str]:

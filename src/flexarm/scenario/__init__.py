@@ -52,7 +52,7 @@ File format (every key in SI units; "Al-Bedoor & Khulief 1996" equation numbers)
     output_step = 0.005          # [s], > 0         (default: flexarm.simulate's)
     rtol = 1e-9                  # [-], > 0          (default: flexarm.simulate's)
     atol = 1e-12                 # [-], > 0          (default: flexarm.simulate's)
-    method = "DOP853"            # one of flexarm.simulate.METHODS
+    method = "DOP853"            # one of flexarm.integrate.METHODS
     min_length = 0.2             # [m], in (0, total_length) (default 0.05 total_length)
     max_deflection_ratio = 0.25  # [-], > 0          (default 0.25)
     dynamic_modes = "auto"       # "auto", "all" or 1..n_modes: the higher modes are quasi-static
