@@ -18,7 +18,7 @@ import flexarm
 from flexarm.dynamics import equations
 
 sys.path.insert(0, str(Path(__file__).parent / "reference"))
-from printed_eom import EQ45_FLAGS, EQ46_FLAGS, FLAGS, READING_A, READING_B, PrintedAssembler  # noqa: E402
+from printed_eom import EQ45_FLAGS, FLAGS, READING_A, READING_B, PrintedAssembler  # noqa: E402
 
 BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)
 

@@ -296,7 +296,7 @@ class Problem:
         return workspace(self.n, dtype)
 
     def _inputs(self, t, W, loads=None):
-        """The user drives' values at t into W's input slots (physics.solve.set_drives); a
+        """The user drives' values at t into W's input slots (read by physics.solve.ode_rhs); a
         free joint's load callable is evaluated at the state W holds (``loads`` overrides)."""
         from ..physics.state import SD, X_IN0, X_IN1, S, scalar_offset
 

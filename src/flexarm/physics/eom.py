@@ -29,7 +29,9 @@ Every entry of Mt is a power of L times the dimensionless integrals of
 with H = int (1 - xi) phi' phi'^T, Hb = H + beta P, H2 = H + 2 beta P and the effect switches
 cf, cp, ax, ga, gt (centrifugal stiffening, centripetal softening, axial inertia, gravity
 axial, gravity transverse; folded into the model's terms, :mod:`flexarm.model.terms`).
-Damping adds (2 zeta_i omega_i + beta_K omega_i^2) qdot_i to the modal rows.
+Damping adds c_i qdot_i, c_i = 2 zeta_i omega_i + beta_K omega_i^2, to the modal rows; assemble
+leaves omega_i^2 and c_i in the workspace (rows OM2, CD) for the quasi-static iteration and
+the dissipated power.
 
 Derivative mode
 ---------------
@@ -49,33 +51,10 @@ from ..model.terms import (AX, BK, CF, CP, DAMPED, EI, GA, GT, JH, K, LT, MAT_H,
                            N_MATS, ND, PTIP, RHO, VEC_A, VEC_C, VEC_D, VEC_EPS2, VEC_SLOPE, VEC_TIP)
 from ..model.terms import G as GRAV
 from .jit import KERNEL, njit
-from .state import (B, HQ, HV, MQ, N_ROWS, NQ, NV, PQ, PV, SD, SQ, X_C, X_DISS, X_VG, X_VS, S, offsets,
+from .state import (CD, OM2, B, HQ, HV, MQ, N_ROWS, NQ, NV, PQ, PV, SD, SQ, X_C, X_VG, X_VS, S, offsets,
                     scalar_offset)
 
-__all__ = ["assemble", "bending_scale", "omega_squared", "damping_coefficient", "dissipation", "equations"]
-
-
-@njit(inline="always", **KERNEL)
-def bending_scale(P, L):
-    """EI / (rho L^4) [1/s^2] at free length L: omega_i^2 = eps_i^4 times this (eq 43)."""
-    L2 = L * L
-    return P[EI] / (P[RHO] * L2 * L2)
-
-
-@njit(inline="always", **KERNEL)
-def omega_squared(P, i, scale):
-    """omega_i^2 = eps_i^4 EI / (rho L^4) [1/s^2]: the clamped-free frequency of mode i (eqs
-    41-43), ``scale`` = :func:`bending_scale`; the kernel's one expression of it."""
-    k = int(P[K])
-    e2 = P[offsets(k)[1] + VEC_EPS2 * k + i]
-    return e2 * e2 * scale
-
-
-@njit(inline="always", **KERNEL)
-def damping_coefficient(P, i, om2):
-    """Modal damping c_i = 2 zeta_i omega_i + beta_K omega_i^2 [1/s] of mode i, from omega_i^2."""
-    k = int(P[K])
-    return 2.0 * P[offsets(k)[2] + i] * np.sqrt(om2) + P[BK] * om2
+__all__ = ["assemble", "equations"]
 
 
 @njit(**KERNEL)
@@ -162,7 +141,8 @@ def assemble(P, W, jq):
                 R[NV, i] += mats[MAT_N, j, i] * vj
                 R[PV, i] += mats[MAT_P, j, i] * vj
                 R[HV, i] += mats[MAT_H, j, i] * vj
-    vD, vT, vS, vC, vA = ov + VEC_D * k, ov + VEC_TIP * k, ov + VEC_SLOPE * k, ov + VEC_C * k, ov + VEC_A * k
+    vD, vT, vS, vC, vA, vE = ov + VEC_D * k, ov + VEC_TIP * k, ov + VEC_SLOPE * k, ov + VEC_C * k, ov + VEC_A * k, \
+        ov + VEC_EPS2 * k
     dq = 0.0 * L      # d.q
     pq = 0.0 * L      # p.q = phi(1).q (tip)
     sq = 0.0 * L      # phi'(1).q (tip slope)
@@ -231,7 +211,9 @@ def assemble(P, W, jq):
     om2q2 = 0.0 * L
     oB = B * n
     damped = P[DAMPED] > 0.5
-    EIr = bending_scale(P, L)
+    EIr = P[EI] * iL2 * iL2 / rho
+    oOM2 = OM2 * n
+    oCD = CD * n
     for i in range(k):
         p_i = P[vT + i]
         vi = W[oV + 2 + i]
@@ -245,7 +227,9 @@ def assemble(P, W, jq):
         gD = cp * (2.0 * qi + 2.0 * beta * pq * p_i) - cf * (W[oSQ + i] + gct)
         EL = r * (1.5 * P[vA + i] + 0.5 * beta * p_i)
         CL = (beta * pq * p_i - W[oNQ + i] + ax * (W[oHQ + i] + 2.0 * beta * W[oPQ + i])) * iL2
-        om2 = omega_squared(P, i, EIr)         # bending stiffness (eq 43)
+        e2 = P[vE + i]
+        om2 = e2 * e2 * EIr                    # omega_i^2 = eps_i^4 EI/(rho L^4) (eqs 41-43)
+        W[oOM2 + i] = om2
         gAv += gA * vi
         gBv += gB * vi
         ELv += EL * vi
@@ -255,8 +239,10 @@ def assemble(P, W, jq):
         # L_dot (p.qdot) p/L, centrifugal/centripetal theta_dot^2 dD/dq, bending omega^2 q
         bq = (l * l * (CL - 0.5 * gA) + l * w * (EL - gB) + (2.0 * l * iL) * W[oNV + i]
               - (beta * iL) * l * pv * p_i - 0.5 * w * w * gD + om2 * qi)
-        if damped:
-            bq += damping_coefficient(P, i, om2) * vi
+        if damped:                             # c_i = 2 zeta_i omega_i + beta_K omega_i^2
+            ci = 2.0 * P[oz + i] * np.sqrt(om2) + P[BK] * om2
+            W[oCD + i] = ci
+            bq += ci * vi
         W[oB + 2 + i] = bq
     # L row (eq 44) and theta row (eq 45); the (1/L) v^T N v terms cancel (N skew), Hb does not
     W[oB] = (0.5 * A_L * l * l + l * gAv + w * gBv - 0.5 * D_L * w * w - w * ELv
@@ -287,23 +273,6 @@ def assemble(P, W, jq):
     W[xs + X_C] = cf * (0.5 * qSq + ctip)     # V_r = 1/2 c theta_dot^2 (eqs 28, 41)
     W[xs + X_VS] = 0.5 * om2q2                # V_s (eqs 22, 41)
     W[xs + X_VG] = Vg                         # V_g (eq 24 + consistent terms)
-
-
-@njit(inline="always", **KERNEL)
-def dissipation(P, W):
-    """Power dissipated by the modal damping, sum_i c_i qdot_i^2 [W], at the state in W."""
-    if P[DAMPED] < 0.5:
-        return 0.0 * W[0]
-    k = int(P[K])
-    n = k + 2
-    nd = int(P[ND])
-    EIr = bending_scale(P, W[S * n])
-    out = 0.0 * W[0]
-    for i in range(nd):
-        vi = W[SD * n + 2 + i]
-        out += damping_coefficient(P, i, omega_squared(P, i, EIr)) * vi * vi
-    W[scalar_offset(n) + X_DISS] = out
-    return out
 
 
 def equations(P, s, sdot, dtype=float):

@@ -24,14 +24,15 @@ from __future__ import annotations
 import numpy as np
 
 from .. import drives as _drives
-from ..model.terms import (AX, CF, CP, DRIVE0, DRIVE1, DRIVE_SLOTS, GA, K, LFLOOR, MAT_H, MAT_M, MAT_N, MAT_P,
+from ..model.terms import (AX, CF, CP, DAMPED, DRIVE0, DRIVE_SLOTS, GA, K, LFLOOR, MAT_H, MAT_M, MAT_N, MAT_P,
                            MAT_S, ME, ND, PTIP, QSTOL, RHO, VEC_SLOPE, VEC_TIP)
 from ..model.terms import G as GRAV
 from .jit import KERNEL, njit
-from .eom import assemble, bending_scale, dissipation, omega_squared
-from .state import ACC, B, IDX, N_ROWS, RES, SD, X_IN0, X_IN1, X_PASSES, X_PIVOT, X_Q0, X_Q1, S, X, offsets, scalar_offset
+from .eom import assemble
+from .state import (ACC, B, CD, IDX, N_ROWS, OM2, RES, SD, X_IN0, X_IN1, X_PASSES, X_PIVOT, X_Q0, X_Q1, S, X,
+                    offsets, scalar_offset)
 
-__all__ = ["ode_rhs", "profile", "MAX_QS_PASSES", "USER_PRESCRIBED", "USER_FREE"]
+__all__ = ["ode_rhs", "profile", "MAX_QS_PASSES", "SINGULAR_PIVOT", "USER_PRESCRIBED", "USER_FREE"]
 
 FREE = _drives.FREE
 #: drive kinds whose values Python writes into the workspace's input slots before each call
@@ -44,26 +45,64 @@ MAX_QS_PASSES = 41
 #: grow as 1/pivot there), reported as the validity guard's event
 SINGULAR_PIVOT = 1e-4
 #: the built-in drive profiles (:func:`flexarm.drives.profile`), compiled
-profile = njit(inline="always", **KERNEL)(_drives.profile)
+profile = njit(**KERNEL)(_drives.profile)
 
 
-@njit(inline="always", **KERNEL)
-def solve_pass(P, W):
-    """One solve at the assembled Mt, b: unknown accelerations into W[ACC], quasi-static
-    residuals into W[RES], prescribed joints' loads into W's Q slots. False if Mt_UU is not
-    positive definite."""
+@njit(**KERNEL)
+def ode_rhs(t, y, dy, P, W):
+    """dy = f(t, y) for the ODE state y = [s_r, sdot_r, W, D] (physics.state): W' = F L_dot +
+    T theta_dot (the joint loads' power), D' = sum c_i qdot_i^2 (the dissipated power).
+
+    The one entry point of every path: the compiled loop, the SciPy path (user drives through
+    the workspace's input slots) and the derivative mode (complex y, dy and W). On return W
+    holds the full state (quasi-static coordinates solved), the accelerations and the joint
+    loads at (t, y). Returns False if the solved block of Mt is not positive definite or the
+    quasi-static modes did not converge (the validity guard). One function on purpose: numba
+    re-optimizes a callee inside every caller, so each level of calls costs compile time.
+    """
     k = int(P[K])
     n = k + 2
     nd = int(P[ND])
     nr = nd + 2
+    oS, oV, oACC, oB, oX, oI, oR = S * n, SD * n, ACC * n, B * n, X * n, IDX * n, RES * n
     oM = N_ROWS * n
     oA = oM + n * n
-    oX, oI, oACC, oB, oR = X * n, IDX * n, ACC * n, B * n, RES * n
     xs = scalar_offset(n)
-    kind0 = int(P[DRIVE0])
-    kind1 = int(P[DRIVE1])
-    free0 = kind0 == FREE or kind0 == USER_FREE
-    free1 = kind1 == FREE or kind1 == USER_FREE
+    for i in range(nr):
+        W[oS + i] = y[i]
+        W[oV + i] = y[nr + i]
+    # ---- the drives at t: built-in profiles (drives.profile) and constant loads from P; the
+    # user kinds take the values Python wrote into the joint's input slots (x, v, a, load)
+    free0 = False
+    free1 = False
+    for jnt in range(2):
+        o = DRIVE0 + DRIVE_SLOTS * jnt
+        kind = int(P[o])
+        xi = xs + (X_IN0 if jnt == 0 else X_IN1)
+        if kind == FREE:
+            W[xs + X_Q0 + jnt] = P[o + 3]  # parameters (initial, rate, load)
+        elif kind == USER_FREE:
+            W[xs + X_Q0 + jnt] = W[xi + 3]
+        elif kind == USER_PRESCRIBED:
+            W[oS + jnt] = W[xi]
+            W[oV + jnt] = W[xi + 1]
+            W[oACC + jnt] = W[xi + 2]
+        else:
+            pos, vel, acc = profile(kind, P, o + 1, t)
+            W[oS + jnt] = pos
+            W[oV + jnt] = vel
+            W[oACC + jnt] = acc
+        if kind == FREE or kind == USER_FREE:
+            if jnt == 0:
+                free0 = True
+            else:
+                free1 = True
+    # a step may probe a little past a terminal event (L -> 0): keep the equations finite
+    if W[oS].real < P[LFLOOR]:
+        W[oS] = P[LFLOOR]
+    for i in range(nd, k):  # quasi-static modes: no rates, coordinates solved below
+        W[oS + 2 + i] = 0.0
+        W[oV + 2 + i] = 0.0
     acc0 = W[oACC]
     acc1 = W[oACC + 1]
     # the unknowns: free joints, then the dynamic modes
@@ -77,147 +116,6 @@ def solve_pass(P, W):
     for i in range(nd):
         W[oI + nu] = 2 + i
         nu += 1
-    if not free0 and not free1:
-        # both joints prescribed (the common case): the unknowns are the modes < nd
-        for a in range(nu):
-            W[oX + a] = -W[oB + 2 + a] - W[oM + (2 + a) * n] * acc0 - W[oM + (2 + a) * n + 1] * acc1
-            for c in range(nu):
-                W[oA + a * n + c] = W[oM + (2 + a) * n + 2 + c]
-    else:
-        for a in range(nu):
-            ia = int(W[oI + a].real)
-            val = -W[oB + ia]
-            if ia < 2:
-                val += W[xs + X_Q0 + ia]
-            if not free0:
-                val -= W[oM + ia * n] * acc0
-            if not free1:
-                val -= W[oM + ia * n + 1] * acc1
-            W[oX + a] = val
-            for c in range(nu):
-                W[oA + a * n + c] = W[oM + ia * n + int(W[oI + c].real)]
-    # Cholesky in place (lower), then the two triangular solves
-    pivot = 1.0
-    for j in range(nu):
-        d = W[oA + j * n + j]
-        diag = d.real
-        for m in range(j):
-            d -= W[oA + j * n + m] * W[oA + j * n + m]
-        if d.real < pivot * diag:
-            pivot = d.real / diag
-        if not d.real > 0.0:
-            W[xs + X_PIVOT] = pivot
-            return False
-        d = np.sqrt(d)
-        W[oA + j * n + j] = d
-        for i in range(j + 1, nu):
-            x = W[oA + i * n + j]
-            for m in range(j):
-                x -= W[oA + i * n + m] * W[oA + j * n + m]
-            W[oA + i * n + j] = x / d
-    for i in range(nu):
-        x = W[oX + i]
-        for m in range(i):
-            x -= W[oA + i * n + m] * W[oX + m]
-        W[oX + i] = x / W[oA + i * n + i]
-    for i in range(nu - 1, -1, -1):
-        x = W[oX + i]
-        for m in range(i + 1, nu):
-            x -= W[oA + m * n + i] * W[oX + m]
-        W[oX + i] = x / W[oA + i * n + i]
-    W[xs + X_PIVOT] = pivot
-    if not free0 and not free1:
-        for a in range(nu):
-            W[oACC + 2 + a] = W[oX + a]
-    else:
-        for a in range(nu):
-            W[oACC + int(W[oI + a].real)] = W[oX + a]
-    for i in range(nd, k):
-        W[oACC + 2 + i] = 0.0
-    # residuals of the quasi-static rows
-    for i in range(nd, k):
-        x = -W[oB + 2 + i]
-        for c in range(nr):
-            x -= W[oM + (2 + i) * n + c] * W[oACC + c]
-        W[oR + 2 + i] = x
-    # drive loads of prescribed joints: Q_K = (Mt sddot + b)_K (inverse dynamics)
-    if not free0:
-        x = W[oB]
-        for c in range(nr):
-            x += W[oM + c] * W[oACC + c]
-        W[xs + X_Q0] = x
-    if not free1:
-        x = W[oB + 1]
-        for c in range(nr):
-            x += W[oM + n + c] * W[oACC + c]
-        W[xs + X_Q1] = x
-    return True
-
-
-@njit(inline="always", **KERNEL)
-def qs_correct(P, W):
-    """One correction of the quasi-static coordinates from their rows' residuals (module doc).
-    True if it was below P[QSTOL] of the largest modal coordinate (the accelerations of the
-    assembly that produced the residuals then stand)."""
-    k = int(P[K])
-    n = k + 2
-    nd = int(P[ND])
-    om, ov, oz, _ = offsets(k)
-    oS = S * n
-    L = W[oS]
-    l = W[SD * n]
-    w = W[SD * n + 1]
-    rho = P[RHO]
-    L2 = L * L
-    beta = P[ME] / (rho * L)
-    cf, cp, ax = P[CF], P[CP], P[AX]
-    Lacc = W[ACC * n]  # L_ddot: prescribed, or the free joint's value of this pass
-    EIr = bending_scale(P, L)
-    gsin = P[GRAV] * np.sin(W[oS + 1]) if P[GA] > 0.5 else 0.0 * L
-    dmax = 0.0
-    qmax = 0.0
-    for i in range(nd, k):
-        p_i = P[ov + VEC_TIP * k + i]
-        d = (k + 1) * i
-        Mii, Sii, Nii = P[om + MAT_M * k * k + d], P[om + MAT_S * k * k + d], P[om + MAT_N * k * k + d]
-        Pii, Hii = P[om + MAT_P * k * k + d], P[om + MAT_H * k * k + d]
-        dgA = (2.0 * Mii + 0.5 * beta * p_i * p_i + ax * (2.0 * Hii + 4.0 * beta * Pii)) / L2
-        dCL = (beta * p_i * p_i - Nii + ax * (Hii + 2.0 * beta * Pii)) / L2
-        if P[PTIP] > 0.5:
-            sl = P[ov + VEC_SLOPE * k + i]
-            dct = 4.0 * beta * sl * sl
-        else:
-            dct = 2.0 * beta * Pii
-        dgD = cp * (2.0 + 2.0 * beta * p_i * p_i) - cf * (Sii + dct)
-        kap = (omega_squared(P, i, EIr) + l * l * (dCL - 0.5 * dgA) - 0.5 * w * w * dgD - gsin / L * (Hii + beta * Pii)
-               + Lacc * (Nii - 0.5 * beta * p_i * p_i - ax * (Hii + beta * Pii)) / L)
-        dqi = W[RES * n + 2 + i] / kap
-        W[oS + 2 + i] += dqi
-        if abs(dqi.real) > dmax:
-            dmax = abs(dqi.real)
-    for i in range(k):
-        if abs(W[oS + 2 + i].real) > qmax:
-            qmax = abs(W[oS + 2 + i].real)
-    return dmax <= P[QSTOL] * qmax
-
-
-@njit(inline="always", **KERNEL)
-def accelerations(P, W):
-    """sddot into W[ACC] and the joint loads into W's Q slots at the state W[S], W[SD]
-    (prescribed joints: their position, rate and acceleration set; free joints: their load set).
-
-    Quasi-static coordinates are solved into W[S] (their rates are zero). Returns False if the
-    solved block of Mt is not positive definite or the quasi-static modes did not converge.
-    A step may probe a little past a terminal event (L -> 0): L is floored at P[LFLOOR]."""
-    k = int(P[K])
-    n = k + 2
-    nd = int(P[ND])
-    oS = S * n
-    if W[oS].real < P[LFLOOR]:
-        W[oS] = P[LFLOOR]
-    for i in range(nd, k):
-        W[oS + 2 + i] = 0.0
-        W[SD * n + 2 + i] = 0.0
     converged = nd == k
     jq = nd
     ok = True
@@ -225,67 +123,136 @@ def accelerations(P, W):
     for _ in range(MAX_QS_PASSES):
         passes += 1
         assemble(P, W, jq)
-        ok = solve_pass(P, W)
-        if converged or not ok:
+        # ---- solve Mt_UU sddot_U = (Q - b - Mt_UK sddot_K)_U (eqs 44-46)
+        if not free0 and not free1:
+            # both joints prescribed (the common case): the unknowns are the modes < nd
+            for a in range(nu):
+                W[oX + a] = -W[oB + 2 + a] - W[oM + (2 + a) * n] * acc0 - W[oM + (2 + a) * n + 1] * acc1
+                for c in range(nu):
+                    W[oA + a * n + c] = W[oM + (2 + a) * n + 2 + c]
+        else:
+            for a in range(nu):
+                ia = int(W[oI + a].real)
+                val = -W[oB + ia]
+                if ia < 2:
+                    val += W[xs + X_Q0 + ia]
+                if not free0:
+                    val -= W[oM + ia * n] * acc0
+                if not free1:
+                    val -= W[oM + ia * n + 1] * acc1
+                W[oX + a] = val
+                for c in range(nu):
+                    W[oA + a * n + c] = W[oM + ia * n + int(W[oI + c].real)]
+        # Cholesky in place (lower): the validity guard; the smallest pivot relative to its
+        # diagonal entry measures the distance to the edge of the definite domain
+        pivot = 1.0
+        for j in range(nu):
+            d = W[oA + j * n + j]
+            diag = d.real
+            for m in range(j):
+                d -= W[oA + j * n + m] * W[oA + j * n + m]
+            if d.real < pivot * diag:
+                pivot = d.real / diag
+            if not d.real > 0.0:
+                ok = False
+                break
+            d = np.sqrt(d)
+            W[oA + j * n + j] = d
+            for i in range(j + 1, nu):
+                x = W[oA + i * n + j]
+                for m in range(j):
+                    x -= W[oA + i * n + m] * W[oA + j * n + m]
+                W[oA + i * n + j] = x / d
+        W[xs + X_PIVOT] = pivot
+        if not ok:
             break
-        converged = qs_correct(P, W)
+        for i in range(nu):
+            x = W[oX + i]
+            for m in range(i):
+                x -= W[oA + i * n + m] * W[oX + m]
+            W[oX + i] = x / W[oA + i * n + i]
+        for i in range(nu - 1, -1, -1):
+            x = W[oX + i]
+            for m in range(i + 1, nu):
+                x -= W[oA + m * n + i] * W[oX + m]
+            W[oX + i] = x / W[oA + i * n + i]
+        if not free0 and not free1:
+            for a in range(nu):
+                W[oACC + 2 + a] = W[oX + a]
+        else:
+            for a in range(nu):
+                W[oACC + int(W[oI + a].real)] = W[oX + a]
+        for i in range(nd, k):
+            W[oACC + 2 + i] = 0.0
+        # residuals of the quasi-static rows
+        for i in range(nd, k):
+            x = -W[oB + 2 + i]
+            for c in range(nr):
+                x -= W[oM + (2 + i) * n + c] * W[oACC + c]
+            W[oR + 2 + i] = x
+        # drive loads of prescribed joints: Q_K = (Mt sddot + b)_K (inverse dynamics)
+        if not free0:
+            x = W[oB]
+            for c in range(nr):
+                x += W[oM + c] * W[oACC + c]
+            W[xs + X_Q0] = x
+        if not free1:
+            x = W[oB + 1]
+            for c in range(nr):
+                x += W[oM + n + c] * W[oACC + c]
+            W[xs + X_Q1] = x
         if converged:
             break
+        # ---- the quasi-static correction q_h += r_h / kappa_h (module docstring)
+        om, ov, oz, _ = offsets(k)
+        L = W[oS]
+        l = W[oV]
+        w = W[oV + 1]
+        rho = P[RHO]
+        iL = 1.0 / L
+        iL2 = iL * iL
+        beta = P[ME] * iL / rho
+        cf, cp, ax = P[CF], P[CP], P[AX]
+        Lacc = W[oACC]  # L_ddot: prescribed, or the free joint's value of this pass
+        gsin = P[GRAV] * np.sin(W[oS + 1]) if P[GA] > 0.5 else 0.0 * L
+        dmax = 0.0
+        qmax = 0.0
+        for i in range(nd, k):
+            p_i = P[ov + VEC_TIP * k + i]
+            dg = (k + 1) * i
+            Mii, Sii, Nii = P[om + MAT_M * k * k + dg], P[om + MAT_S * k * k + dg], P[om + MAT_N * k * k + dg]
+            Pii, Hii = P[om + MAT_P * k * k + dg], P[om + MAT_H * k * k + dg]
+            dgA = (2.0 * Mii + 0.5 * beta * p_i * p_i + ax * (2.0 * Hii + 4.0 * beta * Pii)) * iL2
+            dCL = (beta * p_i * p_i - Nii + ax * (Hii + 2.0 * beta * Pii)) * iL2
+            if P[PTIP] > 0.5:
+                sl = P[ov + VEC_SLOPE * k + i]
+                dct = 4.0 * beta * sl * sl
+            else:
+                dct = 2.0 * beta * Pii
+            dgD = cp * (2.0 + 2.0 * beta * p_i * p_i) - cf * (Sii + dct)
+            kap = (W[OM2 * n + i] + l * l * (dCL - 0.5 * dgA) - 0.5 * w * w * dgD - gsin * iL * (Hii + beta * Pii)
+                   + Lacc * (Nii - 0.5 * beta * p_i * p_i - ax * (Hii + beta * Pii)) * iL)
+            dqi = W[oR + 2 + i] / kap
+            W[oS + 2 + i] += dqi
+            if abs(dqi.real) > dmax:
+                dmax = abs(dqi.real)
+        for i in range(k):
+            if abs(W[oS + 2 + i].real) > qmax:
+                qmax = abs(W[oS + 2 + i].real)
+        converged = dmax <= P[QSTOL] * qmax
+        if converged:  # the accelerations of the assembly that produced the residuals stand
+            break
         jq = k
-    W[scalar_offset(n) + X_PASSES] = passes
-    return ok and converged
-
-
-@njit(inline="always", **KERNEL)
-def set_drives(t, P, W):
-    """The drives at time t: prescribed joints' (position, rate, acceleration) into W[S],
-    W[SD], W[ACC]; free joints' loads into W's Q slots. Built-in drives are evaluated here
-    (:func:`profile`, the constant load in P); the user kinds take the values Python wrote into
-    the joint's input slots (position, rate, acceleration, load)."""
-    n = int(P[K]) + 2
-    xs = scalar_offset(n)
-    for jnt in range(2):
-        o = DRIVE0 + DRIVE_SLOTS * jnt
-        kind = int(P[o])
-        xi = xs + (X_IN0 if jnt == 0 else X_IN1)
-        if kind == FREE:
-            W[xs + X_Q0 + jnt] = P[o + 3]  # parameters (initial, rate, load)
-        elif kind == USER_FREE:
-            W[xs + X_Q0 + jnt] = W[xi + 3]
-        elif kind == USER_PRESCRIBED:
-            W[S * n + jnt] = W[xi]
-            W[SD * n + jnt] = W[xi + 1]
-            W[ACC * n + jnt] = W[xi + 2]
-        else:
-            pos, vel, acc = profile(kind, P, o + 1, t)
-            W[S * n + jnt] = pos
-            W[SD * n + jnt] = vel
-            W[ACC * n + jnt] = acc
-
-
-@njit(**KERNEL)
-def ode_rhs(t, y, dy, P, W):
-    """dy = f(t, y) for the ODE state y = [s_r, sdot_r, W, D] (physics.state); W' = F L_dot +
-    T theta_dot (the joint loads' power), D' = sum c_i qdot_i^2. On return W holds the full
-    state, accelerations and loads at (t, y). False as :func:`accelerations`. The one entry
-    point of every path: the compiled loop, the SciPy path (user drives through the input
-    slots, :func:`set_drives`) and the derivative mode (complex y, dy and W)."""
-    k = int(P[K])
-    n = k + 2
-    nd = int(P[ND])
-    nr = nd + 2
-    oS = S * n
-    oV = SD * n
-    for i in range(nr):
-        W[oS + i] = y[i]
-        W[oV + i] = y[nr + i]
-    set_drives(t, P, W)
-    ok = accelerations(P, W)
-    oACC = ACC * n
+    W[xs + X_PASSES] = passes
+    # ---- the derivative
     for i in range(nr):
         dy[i] = W[oV + i]
         dy[nr + i] = W[oACC + i]
-    xs = scalar_offset(n)
     dy[2 * nr] = W[xs + X_Q0] * W[oV] + W[xs + X_Q1] * W[oV + 1]
-    dy[2 * nr + 1] = dissipation(P, W)
-    return ok
+    diss = 0.0 * W[0]
+    if P[DAMPED] > 0.5:
+        for i in range(nd):
+            vi = W[oV + 2 + i]
+            diss += W[CD * n + i] * vi * vi
+    dy[2 * nr + 1] = diss
+    return ok and converged

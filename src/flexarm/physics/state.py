@@ -11,7 +11,8 @@ of the joint loads [J] and D the energy dissipated by damping [J].
 Workspace ``W`` (one vector per run, allocated by :func:`workspace`, real or complex): rows
 of n = k + 2 entries at ``row * n`` (``S`` full coordinates, ``SD`` full rates, ``ACC``
 accelerations, ``B`` bias, ``X`` solve vector, ``IDX`` unknown indices, ``RES`` quasi-static
-residuals, and the modal products ``MQ .. HV`` = M q, S q, N q, P q, H q, N v, P v, H v), then
+residuals, the modal products ``MQ .. HV`` = M q, S q, N q, P q, H q, N v, P v, H v, ``OM2``
+the squared frequencies omega_i^2 and ``CD`` the damping coefficients c_i at the current L), then
 the matrices Mt (``mass_offset``) and the Cholesky factor (``factor_offset``), then scalar
 slots at ``scalar_offset(n) + X_*``.
 """
@@ -30,11 +31,11 @@ __all__ = ["coordinate_names", "rate_names", "workspace", "as_params", "reduce_s
            "tip_deflection_rows", "ode_size"]
 
 #: :func:`flexarm.model.terms.offsets`, compiled: (matrices, vectors, damping ratios, size) of P
-offsets = njit(inline="always", **KERNEL)(_terms.offsets)
+offsets = njit(**KERNEL)(_terms.offsets)
 
 # rows of the workspace (each n = k + 2 long)
-S, SD, ACC, B, X, IDX, RES, MQ, SQ, NQ, PQ, HQ, NV, PV, HV = range(15)
-N_ROWS = 15
+S, SD, ACC, B, X, IDX, RES, MQ, SQ, NQ, PQ, HQ, NV, PV, HV, OM2, CD = range(17)
+N_ROWS = 17
 # scalar slots after the matrices
 X_Q0, X_Q1, X_C, X_VS, X_VG, X_DISS = range(6)
 #: input slots of the joints with user drives: position, rate, acceleration, load (physics.solve)
@@ -60,7 +61,7 @@ def ode_size(nd: int) -> int:
     return 2 * (nd + 2) + 2
 
 
-@njit(inline="always", **KERNEL)
+@njit(**KERNEL)
 def scalar_offset(n):
     return N_ROWS * n + 2 * n * n
 
