@@ -350,7 +350,7 @@ def test_client_entry_points_match_simulate():
     if fast.AVAILABLE:
         assert compiled_path_obstacle(length, angle) is None
         assert "RK45" in compiled_path_obstacle(length, angle, method="RK45")
-        assert compiled_path_obstacle(length, angle, progress=print) is not None
+        assert compiled_path_obstacle(length, angle, progress=print) is None  # the compiled loop reports progress
         assert compiled_path_obstacle(drives.UserProfile(lambda t: (1.8, 0.0, 0.0)), angle) is not None
 
 

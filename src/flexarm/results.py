@@ -29,7 +29,8 @@ STATUS_MESSAGES = {
 MSG_SUCCESS = STATUS_MESSAGES[0]
 MSG_STEP_FAILED = "integration failed at t = {:.6g} s: {}"
 MSG_STEP_TOO_SMALL = "required step size is less than spacing between numbers"
-MSG_NONFINITE = "non-finite state at t = {:.6g} s"
+MSG_NONFINITE = ("non-finite state or derivative at t = {:.6g} s (a drive, a load or a parameter gave NaN or inf; "
+                 "the result holds everything computed before)")
 MSG_INTERRUPTED = "interrupted at t = {:.6g} s; the result holds everything computed so far"
 
 
@@ -66,6 +67,10 @@ class SimulationResult:
     backend : str
         "fast" (compiled loop, :mod:`flexarm.integrate.dop853`), "fast-batch"
         (:func:`flexarm.simulate_batch`) or "plain" (SciPy's solver classes).
+    backend_reason : str or None
+        Why the run did not take the compiled path (None when it did).
+    steps : int or None
+        Step attempts of the integrator.
     dynamic_modes : int
         Modes integrated dynamically (the higher ones were quasi-static).
     wall_time : float
@@ -76,7 +81,7 @@ class SimulationResult:
 
     def __init__(self, *, model: Model, t, s, sdot, work, force, torque, status, message, dissipated=None,
                  nfev, njev, nlu, method, rtol, atol, wall_time=None, t_event=None, backend="plain",
-                 dynamic_modes=None):
+                 dynamic_modes=None, backend_reason=None, steps=None):
         self.model = model
         self.t = np.asarray(t, dtype=float)
         s = np.asarray(s, dtype=float).reshape(len(self.t), model.n_dof)
@@ -94,6 +99,8 @@ class SimulationResult:
         self.backend = backend
         self.t_event = t_event
         self.dynamic_modes = model.n_modes if dynamic_modes is None else int(dynamic_modes)
+        self.backend_reason = backend_reason
+        self.steps = steps
         self._energies = None
 
     # --------------------------------------------------------------- state views

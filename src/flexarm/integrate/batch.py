@@ -7,6 +7,7 @@ import time
 import numpy as np
 
 from ..model import Model
+from ..model.checks import check_real
 from ..results import SimulationResult
 from .problem import DEFAULTS, Problem, compiled_path_obstacle
 
@@ -15,7 +16,8 @@ __all__ = ["simulate_batch"]
 
 def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflection=None, q0=None, q_rate0=None,
                    output_step=None, rtol=DEFAULTS["rtol"], atol=DEFAULTS["atol"], max_step=DEFAULTS["max_step"],
-                   min_length=None, max_deflection_ratio=None, dynamic_modes=DEFAULTS["dynamic_modes"]):
+                   min_length=None, max_deflection_ratio=None, dynamic_modes=DEFAULTS["dynamic_modes"],
+                   max_steps=DEFAULTS["max_steps"]):
     """Integrate many cases together on the compiled path, in parallel over the cores.
 
     Parameters
@@ -34,6 +36,10 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
         (``min_length`` [m] per case or shared).
     dynamic_modes : "auto", "all" or int
         As in :func:`flexarm.simulate` (chosen from ``models[0]``, shared by all cases).
+    max_steps : int, optional
+        Cap on each case's step attempts (reached: status 1, the case's data kept). Every
+        argument is checked as :func:`flexarm.simulate` checks it (each case is a
+        :class:`~flexarm.integrate.Problem`).
 
     Returns
     -------
@@ -80,10 +86,13 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
         raise ValueError("t_end must be finite and > t_start for every case")
     step = (t_ends.max() - t_start) / DEFAULTS["output_points"] if output_step is None else output_step
     nd = select_dynamic_modes(models[0], dynamic_modes)
+    if output_step is not None:
+        output_step = check_real("output_step", output_step, positive=True)
     ratio = DEFAULTS["max_deflection_ratio"] if max_deflection_ratio is None else max_deflection_ratio
     problems = [Problem(models[c], lengths[c], angles[c], t_ends[c], t_start=t_start, q0=q0s[c], q_rate0=qd0s[c],
                         tip_deflection=tips[c], output_step=step, rtol=rtol, atol=atol, max_step=max_step,
-                        min_length=mins[c], max_deflection_ratio=ratio, dynamic_modes=nd) for c in range(ncase)]
+                        min_length=mins[c], max_deflection_ratio=ratio, dynamic_modes=nd, max_steps=max_steps)
+                for c in range(ncase)]
     n_out = np.array([p.t_eval.size for p in problems], dtype=np.int64)
     nmax = int(n_out.max())
     t_outs = np.empty((ncase, nmax))
@@ -99,14 +108,15 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
     T0 = np.full(ncase, float(t_start))
     p0 = problems[0]
     wall0 = time.perf_counter()
-    dop853.batch(Y0, T0, t_outs, n_out, p0.rtol, float(p0.atol), p0.max_step, PP, Yall, Qall, info)
+    cap = int(min(p0.max_steps, 2 ** 62))
+    dop853.batch(Y0, T0, t_outs, n_out, p0.rtol, float(p0.atol), p0.max_step, PP, Yall, Qall, info, cap)
     wall = time.perf_counter() - wall0
     results = []
     for c in range(ncase):
         nw, st, code, tl, nf = int(info[c, 0]), int(info[c, 1]), int(info[c, 2]), info[c, 3], int(info[c, 4])
-        status, msg, t_event = dop853.outcome(st, code, tl, PP[c])
+        status, msg, t_event = dop853.outcome(st, code, tl, PP[c], cap)
         ts = t_outs[c, :nw].copy()
-        if status == 1 and nw:
+        if status == 1 and nw and t_event is not None:
             ts[-1] = t_event
         Yw = Yall[c, :nw]
         sdot = Yw[:, n:2 * n].copy()

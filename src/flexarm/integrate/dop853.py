@@ -25,8 +25,8 @@ from ..physics.solve import SINGULAR_PIVOT, ode_rhs, profile
 from ..drives import FREE
 from ..model.terms import DRIVE0, DRIVE_SLOTS, K
 from ..physics.state import N_XSLOTS, SD, X_PIVOT, X_Q0, X_Q1, S, scalar_offset
-from ..results import MSG_INTERRUPTED, MSG_STEP_FAILED, MSG_STEP_TOO_SMALL, MSG_SUCCESS
-from .events import LOST_DEFINITENESS, distances, event_message
+from ..results import MSG_INTERRUPTED, MSG_NONFINITE, MSG_STEP_FAILED, MSG_STEP_TOO_SMALL, MSG_SUCCESS
+from .events import CODE_MAX_STEPS, CODE_MAX_WALL_TIME, LOST_DEFINITENESS, distances, event_message
 
 __all__ = ["run", "integrate", "batch"]
 
@@ -134,35 +134,55 @@ def _record(t, y, W, P, Y, QF, i):
     QF[i, 1] = W[xs + X_Q1]
 
 
-@njit(**KERNEL)
-def integrate(y0, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init):
-    """Integrate from t0 through the output times t_out (t_out[0] may equal t0).
+#: loop statuses (besides 0 done, 1 event, -1 failure): the step budget of this call is used up
+PAUSED = 3
+#: event-like codes of a failure (status -1)
+CODE_STEP_TOO_SMALL, CODE_NONFINITE = -1, 4
 
-    Writes outputs into Y (n_out, 2n + 2) and loads into QF (n_out, 2). Returns (n_written,
-    status, code, t_last, nfev, h_last): status 0 done, 1 event (code: the event table of
-    flexarm.integrate.events), -1 step too small."""
+
+@njit(**KERNEL)
+def _finite(x):
+    for i in range(x.shape[0]):
+        if not np.isfinite(x[i]):
+            return False
+    return True
+
+
+@njit(**KERNEL)
+def integrate(y, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init, max_steps):
+    """Integrate from (t0, y) through the output times t_out (t_out[0] may equal t0), at most
+    ``max_steps`` step attempts in this call.
+
+    ``y`` is advanced in place: on return it holds the state at t_last. Writes outputs into
+    Y (n_out, 2n + 2) and loads into QF (n_out, 2). Returns (n_written, status, code, t_last,
+    nfev, h_last, steps): status 0 done, 1 event (code: flexarm.integrate.events), -1 failure
+    (code CODE_STEP_TOO_SMALL or CODE_NONFINITE: a non-finite state, derivative or step),
+    PAUSED (the step budget is used; call again from (t_last, y) with h_init = h_last)."""
     k = int(P[K])
     n = k + 2
-    ny = y0.shape[0]
+    ny = y.shape[0]
     RK = np.zeros((N_STAGES + 4, ny))
     W = np.zeros(scalar_offset(n) + N_XSLOTS)  # this run's workspace
-    y = y0.copy()
     f = np.empty(ny)
     nfev = 0
+    steps = 0
     t = t0
     ok = ode_rhs(t, y, f, P, W)
-    nfev += 1
+    if not h_init > 0.0:  # (a resumed call re-evaluates the known derivative: not counted)
+        nfev += 1
     i_out = 0
     n_out = t_out.shape[0]
+    if not (_finite(y) and _finite(f) and np.isfinite(t)):
+        return i_out, -1, CODE_NONFINITE, t, nfev, 0.0, steps
     if n_out > 0 and t_out[0] <= t0:
         _record(t, y, W, P, Y, QF, i_out)
         i_out += 1
     if not ok:
-        return i_out, 1, 3, t, nfev, 0.0
+        return i_out, 1, LOST_DEFINITENESS, t, nfev, 0.0, steps
     h_abs = h_init
     ytmp = RK[R_YTMP]
     f_new = RK[R_FNEW]
-    if h_abs <= 0.0:
+    if not h_abs > 0.0:
         # Hairer's initial step selection (SciPy's select_initial_step)
         d0 = 0.0
         d1 = 0.0
@@ -193,6 +213,8 @@ def integrate(y0, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init):
     code = -1
     y_new = RK[R_YNEW]
     while i_out < n_out:
+        if steps >= max_steps:
+            return i_out, PAUSED, -1, t, nfev, h_abs, steps
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
         if h_abs > max_step:
             h_abs = max_step
@@ -203,16 +225,19 @@ def integrate(y0, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init):
         h_next = h_abs
         clamped = False
         invalid = False  # a stage of this step left the definite domain
+        nonfinite = False  # a stage gave a non-finite derivative
         while not accepted:
-            if h_abs < min_step:
+            if not h_abs >= min_step:  # (also a NaN step size)
                 ode_rhs(t, y, f, P, W)
+                if nonfinite and not invalid:
+                    return i_out, -1, CODE_NONFINITE, t, nfev, h_abs, steps
                 if not invalid and W[scalar_offset(n) + X_PIVOT] >= SINGULAR_PIVOT:
-                    return i_out, -1, -1, t, nfev, h_abs
+                    return i_out, -1, CODE_STEP_TOO_SMALL, t, nfev, h_abs, steps
                 # the step collapsed at the edge of the definite domain: stop there (validity guard)
                 if i_out == 0 or t > t_out[i_out - 1]:
                     _record(t, y, W, P, Y, QF, i_out)
                     i_out += 1
-                return i_out, 1, LOST_DEFINITENESS, t, nfev, h_abs
+                return i_out, 1, LOST_DEFINITENESS, t, nfev, h_abs, steps
             h = h_abs
             clamped = False
             if t + h >= target - 1e-14 * max(1.0, abs(target)):
@@ -220,7 +245,14 @@ def integrate(y0, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init):
                 clamped = True
             ok = _rk_step(t, y, f, h, RK, P, W)
             nfev += N_STAGES
+            steps += 1
             err = _err_norm(RK, h, y, rtol, atol) if ok else 2.0
+            if not np.isfinite(err):
+                nonfinite = True
+                err = 2.0
+                h_abs *= 0.25
+                rejected = True
+                continue
             if err < 1.0:
                 factor = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / 8.0))
                 if rejected:
@@ -265,28 +297,32 @@ def integrate(y0, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init):
             for i in range(ny):
                 y[i] = y_new[i]
             _record(t, y, W, P, Y, QF, i_out)
-            return i_out + 1, 1, hit, t, nfev, h_abs
+            return i_out + 1, 1, hit, t, nfev, h_abs, steps
         t = t + h
         for i in range(ny):
             y[i] = y_new[i]
             f[i] = f_new[i]
         g_prev = g
         if not ok:
-            return i_out, 1, LOST_DEFINITENESS, t, nfev, h_abs
+            return i_out, 1, LOST_DEFINITENESS, t, nfev, h_abs, steps
         if clamped:
             _record(t, y, W, P, Y, QF, i_out)
             i_out += 1
         h_abs = h_next
-    return i_out, status, code, t, nfev, h_abs
+    return i_out, status, code, t, nfev, h_abs, steps
 
 
 @njit(parallel=True, cache=True)
-def batch(Y0, T0, t_outs, n_outs, rtol, atol, max_step, PP, Yall, Qall, info):
-    """:func:`integrate` for every case c (its parameters PP[c]) in a prange loop over the cores."""
+def batch(Y0, T0, t_outs, n_outs, rtol, atol, max_step, PP, Yall, Qall, info, max_steps):
+    """:func:`integrate` for every case c (its parameters PP[c]) in a prange loop over the cores,
+    each capped at ``max_steps`` step attempts (then status 1, CODE_MAX_STEPS)."""
     ncase = Y0.shape[0]
     for c in prange(ncase):
-        nw, st, code, tl, nf, h = integrate(Y0[c], T0[c], t_outs[c, :n_outs[c]], rtol, atol, max_step, PP[c],
-                                            Yall[c], Qall[c], 0.0)
+        nw, st, code, tl, nf, h, steps = integrate(Y0[c], T0[c], t_outs[c, :n_outs[c]], rtol, atol, max_step,
+                                                   PP[c], Yall[c], Qall[c], 0.0, max_steps)
+        if st == PAUSED:  # the step cap of a batch case
+            st = 1
+            code = CODE_MAX_STEPS
         info[c, 0] = nw
         info[c, 1] = st
         info[c, 2] = code
@@ -294,56 +330,96 @@ def batch(Y0, T0, t_outs, n_outs, rtol, atol, max_step, PP, Yall, Qall, info):
         info[c, 4] = nf
 
 
-def outcome(status, code, t_last, P) -> tuple[int, str, float | None]:
+def outcome(status, code, t_last, P, max_steps=None) -> tuple[int, str, float | None]:
     """(status, message, t_event) of a loop's return codes (the one translation of them)."""
+    if status == 1 and code == CODE_MAX_STEPS:
+        return 1, event_message(code, P, t_last, max_steps), None
     if status == 1:
         return 1, event_message(code, P, t_last), float(t_last)
     if status == -1:
+        if code == CODE_NONFINITE:
+            return -1, MSG_NONFINITE.format(t_last), None
         return -1, MSG_STEP_FAILED.format(t_last, MSG_STEP_TOO_SMALL), None
     return 0, MSG_SUCCESS, None
 
 
-def run(problem, chunk=400) -> dict:
-    """Integrate ``problem`` on the compiled path (the backend contract); outputs in chunks of
-    ``chunk`` rows so Ctrl-C is seen between them."""
-    from ..physics.state import reduce_state
+#: step attempts of the first call of the compiled loop; later calls double it until a call
+#: takes CALL_SECONDS: between calls Python sees Ctrl-C, reports progress and checks the caps,
+#: and pausing between steps leaves the step sequence (and so every output) unchanged
+FIRST_STEPS_PER_CALL = 64
+CALL_SECONDS = 0.02
+#: output rows per buffer (the output grows buffer by buffer, never for the whole horizon)
+ROWS_PER_BUFFER = 4096
 
+
+def run(problem, progress=None) -> dict:
+    """Integrate ``problem`` on the compiled path (the backend contract).
+
+    The compiled loop runs a budget of step attempts per call (growing to ~CALL_SECONDS of
+    work) and returns; between calls Python honours Ctrl-C (status 2, everything so far kept), calls ``progress(t, t_end)``
+    and enforces ``problem.max_steps`` and ``problem.max_wall_time`` (status 1)."""
     P = problem.P
-    n, nr = problem.n, problem.nr
+    n = problem.n
     t_eval = problem.t_eval
-    Y = np.empty((t_eval.size, 2 * n + 2))
-    QF = np.empty((t_eval.size, 2))
     y = problem.y0.copy()
     t = problem.t0
-    written = 0
+    Ys, Qs = [], []
     nfev = 0
+    steps = 0
     h = 0.0
     status, message, t_event = 0, MSG_SUCCESS, None
     wall0 = time.perf_counter()
+    start = 0
+    rtol, atol, max_step = problem.rtol, float(problem.atol), problem.max_step
+    per_call = FIRST_STEPS_PER_CALL
+    Ybuf = np.empty((min(ROWS_PER_BUFFER, t_eval.size), 2 * n + 2))
+    Qbuf = np.empty((Ybuf.shape[0], 2))
+    filled = 0
     try:
-        start = 0
         while start < t_eval.size:
-            stop = min(start + chunk, t_eval.size)
-            nw, st, code, t_last, nf, h = integrate(y, t, t_eval[start:stop], problem.rtol, float(problem.atol),
-                                                   problem.max_step, P, Y[start:stop], QF[start:stop], h)
+            room = Ybuf.shape[0] - filled
+            if room == 0:
+                Ys.append(Ybuf)
+                Qs.append(Qbuf)
+                Ybuf = np.empty((min(ROWS_PER_BUFFER, t_eval.size - start), 2 * n + 2))
+                Qbuf = np.empty((Ybuf.shape[0], 2))
+                filled, room = 0, Ybuf.shape[0]
+            stop = start + room
+            budget = int(min(per_call, problem.max_steps - steps))
+            call0 = time.perf_counter()
+            nw, st, code, t_last, nf, h, ns = integrate(y, t, t_eval[start:stop], rtol, atol, max_step, P,
+                                                        Ybuf[filled:], Qbuf[filled:], h, budget)
+            if time.perf_counter() - call0 < CALL_SECONDS and per_call < 1 << 40:
+                per_call *= 2
             nfev += nf
-            written = start + nw
-            if st != 0:
+            steps += ns
+            filled += nw
+            start += nw
+            t = float(t_last)
+            if st not in (0, PAUSED):
                 status, message, t_event = outcome(st, code, t_last, P)
                 break
-            y = reduce_state(Y[stop - 1], n, nr)
-            t = float(t_eval[stop - 1])
-            start = stop
+            if progress is not None:
+                progress(t, problem.t_end)
+            if steps >= problem.max_steps:
+                status, message = 1, event_message(CODE_MAX_STEPS, P, t, problem.max_steps)
+                break
+            if time.perf_counter() - wall0 > problem.max_wall_time:
+                status, message = 1, event_message(CODE_MAX_WALL_TIME, P, t, problem.max_wall_time)
+                break
             if start < t_eval.size and t_eval[start] <= t:
-                start += 1
+                start += 1  # the last output row is the current state: do not repeat it
     except KeyboardInterrupt:
         status, message = 2, MSG_INTERRUPTED.format(t)
     wall = time.perf_counter() - wall0
+    Ys.append(Ybuf[:filled])
+    Qs.append(Qbuf[:filled])
+    Yw = np.concatenate(Ys)
+    QF = np.concatenate(Qs)
+    written = Yw.shape[0]
     ts = t_eval[:written].copy()
-    if status == 1 and written:
+    if status == 1 and written and t_event is not None:
         ts[-1] = t_event  # the event row holds the state at the event time
-    Yw = Y[:written]
     return dict(t=ts, s=Yw[:, :n], sdot=Yw[:, n:2 * n], work=Yw[:, 2 * n], dissipated=Yw[:, 2 * n + 1],
-                force=QF[:written, 0].copy(), torque=QF[:written, 1].copy(), status=status, message=message,
-                nfev=nfev, njev=0, nlu=0, wall_time=wall, t_event=t_event)
-
+                force=QF[:, 0].copy(), torque=QF[:, 1].copy(), status=status, message=message,
+                nfev=nfev, njev=0, nlu=0, wall_time=wall, t_event=t_event, steps=steps)

@@ -12,6 +12,8 @@ code  event                distance (positive inside the domain)
                            the paper's assumption 3; u of the dynamic modes, eq 3)
 3     ``definiteness``     the solved block of Mt lost positive definiteness (not a
                            distance: the kernel's Cholesky test, :mod:`flexarm.physics.solve`)
+5     ``max_steps``        the run's cap on step attempts (:data:`LIMITS`)
+6     ``max_wall_time``    the run's cap on computing time [s]
 ====  ===================  ============================================================
 """
 
@@ -25,7 +27,8 @@ from ..physics.jit import KERNEL, njit
 from ..physics.solve import profile
 from ..physics.state import tip_deflection
 
-__all__ = ["EVENTS", "event_message", "distances", "event_values", "LOST_DEFINITENESS"]
+__all__ = ["EVENTS", "LIMITS", "event_message", "distances", "event_values", "LOST_DEFINITENESS", "CODE_MAX_STEPS",
+           "CODE_MAX_WALL_TIME"]
 
 #: (name, message with the limit's value and the time) per event code
 EVENTS = (
@@ -37,10 +40,20 @@ EVENTS = (
                      "validity domain; with quasi-static modes: or they did not converge, raise dynamic_modes)"),
 )
 LOST_DEFINITENESS = 3
+#: the run's caps (status 1 as the events: the run stopped early, its data kept)
+CODE_MAX_STEPS, CODE_MAX_WALL_TIME = 5, 6
+LIMITS = {
+    CODE_MAX_STEPS: ("max_steps", "reached max_steps = {:.6g} step attempts at t = {:.6g} s (raise max_steps, or "
+                                  "check for a stiff or badly scaled case)"),
+    CODE_MAX_WALL_TIME: ("max_wall_time", "reached max_wall_time = {:.6g} s of computing at t = {:.6g} s"),
+}
 
 
-def event_message(code: int, P, t: float) -> str:
-    """The message of event ``code`` at time t [s], with the limit from the packed parameters."""
+def event_message(code: int, P, t: float, limit=None) -> str:
+    """The message of event or cap ``code`` at time t [s], with the limit from the packed
+    parameters (events) or ``limit`` (caps)."""
+    if code in LIMITS:
+        return LIMITS[code][1].format(limit, t)
     limit = (P[LMIN], P[LT], P[RATIO], 0.0)[code]
     return EVENTS[code][1].format(limit, t)
 

@@ -53,6 +53,15 @@ DEFAULTS = dict(
     qs_tol_factor=1e-2,         # quasi-static coordinates iterated to this fraction of rtol
     auto_dynamic_ratio=50.0,    # "auto": modes with omega_i <= 50 omega_1 stay dynamic ...
     auto_stiffness_gain=10.0,   # ... and the rest go quasi-static if that cuts omega_max >= 10x
+    max_steps=None,             # cap on step attempts (None: no cap); reached -> status 1
+    max_wall_time=None,         # [s] cap on computing time (None: no cap); reached -> status 1
+    # bounds where a larger value can only be a mistake (checked by Problem: simulate,
+    # simulate_batch and the scenario validator alike)
+    rtol_range=(1e-14, 0.1),    # [-]
+    atol_max=1.0,               # [-]
+    max_deflection_ratio_max=1.0,   # [-]: beyond |u| = L the small-deflection model means nothing
+    max_duration=1e6,           # [s] t_end - t_start
+    max_output_rows=10_000_000,  # rows of the output grid (each ~ (2k + 6) x 8 bytes)
 )
 #: integration methods: SciPy's OdeSolver classes of the same names (imported on first use)
 METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
@@ -75,16 +84,15 @@ def as_drive(value, name):
 
 def compiled_path_obstacle(length, angle, method=DEFAULTS["method"], progress=None, atol=0.0) -> str | None:
     """Why a run cannot take the compiled path, or None when it can (the one eligibility rule):
-    numba, DOP853, a scalar atol, no progress callback and built-in drives (Free only with a
-    constant load)."""
+    numba, DOP853, a scalar atol and built-in drives (Free only with a constant load). A
+    progress report no longer matters (the compiled loop reports between its calls); the
+    argument is kept for old callers."""
     from ..physics.jit import AVAILABLE
 
     if not AVAILABLE:
         return "numba is not installed"
     if method != COMPILED_METHOD:
         return f"method {method!r} (the compiled path integrates with {COMPILED_METHOD} only)"
-    if progress is not None and progress is not False:
-        return "a progress callback"
     if np.ndim(atol) != 0:
         return "a per-component atol"
     for name, d in (("length", length), ("angle", angle)):
@@ -168,14 +176,21 @@ def initial_state(model: Model, length, angle, *, q0=None, q_rate0=None, tip_def
 def output_grid(t0: float, t_end: float, output_step=None, t_eval=None) -> np.ndarray:
     """The output times: ``t_eval`` (checked) or t0, t0 + step, ..., t_end (the last point is
     t_end exactly; default step (t_end - t0)/1000)."""
+    limit = DEFAULTS["max_output_rows"]
     if t_eval is not None:
         t_eval = np.asarray(t_eval, dtype=float)
-        if t_eval.ndim != 1 or t_eval.size == 0 or np.any(np.diff(t_eval) <= 0) or t_eval[0] < t0 \
-                or t_eval[-1] > t_end:
-            raise ValueError("t_eval must be increasing and lie within [t_start, t_end]")
+        if t_eval.ndim != 1 or t_eval.size == 0 or not np.all(np.isfinite(t_eval)) or np.any(np.diff(t_eval) <= 0) \
+                or t_eval[0] < t0 or t_eval[-1] > t_end:
+            raise ValueError("t_eval must be finite, increasing and lie within [t_start, t_end]")
+        if t_eval.size > limit:
+            raise ValueError(f"t_eval has {t_eval.size} points, more than the limit of {limit} output rows")
         return t_eval
     step = ((t_end - t0) / DEFAULTS["output_points"] if output_step is None
             else check_real("output_step", output_step, positive=True))
+    rows = (t_end - t0) / step + 1
+    if not rows <= limit:
+        raise ValueError(f"output_step = {step:g} s over {t_end - t0:g} s asks for {rows:.3g} output rows, more than "
+                         f"the limit of {limit}: raise output_step (or shorten t_end)")
     n_out = int(math.floor((t_end - t0) / step + 1e-9))
     grid = np.minimum(t0 + step * np.arange(n_out + 1), t_end)  # round-off may overshoot t_end
     if grid[-1] < t_end - 1e-12 * max(1.0, abs(t_end)):
@@ -214,7 +229,8 @@ class Problem:
     def __init__(self, model: Model, length, angle, t_end=None, *, t_start=0.0, q0=None, q_rate0=None,
                  tip_deflection=None, output_step=None, t_eval=None, method=DEFAULTS["method"],
                  rtol=DEFAULTS["rtol"], atol=DEFAULTS["atol"], max_step=DEFAULTS["max_step"], min_length=None,
-                 max_deflection_ratio=DEFAULTS["max_deflection_ratio"], dynamic_modes=None):
+                 max_deflection_ratio=DEFAULTS["max_deflection_ratio"], dynamic_modes=None,
+                 max_steps=DEFAULTS["max_steps"], max_wall_time=DEFAULTS["max_wall_time"]):
         if not isinstance(model, Model):
             raise ValueError(f"model must be a flexarm.Model, got {type(model).__name__}")
         self.model = model
@@ -224,17 +240,27 @@ class Problem:
         if method not in METHODS:
             raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
         self.method = method
-        self.rtol = check_real("rtol", rtol, positive=True)
-        self.atol = check_real("atol", atol, positive=True) if np.ndim(atol) == 0 else np.asarray(atol, float)
-        self.max_step = float(max_step)
-        if not self.max_step > 0:
-            raise ValueError(f"max_step must be > 0, got {max_step!r}")
+        lo, hi = DEFAULTS["rtol_range"]
+        self.rtol = check_real("rtol", rtol, lower=lo, upper=hi)
+        if np.ndim(atol) == 0:
+            self.atol = check_real("atol", atol, positive=True, upper=DEFAULTS["atol_max"])
+        else:
+            self.atol = np.asarray(atol, dtype=float)
+            if not (np.all(np.isfinite(self.atol)) and np.all(self.atol > 0)):
+                raise ValueError(f"atol must be finite and > 0, got {atol!r}")
+        if max_step is None or (isinstance(max_step, (int, float)) and max_step == math.inf):
+            self.max_step = math.inf
+        else:
+            self.max_step = check_real("max_step", max_step, positive=True)
+        self.max_steps = _cap("max_steps", max_steps)
+        self.max_wall_time = _cap("max_wall_time", max_wall_time)
         Lt = model.total_length
         self.min_length = (DEFAULTS["min_length_ratio"] * Lt if min_length is None
                            else check_real("min_length", min_length, positive=True))
         if self.min_length >= Lt:
             raise ValueError(f"min_length must be < total_length = {Lt}, got {self.min_length}")
-        self.max_deflection_ratio = check_real("max_deflection_ratio", max_deflection_ratio, positive=True)
+        self.max_deflection_ratio = check_real("max_deflection_ratio", max_deflection_ratio, positive=True,
+                                               upper=DEFAULTS["max_deflection_ratio_max"])
         k = model.n_modes
         self.n = k + 2
         self.nd = nd = k if dynamic_modes is None else select_dynamic_modes(model, dynamic_modes)
@@ -262,12 +288,17 @@ class Problem:
         self.P = P
         self._W = None
         self.left_domain = False  # set by rhs() at a state outside the definite domain
+        self.nonfinite = False  # set by rhs() at a non-finite derivative
         self.t0 = float(t_start)
         self.t_end = None
         if t_end is not None:
-            t_end = float(t_end)
-            if not (math.isfinite(self.t0) and math.isfinite(t_end) and t_end > self.t0):
-                raise ValueError(f"t_end must be finite and > t_start = {self.t0}, got {t_end!r}")
+            self.t0 = check_real("t_start", t_start)
+            t_end = check_real("t_end", t_end)
+            if not t_end > self.t0:
+                raise ValueError(f"t_end must be > t_start = {self.t0}, got {t_end!r}")
+            if t_end - self.t0 > DEFAULTS["max_duration"]:
+                raise ValueError(f"t_end - t_start must be <= {DEFAULTS['max_duration']:g} s (a longer run of this "
+                                 f"model can only be a mistake), got {t_end - self.t0:g} s")
             self.t_end = t_end
             self.t_eval = output_grid(self.t0, t_end, output_step, t_eval)
             y_full = initial_state(model, length, angle, q0=q0, q_rate0=q_rate0, tip_deflection=tip_deflection,
@@ -361,6 +392,8 @@ class Problem:
         if not ok:
             self.left_domain = True
             return np.full(dy.size, np.nan)
+        if not np.all(np.isfinite(dy)):
+            self.nonfinite = True  # a drive, a load or a parameter gave NaN or inf
         return dy.copy()
 
     def valid(self, t, y) -> bool:
@@ -451,6 +484,13 @@ class Problem:
         if s[0] <= self.L_floor:
             g[0] = 0.0
         return g
+
+
+def _cap(name, value):
+    """A cap (max_steps, max_wall_time): None or inf means none; else a number > 0."""
+    if value is None or (isinstance(value, (int, float)) and value == math.inf):
+        return math.inf
+    return check_real(name, value, positive=True)
 
 
 def check_initial_state(model: Model, length, angle, *, t_start=0.0, q0=None, q_rate0=None, tip_deflection=None,

@@ -8,13 +8,12 @@ and the quasi-static coordinates at the outputs are evaluated by the same kernel
 
 from __future__ import annotations
 
-import sys
 import time
 
 import numpy as np
 
 from ..results import MSG_INTERRUPTED, MSG_NONFINITE, MSG_STEP_FAILED, MSG_SUCCESS
-from .events import LOST_DEFINITENESS, event_message, event_values
+from .events import CODE_MAX_STEPS, CODE_MAX_WALL_TIME, LOST_DEFINITENESS, event_message, event_values
 from ..physics.solve import SINGULAR_PIVOT
 from .problem import IMPLICIT_METHODS
 
@@ -27,27 +26,23 @@ def _solver_class(name):
     return getattr(scipy.integrate, name)
 
 
-def _text_progress(t, t0, t_end):
-    frac = (t - t0) / (t_end - t0) if t_end > t0 else 1.0
-    bar = int(30 * frac)
-    sys.stderr.write(f"\r[{'#' * bar}{'.' * (30 - bar)}] {100 * frac:5.1f}%  t = {t:.4g} s")
-    if frac >= 1.0:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
-
-
 def run(problem, progress=None) -> dict:
-    """Integrate ``problem`` with SciPy's ``problem.method`` (the backend contract)."""
+    """Integrate ``problem`` with SciPy's ``problem.method`` (the backend contract);
+    ``progress(t, t_end)`` after every step, the caps ``problem.max_steps`` (SciPy's steps)
+    and ``problem.max_wall_time`` checked after every step."""
     t0, t_end, t_eval = problem.t0, problem.t_end, problem.t_eval
+    if not np.all(np.isfinite(problem.rhs(t0, problem.y0))):
+        # SciPy's initial step would be NaN and its step loop would never end
+        S, SD, QF = problem.full_state(t0, problem.y0)
+        return dict(t=np.array([t0]), s=S[None], sdot=SD[None], work=np.zeros(1), dissipated=np.zeros(1),
+                    force=QF[:1].copy(), torque=QF[1:].copy(), status=-1, message=MSG_NONFINITE.format(t0), nfev=1,
+                    njev=0, nlu=0, wall_time=0.0, t_event=None, steps=0)
     extra = {}
     if problem.method in IMPLICIT_METHODS and not problem.quasi_static:
         extra["jac"] = problem.jacobian
     solver = _solver_class(problem.method)(problem.rhs, t0, problem.y0, t_end, rtol=problem.rtol,
                                            atol=problem.atol, max_step=problem.max_step, **extra)
-    if progress is True:
-        progress_fn = lambda t, te: _text_progress(t, t0, te)  # noqa: E731
-    else:
-        progress_fn = progress if callable(progress) else None
+    progress_fn = progress
     ts, ys = [], []
     i_out = 0
     if t_eval[0] == t0:
@@ -57,9 +52,18 @@ def run(problem, progress=None) -> dict:
     g_prev = event_values(problem, t0, problem.y0)
     status, message, t_event = None, "", None
     wall0 = time.perf_counter()
+    steps = 0
     try:
-        while status is None:
-            status, message, t_event, g_prev, i_out = _advance(problem, solver, g_prev, i_out, ts, ys, progress_fn)
+        with np.errstate(invalid="ignore", over="ignore"):  # non-finite values are detected and reported
+            while status is None:
+                status, message, t_event, g_prev, i_out = _advance(problem, solver, g_prev, i_out, ts, ys,
+                                                                   progress_fn)
+                steps += 1
+                if status is None and steps >= problem.max_steps:
+                    status, message = 1, event_message(CODE_MAX_STEPS, problem.P, solver.t, problem.max_steps)
+                elif status is None and time.perf_counter() - wall0 > problem.max_wall_time:
+                    status, message = 1, event_message(CODE_MAX_WALL_TIME, problem.P, solver.t,
+                                                       problem.max_wall_time)
     except KeyboardInterrupt:
         status, message = 2, MSG_INTERRUPTED.format(ts[-1] if ts else t0)
     wall = time.perf_counter() - wall0
@@ -72,7 +76,7 @@ def run(problem, progress=None) -> dict:
         S[i], SD[i], QF[i] = problem.full_state(t, y)
     return dict(t=np.array(ts), s=S, sdot=SD, work=Y[:, -2], dissipated=Y[:, -1], force=QF[:, 0], torque=QF[:, 1],
                 status=status, message=message, nfev=solver.nfev, njev=getattr(solver, "njev", 0),
-                nlu=getattr(solver, "nlu", 0), wall_time=wall, t_event=t_event)
+                nlu=getattr(solver, "nlu", 0), wall_time=wall, t_event=t_event, steps=steps)
 
 
 def _advance(problem, solver, g_prev, i_out, ts, ys, progress_fn):
@@ -82,12 +86,14 @@ def _advance(problem, solver, g_prev, i_out, ts, ys, progress_fn):
     from scipy.optimize import brentq
 
     status, message, t_event = None, "", None
-    problem.left_domain = False
+    problem.left_domain = problem.nonfinite = False
     try:
         msg = solver.step()
     except (np.linalg.LinAlgError, FloatingPointError) as exc:
         return -1, MSG_STEP_FAILED.format(solver.t, exc), None, g_prev, i_out
     if solver.status == "failed" or not np.all(np.isfinite(solver.y)):
+        if problem.nonfinite and not problem.left_domain:
+            return -1, MSG_NONFINITE.format(solver.t), None, g_prev, i_out
         if problem.left_domain or (np.all(np.isfinite(solver.y)) and problem.pivot(solver.t, solver.y) < SINGULAR_PIVOT):
             # the steps collapsed at the edge of the definite domain: stop at the last valid state
             t_last = solver.t_old if solver.t_old is not None and not np.all(np.isfinite(solver.y)) else solver.t

@@ -13,6 +13,8 @@ path), with two differences that matter for this problem:
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from ..model import Model
@@ -27,7 +29,8 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
              method: str = DEFAULTS["method"], rtol: float = DEFAULTS["rtol"], atol=DEFAULTS["atol"],
              max_step: float = DEFAULTS["max_step"], min_length: float | None = None,
              max_deflection_ratio: float = DEFAULTS["max_deflection_ratio"], progress=None,
-             backend: str = DEFAULTS["backend"], dynamic_modes=DEFAULTS["dynamic_modes"]) -> SimulationResult:
+             backend: str = DEFAULTS["backend"], dynamic_modes=DEFAULTS["dynamic_modes"],
+             max_steps=DEFAULTS["max_steps"], max_wall_time=DEFAULTS["max_wall_time"]) -> SimulationResult:
     """Simulate the beam on its prismatic (L) and revolute (theta) joints.
 
     Parameters
@@ -67,11 +70,12 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
         Stop (status 1) when |u(L)| exceeds this fraction of L: beyond it the
         small-deflection assumption (the paper's assumption 3) no longer holds.
     progress : bool or callable, optional
-        True draws a text bar on stderr; a callable is called as ``progress(t, t_end)``
-        after every step (plain path).
+        True draws a text bar on stderr; a callable is called as ``progress(t, t_end)`` after
+        every step (plain path) or every few thousand steps (compiled path: a progress report
+        does not force the slow path).
     backend : {"auto", "fast", "plain"}
-        ``"fast"``: the compiled loop (:mod:`flexarm.integrate.dop853`; DOP853, built-in
-        drives, no progress callback). ``"plain"``: SciPy's solver classes stepping the same
+        ``"fast"``: the compiled loop (:mod:`flexarm.integrate.dop853`; DOP853 and built-in
+        drives). ``"plain"``: SciPy's solver classes stepping the same
         kernel (:mod:`flexarm.integrate.scipy_steps`; any drive, any method). ``"auto"``
         (default) takes the compiled path whenever it applies.
     dynamic_modes : "auto", "all" or int, default "auto"
@@ -83,11 +87,16 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
         rates in the result are the time derivative of their coordinates on the output grid
         (``numpy.gradient``).
 
+    max_steps, max_wall_time : float, optional
+        Caps on the step attempts and on the computing time [s]; reaching one stops the run
+        with status 1 and keeps everything computed (default: none).
+
     Returns
     -------
     SimulationResult
         With ``status``/``message``/``success`` as in SciPy; partial data is kept on early
-        termination.
+        termination. ``result.backend`` says which path ran and ``result.backend_reason`` why
+        not the compiled one (None when it ran).
     """
     if backend not in ("auto", "fast", "plain"):
         raise ValueError(f"backend must be 'auto', 'fast' or 'plain', got {backend!r}")
@@ -97,21 +106,43 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
     problem = Problem(model, length, angle, t_end, t_start=t_start, q0=q0, q_rate0=q_rate0,
                       tip_deflection=tip_deflection, output_step=output_step, t_eval=t_eval, method=method,
                       rtol=rtol, atol=atol, max_step=max_step, min_length=min_length,
-                      max_deflection_ratio=max_deflection_ratio, dynamic_modes=nd)
-    obstacle = problem.compiled_obstacle(progress) if backend != "plain" else "backend='plain'"
+                      max_deflection_ratio=max_deflection_ratio, dynamic_modes=nd, max_steps=max_steps,
+                      max_wall_time=max_wall_time)
+    obstacle = problem.compiled_obstacle() if backend != "plain" else "backend='plain' was asked for"
     if backend == "fast" and obstacle is not None:
         raise ValueError(f"backend='fast' cannot run this case: {obstacle}")
+    progress_fn = progress_function(progress, problem.t0)
     if obstacle is None:
         from . import dop853
 
-        out, used = dop853.run(problem), "fast"
+        out, used = dop853.run(problem, progress_fn), "fast"
     else:
         from . import scipy_steps
 
-        out, used = scipy_steps.run(problem, progress), "plain"
+        out, used = scipy_steps.run(problem, progress_fn), "plain"
     quasi_static_rates(out["t"], out["s"], out["sdot"], nd)
     return SimulationResult(model=model, method=problem.method, rtol=problem.rtol, atol=problem.atol, backend=used,
-                            dynamic_modes=nd, **out)
+                            backend_reason=obstacle, dynamic_modes=nd, **out)
+
+
+def progress_function(progress, t0):
+    """``progress`` as a callable ``f(t, t_end)`` or None: True draws a text bar on stderr."""
+    if progress is True:
+        return lambda t, te: _text_progress(t, t0, te)
+    if progress is None or progress is False:
+        return None
+    if not callable(progress):
+        raise ValueError(f"progress must be True, False, None or a callable f(t, t_end), got {progress!r}")
+    return progress
+
+
+def _text_progress(t, t0, t_end):
+    frac = (t - t0) / (t_end - t0) if t_end > t0 else 1.0
+    bar = int(30 * frac)
+    sys.stderr.write(f"\r[{'#' * bar}{'.' * (30 - bar)}] {100 * frac:5.1f}%  t = {t:.4g} s")
+    if frac >= 1.0:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
 
 
 def quasi_static_rates(t, S, SD, nd):

@@ -1,0 +1,175 @@
+"""The run's safety mechanisms (issue 13, core part): non-finite values stop a run at once with
+a status and message, on both paths and in batches, keeping what was computed; caps on steps
+and computing time; Ctrl-C honoured within a fraction of a second on the compiled path; the
+output grid bounded before a run; one validator for simulate and simulate_batch; progress
+reported from the compiled loop without forcing the slow path; pausing the compiled loop does
+not change a single output bit."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import flexarm
+from flexarm.drives import Constant, ConstantRate, Free, SpinUp, UserProfile
+
+PAPER_BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)
+
+
+@pytest.fixture
+def model():
+    return flexarm.Model(**PAPER_BEAM, n_modes=3, variant="paper")
+
+
+def test_nan_load_stops_the_plain_path_at_once(model):
+    """Before: SciPy's initial step was NaN and its step loop never ended (a hang)."""
+    t0 = time.perf_counter()
+    r = flexarm.simulate(model, Free(1.8, 0.1, load=lambda t: math.nan), 0.0, 1.0)
+    assert time.perf_counter() - t0 < 30
+    assert r.status == -1 and "non-finite" in r.message and r.backend == "plain"
+    assert len(r.t) == 1  # the initial state is kept
+
+
+def test_drive_turning_infinite_mid_run_stops_and_keeps_the_rows(model):
+    profile = UserProfile(lambda t: (1.8 + 0.1 * t, 0.1, math.inf if t > 0.3 else 0.0))
+    r = flexarm.simulate(model, profile, 0.0, 1.0, output_step=0.01)
+    assert r.status == -1 and "non-finite" in r.message
+    assert 0.25 < r.t[-1] <= 0.3 + 1e-9 and np.all(np.isfinite(r.q))
+
+
+@pytest.mark.parametrize("backend", ["fast", "plain"])
+def test_step_cap_stops_cleanly(model, backend):
+    r = flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.0, 3.6, tip_deflection=-0.005, max_steps=60,
+                         backend=backend)
+    assert r.status == 1 and "max_steps = 60" in r.message and not r.success
+    assert 0 < r.t[-1] < 3.6 and np.all(np.isfinite(r.tip_deflection))
+
+
+def test_wall_time_cap_stops_cleanly(model):
+    r = flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.0, 3.6, tip_deflection=-0.005, max_wall_time=1e-6)
+    assert r.status == 1 and "max_wall_time" in r.message and r.t[-1] < 3.6
+
+
+def test_batch_cases_are_capped(model):
+    (r,) = flexarm.simulate_batch(model, ConstantRate(1.8, 0.5), 0.0, 3.6, max_steps=40)
+    assert r.status == 1 and "max_steps = 40" in r.message and r.t[-1] < 3.6
+
+
+@pytest.mark.parametrize("bad,key", [
+    (dict(rtol=math.nan), "rtol"), (dict(rtol=-1.0), "rtol"), (dict(rtol=1e308), "rtol"),
+    (dict(atol=0.0), "atol"), (dict(min_length=math.nan), "min_length"),
+    (dict(max_deflection_ratio=-1.0), "max_deflection_ratio"), (dict(max_deflection_ratio=1e308), "max_deflection_ratio"),
+    (dict(output_step=1e-9), "output_step"), (dict(max_steps=-5), "max_steps"),
+])
+def test_simulate_and_simulate_batch_share_one_validator(model, bad, key):
+    """Before: simulate_batch accepted negative tolerances, NaN min_length and a negative
+    max_deflection_ratio (and rtol = 1e308, max_deflection_ratio = 1e308 passed everywhere)."""
+    with pytest.raises(ValueError, match=key):
+        flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.0, 1.0, **bad)
+    with pytest.raises(ValueError, match=key):
+        flexarm.simulate_batch(model, ConstantRate(1.8, 0.5), 0.0, 1.0, **bad)
+
+
+def test_grid_and_step_inputs(model):
+    with pytest.raises(ValueError, match="t_eval"):  # before: integrated past t_end
+        flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.0, 1.0, t_eval=[math.nan])
+    with pytest.raises(ValueError, match="t_end - t_start"):
+        flexarm.simulate(model, ConstantRate(1.8, 0.0), 0.0, 1e17)
+    with pytest.raises(ValueError, match="output rows"):  # before: 26.8 GiB allocated up front
+        flexarm.simulate(model, ConstantRate(1.8, 0.0), 0.0, 10.0, output_step=1e-9)
+    r = flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.0, 0.1, max_step=None)  # before: a numba error
+    assert r.status == 0
+    with pytest.raises(ValueError, match="same length"):
+        flexarm.simulate_batch([model, model], [ConstantRate(1.8, 0.5)] * 3, 0.0, 1.0)
+
+
+def test_progress_is_reported_from_the_compiled_path(model):
+    seen = []
+    r = flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.0, 3.6, tip_deflection=-0.005,
+                         progress=lambda t, te: seen.append((t, te)))
+    assert r.backend == "fast" and r.backend_reason is None and r.status == 0
+    assert len(seen) > 2 and seen[-1][0] == pytest.approx(3.6) and all(te == 3.6 for _, te in seen)
+    assert np.all(np.diff([t for t, _ in seen]) >= 0)
+
+
+def test_backend_reason_says_why_the_plain_path_ran(model):
+    r = flexarm.simulate(model, Free(1.8, 0.0, load=lambda t: 1.0), 0.0, 0.1)
+    assert r.backend == "plain" and "load callable" in r.backend_reason
+    r = flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.0, 0.1, method="RK45")
+    assert r.backend == "plain" and "RK45" in r.backend_reason
+
+
+def test_pausing_the_compiled_loop_changes_no_output_bit(model, monkeypatch):
+    from flexarm.integrate import dop853
+
+    kw = dict(tip_deflection=-0.005, rtol=1e-8, output_step=0.01)
+    ref = flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.3, 3.6, **kw)
+    monkeypatch.setattr(dop853, "FIRST_STEPS_PER_CALL", 1)
+    monkeypatch.setattr(dop853, "CALL_SECONDS", 0.0)  # a pause after every step
+    paused = flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.3, 3.6, **kw)
+    np.testing.assert_array_equal(paused.s, ref.s)
+    np.testing.assert_array_equal(paused.force, ref.force)
+    np.testing.assert_array_equal(paused.torque, ref.torque)
+    assert paused.nfev == ref.nfev
+
+
+def test_ctrl_c_stops_a_long_compiled_run_within_a_second():
+    """A compiled run that would last minutes (spin-up to 6 rad/s, t_end = 1e5 s, k = 8): the
+    SIGINT arrives after 1 s and the run returns with status 2 and the rows so far."""
+    model = flexarm.Model(**PAPER_BEAM, n_modes=8)
+    fired = {}
+
+    def fire():
+        time.sleep(1.0)
+        fired["t"] = time.perf_counter()
+        os.kill(os.getpid(), signal.SIGINT)
+
+    threading.Thread(target=fire, daemon=True).start()
+    r = flexarm.simulate(model, 1.0, SpinUp(6.0, 15.0), 1e5, output_step=1.0)
+    late = time.perf_counter() - fired["t"]
+    assert r.status == 2 and "interrupted" in r.message and r.backend == "fast"
+    assert late < 1.0 and len(r.t) > 1 and np.all(np.isfinite(r.q))
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_cli_sigint_on_a_long_compiled_run_exits_1_with_the_rows(tmp_path):
+    scenario = tmp_path / "long.toml"
+    scenario.write_text(textwrap.dedent("""
+        [beam]
+        total_length = 3.657
+        mass_per_length = 4.015
+        flexural_rigidity = 756.65
+        [model]
+        n_modes = 8
+        [motion.length]
+        profile = "constant"
+        initial = 1.0
+        [motion.angle]
+        profile = "spin_up"
+        final_rate = 6.0
+        duration = 15.0
+        [simulation]
+        t_end = 100000.0
+        output_step = 1.0
+    """))
+    env = dict(os.environ, FLEXARM_PLOT_WORKER="0")
+    proc = subprocess.Popen([sys.executable, "-m", "flexarm", "run", str(scenario), "--out", str(tmp_path / "out"),
+                             "-q"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(8.0)  # start-up, compilation or cache load, then integration
+    sent = time.perf_counter()
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=60)
+    # the process exits after writing the CSV and the figure; the integration itself stops at once
+    assert proc.returncode == 1, proc.stderr.read().decode()
+    assert time.perf_counter() - sent < 30
+    rows = (tmp_path / "out" / "long.csv").read_text().splitlines()
+    assert len(rows) > 2 and rows[0].startswith("t,")
