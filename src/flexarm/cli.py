@@ -5,7 +5,8 @@
     flexarm sweep SCENARIO.toml [--out DIR] [--series]    every case of its [sweep] table: CSV, PNG
     flexarm modes SCENARIO.toml [--length L] [--rate W]   frozen-time natural frequencies
     flexarm animate SCENARIO.toml [--out FILE.gif] [--scale S]
-    flexarm campbell SCENARIO.toml [--out DIR] [--hub locked|free]
+    flexarm campbell SCENARIO.toml [--out DIR] [--hub locked|free] [--points N] [--hz]
+                     [--length-min L] [--length-max L] [--rate-min W] [--rate-max W]
     flexarm bench [--quick] [--json FILE]                 the benchmark suite (repository checkout)
 
 ``run`` (and ``modes``, ``animate``, ``campbell``) on a file with a ``[sweep]`` table use its base
@@ -249,7 +250,7 @@ def cmd_modes(args) -> int:
 
 
 def cmd_campbell(args) -> int:
-    from .campbell_io import campbell_table, write_campbell_csv
+    from .campbell_io import campbell_table, peak_rate, write_campbell_csv
     from .plots import plot_campbell
     from .integrate.problem import DEFAULTS
 
@@ -260,16 +261,36 @@ def cmd_campbell(args) -> int:
     W0 = float(sc.data["motion"]["angle"].get("rate", 0.0) or 0.0)
     Lmin = sc.data["simulation"].get("min_length", DEFAULTS["min_length_ratio"] * model.total_length)
     try:
-        table = campbell_table(model, L0, W0, min_length=Lmin, points=args.points, hub=args.hub)
+        for name in ("length_min", "length_max"):
+            if getattr(args, name) is not None:
+                model.check_length(getattr(args, name), "--" + name.replace("_", "-"))
+        W_peak = peak_rate(sc.drives()[1], sc.data["simulation"]["t_end"])
+        table = campbell_table(model, L0, W0, min_length=Lmin, points=args.points, hub=args.hub,
+                               length_min=args.length_min, length_max=args.length_max, rate_min=args.rate_min,
+                               rate_max=args.rate_max, max_rate=W_peak)
     except ValueError as exc:
         raise _UserError(str(exc)) from None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    csv = write_campbell_csv(table, out / f"{stem}_campbell.csv")
+    csv = write_campbell_csv(table, out / f"{stem}_campbell.csv", hz=args.hz)
     png = out / f"{stem}_campbell.png"
-    plot_campbell(table, path=png, title=sc.title or stem)
-    _say(args, f"wrote {csv} and {png}")
+    plot_campbell(table, path=png, title=sc.title or stem, hz=args.hz)
+    _say(args, f"wrote {csv} and {png} (L {table.lengths[0]:g}..{table.lengths[-1]:g} m, hub rate "
+               f"{table.rates[0]:g}..{table.rates[-1]:g} rad/s, {args.points} points)")
     return EXIT_OK
+
+
+def _campbell_points(text):
+    """argparse type of ``campbell --points``: an integer >= 2 (else a clean exit-2 error)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 2, got {text!r}") from None
+    if value < 2:
+        raise argparse.ArgumentTypeError(f"must be >= 2 (points per sweep), got {value}")
+    if value > 2000:
+        raise argparse.ArgumentTypeError(f"must be <= 2000 (each point is one eigenanalysis), got {value}")
+    return value
 
 
 def cmd_bench(args) -> int:
@@ -389,7 +410,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="scenario TOML file")
     r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
     r.add_argument("--hub", choices=("locked", "free"), default="locked", help="hub locked on its motion or free")
-    r.add_argument("--points", type=int, default=40, help="points per sweep (default 40)")
+    r.add_argument("--points", type=_campbell_points, default=40, help="points per sweep, 2..2000 (default 40)")
+    r.add_argument("--length-min", type=_positive, help="smallest free length [m] (default: simulation.min_length)")
+    r.add_argument("--length-max", type=_positive, help="largest free length [m] (default 0.99 total_length)")
+    r.add_argument("--rate-min", type=_finite, help="smallest hub rate [rad/s] (default 0)")
+    r.add_argument("--rate-max", type=_finite,
+                   help="largest hub rate [rad/s] (default: twice the largest rate of the scenario's hub motion; "
+                        "1.5 omega_1 for a hub that never turns)")
+    r.add_argument("--hz", action="store_true", help="frequencies in Hz in the plot and the CSV (default rad/s)")
     r.set_defaults(func=cmd_campbell)
 
     r = sub.add_parser("bench", help="run the benchmark suite (benchmarks/run.py of a repository checkout)",

@@ -182,29 +182,38 @@ def plot_sweep(sweep, ax=None, path=None, title=None):
     return save_figure(fig, path, 100)
 
 
-def plot_campbell(table, ax=None, path=None, title=None):
+def plot_campbell(table, ax=None, path=None, title=None, hz=False):
     """A Campbell table (:func:`flexarm.campbell_io.campbell_table`) in two panels: the
-    frequencies [rad/s, log scale] against the free length L [m] (left) and against the hub
-    rate [rad/s] with the 1-per-rev line (right). ``ax``: a pair of axes to draw into (the
-    caller's figure, no suptitle); else a new figure titled "Campbell diagram: <title>
-    (<variant> model)". Returns the figure; writes it to ``path`` when given."""
+    elastic modes' frequencies [rad/s, or Hz with ``hz``; log scale] against the free length L
+    [m] (left) and against the hub rate [rad/s] with the 1-per-rev line (right); with the hub
+    free also the rigid hub (pendulum) mode, dashed. Each mode keeps its colour (the table's
+    columns follow the modes by continuity). ``ax``: a pair of axes to draw into (the caller's
+    figure, no suptitle); else a new figure titled "Campbell diagram: <title> (<variant>
+    model)". Returns the figure; writes it to ``path`` when given."""
     if ax is None:
         fig = new_figure(path, (10, 4))
         axes = fig.subplots(1, 2)
     else:
         axes = list(ax)
         fig = axes[0].figure
+    scale = 1.0 / (2.0 * np.pi) if hz else 1.0
+    unit = "Hz" if hz else "rad/s"
     lengths, rates = table.lengths, table.rates
     for i in range(table.n_modes):
-        axes[0].plot(lengths, table.freq_vs_length[:, i], label=f"mode {i + 1}")
-        axes[1].plot(rates, table.freq_vs_rate[:, i], label=f"mode {i + 1}")
+        axes[0].plot(lengths, table.freq_vs_length[:, i] * scale, label=f"mode {i + 1}")
+        axes[1].plot(rates, table.freq_vs_rate[:, i] * scale, label=f"mode {i + 1}")
+    rL, rW = getattr(table, "rigid_vs_length", None), getattr(table, "rigid_vs_rate", None)
+    if rL is not None and np.any(np.asarray(rL) > 0):
+        axes[0].plot(lengths, np.asarray(rL) * scale, "k--", lw=1, label="rigid hub mode")
+    if rW is not None and np.any(np.asarray(rW) > 0):
+        axes[1].plot(rates, np.asarray(rW) * scale, "k--", lw=1, label="rigid hub mode")
     axes[0].set_xlabel("free length L [m]")
     axes[0].set_title(f"hub rate {table.rate:g} rad/s, hub {table.hub}", fontsize=9)
-    axes[1].plot(rates, rates, "k:", lw=1, label="Ω (1 per rev)")
+    axes[1].plot(rates, rates * scale, "k:", lw=1, label="Ω (1 per rev)")
     axes[1].set_xlabel("hub rate Ω [rad/s]")
     axes[1].set_title(f"L = {table.length:g} m, hub {table.hub}", fontsize=9)
     for a in axes:
-        a.set_ylabel("frequency [rad/s]")
+        a.set_ylabel(f"frequency [{unit}]")
         a.set_yscale("log")
         a.grid(alpha=0.3)
     axes[1].legend(fontsize=7)

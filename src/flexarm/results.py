@@ -76,7 +76,7 @@ class SimulationResult:
 
     def __init__(self, *, model: Model, t, s, sdot, work, force, torque, status, message, dissipated=None,
                  nfev, njev, nlu, method, rtol, atol, wall_time=None, t_event=None, backend="plain",
-                 dynamic_modes=None):
+                 dynamic_modes=None, start=None):
         self.model = model
         self.t = np.asarray(t, dtype=float)
         s = np.asarray(s, dtype=float).reshape(len(self.t), model.n_dof)
@@ -94,6 +94,7 @@ class SimulationResult:
         self.backend = backend
         self.t_event = t_event
         self.dynamic_modes = model.n_modes if dynamic_modes is None else int(dynamic_modes)
+        self.start = start  # "rest", "equilibrium", "q0", "tip_deflection" (integrate.initial_state)
         self._energies = None
 
     # --------------------------------------------------------------- state views

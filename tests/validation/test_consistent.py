@@ -41,7 +41,7 @@ def test_sag_reached_dynamically_with_damping():
     # released straight from rest with 5 % modal damping, the beam settles on the sag
     g, L = 9.81, 1.8
     model = flexarm.Model(LT, RHO, EI, gravity=g, n_modes=4, modal_damping=0.05)
-    res = flexarm.simulate(model, L, 0.0, 12.0, output_step=0.01)
+    res = flexarm.simulate(model, L, 0.0, 12.0, output_step=0.01, start="rest")
     assert res.success
     exact = -RHO * g * L**4 / (8 * EI)
     assert res.tip_deflection[-1] == pytest.approx(exact, rel=2e-3)  # 4 modes: 0.1 %; residual decay e^-ζωt

@@ -15,7 +15,8 @@ __all__ = ["simulate_batch"]
 
 def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflection=None, q0=None, q_rate0=None,
                    output_step=None, rtol=DEFAULTS["rtol"], atol=DEFAULTS["atol"], max_step=DEFAULTS["max_step"],
-                   min_length=None, max_deflection_ratio=None, dynamic_modes=DEFAULTS["dynamic_modes"]):
+                   min_length=None, max_deflection_ratio=None, dynamic_modes=DEFAULTS["dynamic_modes"],
+                   start="auto"):
     """Integrate many cases together on the compiled path, in parallel over the cores.
 
     Parameters
@@ -27,7 +28,7 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
         one per case.
     t_end : float or sequence of float
         Final time per case [s].
-    tip_deflection, q0, q_rate0 : per case or shared, as in :func:`flexarm.simulate`.
+    tip_deflection, q0, q_rate0, start : per case or shared, as in :func:`flexarm.simulate`.
     output_step : float, optional
         Output spacing [s] shared by all cases (default: (max t_end - t_start)/1000).
     rtol, atol, max_step, min_length, max_deflection_ratio : as in :func:`flexarm.simulate`
@@ -64,6 +65,9 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
     q0s = [None] * ncase if q0 is None else (list(q0) if np.ndim(q0) == 2 else [q0] * ncase)
     qd0s = [None] * ncase if q_rate0 is None else (list(q_rate0) if np.ndim(q_rate0) == 2 else [q_rate0] * ncase)
     mins = per_case(min_length)
+    starts = [start] * ncase if isinstance(start, str) else list(start)
+    if len(starts) != ncase:
+        raise ValueError(f"start must be one value or one per case ({ncase}), got {len(starts)}")
     for i, m in enumerate(models):
         if not isinstance(m, Model):
             raise ValueError(f"models[{i}] must be a flexarm.Model")
@@ -83,7 +87,8 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
     ratio = DEFAULTS["max_deflection_ratio"] if max_deflection_ratio is None else max_deflection_ratio
     problems = [Problem(models[c], lengths[c], angles[c], t_ends[c], t_start=t_start, q0=q0s[c], q_rate0=qd0s[c],
                         tip_deflection=tips[c], output_step=step, rtol=rtol, atol=atol, max_step=max_step,
-                        min_length=mins[c], max_deflection_ratio=ratio, dynamic_modes=nd) for c in range(ncase)]
+                        min_length=mins[c], max_deflection_ratio=ratio, dynamic_modes=nd, start=starts[c])
+                for c in range(ncase)]
     n_out = np.array([p.t_eval.size for p in problems], dtype=np.int64)
     nmax = int(n_out.max())
     t_outs = np.empty((ncase, nmax))
@@ -115,7 +120,7 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
             model=models[c], t=ts, s=Yw[:, :n], sdot=sdot, work=Yw[:, 2 * n], dissipated=Yw[:, 2 * n + 1],
             force=Qall[c, :nw, 0].copy(), torque=Qall[c, :nw, 1].copy(), status=status, message=msg, nfev=nf,
             njev=0, nlu=0, method="DOP853", rtol=p0.rtol, atol=p0.atol, wall_time=wall / ncase, t_event=t_event,
-            backend="fast-batch", dynamic_modes=nd))
+            backend="fast-batch", dynamic_modes=nd, start=problems[c].start))
     return results
 
 

@@ -133,13 +133,24 @@ def _vector(name, value, k):
 
 
 def initial_state(model: Model, length, angle, *, q0=None, q_rate0=None, tip_deflection=None,
-                  t0: float = 0.0) -> np.ndarray:
+                  t0: float = 0.0, start: str = "auto") -> np.ndarray:
     """Full ODE state y0 = [s0, sdot0, 0, 0] consistent with the drives at t0.
 
-    Modal coordinates come from a static tip deflection D (eqs 47-48) or from ``q0``
-    (default zero). ``q_rate0`` defaults to zero: the modal rates vanish, which is *not* a
-    deflection at rest when L_dot != 0, since du/dt = sum(Y_i qdot_i + (L_dot/L) g_i q_i /
-    sqrt(rho L)) (eq 12) and the shape itself stretches with the length.
+    Modal coordinates come from a static tip deflection D (eqs 47-48) or from ``q0``; without
+    them from ``start`` (:func:`flexarm.physics.equilibrium.resolve_start`): ``"rest"`` the
+    undeflected beam q = 0; ``"equilibrium"`` the static equilibrium q* at the initial joint
+    state frozen (L0, theta0 fixed, theta_dot = the hub's initial rate, L_dot = 0:
+    :func:`flexarm.physics.equilibrium.static_modal_coordinates`), the sag under gravity with
+    the centrifugal stiffening of a turning hub; ``"auto"`` (default) is ``"equilibrium"``
+    when gravity acts on the deflection (consistent variant, g != 0, ``gravity_transverse``
+    on), else ``"rest"`` (the same state there: q* = 0 without that load). ``start =
+    "equilibrium"`` together with ``q0`` or ``tip_deflection`` is a ValueError.
+
+    ``q_rate0`` defaults to zero, also for the equilibrium start: the modal rates vanish, which
+    is *not* a deflection at rest when L_dot != 0, since du/dt = sum(Y_i qdot_i + (L_dot/L)
+    g_i q_i / sqrt(rho L)) (eq 12) and the shape itself stretches with the length. (The
+    built-in profiles start with L_dot = 0, where zero rates are exact; with L_dot(0) != 0 q* is
+    not an equilibrium of the moving joints either, so no "steady" rates are made up.)
     """
     length = as_drive(length, "length")
     angle = as_drive(angle, "angle")
@@ -155,10 +166,15 @@ def initial_state(model: Model, length, angle, *, q0=None, q_rate0=None, tip_def
     model.check_length(L0, "initial length")
     if tip_deflection is not None and q0 is not None:
         raise ValueError("give either tip_deflection or q0, not both")
+    from ..physics.equilibrium import resolve_start, static_modal_coordinates
+
+    how = resolve_start(model.terms, start, q0_given=q0 is not None, tip_deflection_given=tip_deflection is not None)
     if tip_deflection is not None:
         q = model.static_modal_coordinates(L0, tip_deflection)
     elif q0 is not None:
         q = _vector("q0", q0, k)
+    elif how == "equilibrium":
+        q = static_modal_coordinates(model.terms, L0, th0, thd0)
     else:
         q = np.zeros(k)
     qd = np.zeros(k) if q_rate0 is None else _vector("q_rate0", q_rate0, k)
@@ -196,8 +212,8 @@ class Problem:
     t_end : float, optional
         Final time [s]; without it the Problem is a frozen-time evaluator (no output grid).
     t_start, q0, q_rate0, tip_deflection, output_step, t_eval, method, rtol, atol, max_step,
-    min_length, max_deflection_ratio, dynamic_modes
-        As in :func:`flexarm.simulate` (defaults: :data:`DEFAULTS`).
+    min_length, max_deflection_ratio, dynamic_modes, start
+        As in :func:`flexarm.simulate` (defaults: :data:`DEFAULTS`; ``start``: :func:`initial_state`).
 
     Attributes
     ----------
@@ -214,7 +230,7 @@ class Problem:
     def __init__(self, model: Model, length, angle, t_end=None, *, t_start=0.0, q0=None, q_rate0=None,
                  tip_deflection=None, output_step=None, t_eval=None, method=DEFAULTS["method"],
                  rtol=DEFAULTS["rtol"], atol=DEFAULTS["atol"], max_step=DEFAULTS["max_step"], min_length=None,
-                 max_deflection_ratio=DEFAULTS["max_deflection_ratio"], dynamic_modes=None):
+                 max_deflection_ratio=DEFAULTS["max_deflection_ratio"], dynamic_modes=None, start="auto"):
         if not isinstance(model, Model):
             raise ValueError(f"model must be a flexarm.Model, got {type(model).__name__}")
         self.model = model
@@ -270,8 +286,13 @@ class Problem:
                 raise ValueError(f"t_end must be finite and > t_start = {self.t0}, got {t_end!r}")
             self.t_end = t_end
             self.t_eval = output_grid(self.t0, t_end, output_step, t_eval)
+            from ..physics.equilibrium import resolve_start
+
+            #: the start used: "rest", "equilibrium", "q0" or "tip_deflection" (initial_state)
+            self.start = resolve_start(model.terms, start, q0_given=q0 is not None,
+                                       tip_deflection_given=tip_deflection is not None)
             y_full = initial_state(model, length, angle, q0=q0, q_rate0=q_rate0, tip_deflection=tip_deflection,
-                                   t0=self.t0)
+                                   t0=self.t0, start=start)
             if not (self.min_length <= y_full[0] <= Lt):
                 raise ValueError(f"initial length {y_full[0]:g} m is outside [min_length={self.min_length:g}, "
                                  f"total_length={Lt:g}] m")
@@ -454,7 +475,7 @@ class Problem:
 
 
 def check_initial_state(model: Model, length, angle, *, t_start=0.0, q0=None, q_rate0=None, tip_deflection=None,
-                        min_length=None, max_deflection_ratio=None, dynamic_modes=None) -> None:
+                        min_length=None, max_deflection_ratio=None, dynamic_modes=None, start="auto") -> None:
     """Raise the ValueError :func:`flexarm.simulate` would raise for this initial state (for the
     scenario validator and sweeps: no integration). None means the default (:data:`DEFAULTS`):
     initial length outside [min_length, total_length], mass matrix not positive definite,
@@ -463,4 +484,4 @@ def check_initial_state(model: Model, length, angle, *, t_start=0.0, q0=None, q_
     ratio = DEFAULTS["max_deflection_ratio"] if max_deflection_ratio is None else max_deflection_ratio
     nd = select_dynamic_modes(model, DEFAULTS["dynamic_modes"] if dynamic_modes is None else dynamic_modes)
     Problem(model, length, angle, t_end=t0 + 1.0, t_start=t0, q0=q0, q_rate0=q_rate0, tip_deflection=tip_deflection,
-            min_length=min_length, max_deflection_ratio=ratio, dynamic_modes=nd)
+            min_length=min_length, max_deflection_ratio=ratio, dynamic_modes=nd, start=start)

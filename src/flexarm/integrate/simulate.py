@@ -27,7 +27,8 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
              method: str = DEFAULTS["method"], rtol: float = DEFAULTS["rtol"], atol=DEFAULTS["atol"],
              max_step: float = DEFAULTS["max_step"], min_length: float | None = None,
              max_deflection_ratio: float = DEFAULTS["max_deflection_ratio"], progress=None,
-             backend: str = DEFAULTS["backend"], dynamic_modes=DEFAULTS["dynamic_modes"]) -> SimulationResult:
+             backend: str = DEFAULTS["backend"], dynamic_modes=DEFAULTS["dynamic_modes"],
+             start: str = "auto") -> SimulationResult:
     """Simulate the beam on its prismatic (L) and revolute (theta) joints.
 
     Parameters
@@ -47,6 +48,15 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
         Initial modal coordinates [m kg^1/2] and rates; default zero.
     tip_deflection : float, optional
         Initial static tip deflection D [m]; q0 from eqs (47)-(48). Excludes ``q0``.
+    start : {"auto", "rest", "equilibrium"}, default "auto"
+        The initial deflection when neither ``q0`` nor ``tip_deflection`` is given: ``"rest"``
+        the undeflected beam; ``"equilibrium"`` the static equilibrium at the initial joint
+        state frozen (the sag under gravity, stiffened by the hub's initial rate:
+        :func:`flexarm.physics.equilibrium.static_modal_coordinates`); ``"auto"`` the
+        equilibrium when gravity acts on the deflection (consistent variant, g != 0,
+        ``gravity_transverse`` on), else rest. ``q0``/``tip_deflection`` override it
+        (together with ``start="equilibrium"``: ValueError). ``result.start`` says which
+        was used (:func:`flexarm.integrate.initial_state`).
     output_step : float, optional
         Spacing of the output grid [s]; default (t_end - t_start)/1000.
     t_eval : array_like, optional
@@ -97,7 +107,7 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
     problem = Problem(model, length, angle, t_end, t_start=t_start, q0=q0, q_rate0=q_rate0,
                       tip_deflection=tip_deflection, output_step=output_step, t_eval=t_eval, method=method,
                       rtol=rtol, atol=atol, max_step=max_step, min_length=min_length,
-                      max_deflection_ratio=max_deflection_ratio, dynamic_modes=nd)
+                      max_deflection_ratio=max_deflection_ratio, dynamic_modes=nd, start=start)
     obstacle = problem.compiled_obstacle(progress) if backend != "plain" else "backend='plain'"
     if backend == "fast" and obstacle is not None:
         raise ValueError(f"backend='fast' cannot run this case: {obstacle}")
@@ -111,7 +121,7 @@ def simulate(model: Model, length, angle, t_end: float, *, t_start: float = 0.0,
         out, used = scipy_steps.run(problem, progress), "plain"
     quasi_static_rates(out["t"], out["s"], out["sdot"], nd)
     return SimulationResult(model=model, method=problem.method, rtol=problem.rtol, atol=problem.atol, backend=used,
-                            dynamic_modes=nd, **out)
+                            dynamic_modes=nd, start=problem.start, **out)
 
 
 def quasi_static_rates(t, S, SD, nd):

@@ -159,7 +159,7 @@ class Scenario:
         """Keyword arguments for :func:`flexarm.simulate` (after model, length, angle):
         ``t_end`` and whichever of ``output_step``, ``rtol``, ``atol``, ``method``,
         ``min_length``, ``max_deflection_ratio`` the file gives, plus ``tip_deflection``
-        (D [m], eq 47) or ``q0`` and ``q_rate0`` [m kg^1/2 (/s)] from ``[initial]``."""
+        (D [m], eq 47) or ``q0`` and ``q_rate0`` [m kg^1/2 (/s)] and ``start`` from ``[initial]``."""
         kwargs = dict(self._data["simulation"])
         init = self._data["initial"]
         if "tip_deflection" in init:
@@ -168,6 +168,8 @@ class Scenario:
             kwargs["q0"] = list(init["q"])
         if "q_rate" in init:
             kwargs["q_rate0"] = list(init["q_rate"])
+        if "start" in init:
+            kwargs["start"] = init["start"]
         return kwargs
 
     # ---- running and changing

@@ -16,6 +16,7 @@ import numpy as np
 from .. import drives as _drives
 from ..model import EFFECTS, TIP_STIFFENING_OPTIONS, VARIANTS
 from ..integrate.problem import METHODS
+from ..physics.equilibrium import START_OPTIONS
 
 __all__ = [
     "ScenarioError", "Field", "TABLES", "TOP_SCALARS", "REQUIRED_TABLES", "JOINTS", "PROFILES", "JOINT_INFO",
@@ -94,6 +95,12 @@ TABLES: dict[str, dict[str, Field]] = {
         "tip_deflection": _F("number", "m", "static tip deflection D of eq 47 (projected by eq 48)"),
         "q": _F("vector", "m kg^1/2", "initial modal coordinates q_i"),
         "q_rate": _F("vector", "m kg^1/2 / s", "initial modal rates"),
+        "start": _F("choice", "", "initial deflection without tip_deflection or q: \"rest\" (undeflected), "
+                                  "\"equilibrium\" (static equilibrium at the initial joint state: the sag "
+                                  "under gravity, stiffened by the hub's initial rate) or \"auto\" (default: "
+                                  "\"equilibrium\" when gravity acts on the deflection, i.e. variant "
+                                  "\"consistent\", gravity != 0, gravity_transverse on; else \"rest\")",
+                    choices=tuple(START_OPTIONS)),
     },
     "simulation": {
         "t_end": _F("number", "s", "final time", required=True, check="positive"),
@@ -175,7 +182,8 @@ MODEL_KEYS = {
 
 # run(**overrides): plain keywords that are scenario keys
 RUN_ALIASES = {name: f"simulation.{name}" for name in TABLES["simulation"]}
-RUN_ALIASES.update({"tip_deflection": "initial.tip_deflection", "q0": "initial.q", "q_rate0": "initial.q_rate"})
+RUN_ALIASES.update({"tip_deflection": "initial.tip_deflection", "q0": "initial.q", "q_rate0": "initial.q_rate",
+                    "start": "initial.start"})
 
 
 def field_unit(field: Field, joint: str | None) -> str:

@@ -263,7 +263,7 @@ _SHARED = (("simulation.rtol", "rtol"), ("simulation.atol", "atol"),
 def _initial_kwargs(case, t_start: float) -> dict:
     """The initial-state keywords of one case, for :func:`check_initial_state`."""
     kw = case.simulate_kwargs()
-    names = ("q0", "q_rate0", "tip_deflection", "min_length", "max_deflection_ratio", "dynamic_modes")
+    names = ("q0", "q_rate0", "tip_deflection", "min_length", "max_deflection_ratio", "dynamic_modes", "start")
     return dict(t_start=t_start, **{name: kw[name] for name in names if name in kw})
 
 
@@ -312,7 +312,8 @@ def _run_batch(cases: list, passthrough: dict, t_start: float) -> list:
         atol=first.get("atol", DEFAULTS["atol"]), max_step=passthrough.get("max_step", DEFAULTS["max_step"]),
         min_length=[kw.get("min_length") for kw in kws],
         max_deflection_ratio=first.get("max_deflection_ratio", DEFAULTS["max_deflection_ratio"]),
-        dynamic_modes=first.get("dynamic_modes", DEFAULTS["dynamic_modes"]))
+        dynamic_modes=first.get("dynamic_modes", DEFAULTS["dynamic_modes"]),
+        start=[kw.get("start", "auto") for kw in kws])
 
 
 # ----------------------------------------------------------------------------- the loop

@@ -214,6 +214,9 @@ class Validator:
         if "tip_deflection" in init and "q" in init:
             raise self.error("initial.tip_deflection",
                              "give either initial.tip_deflection or initial.q, not both")
+        if init.get("start") == "equilibrium" and ("tip_deflection" in init or "q" in init):
+            given = "initial.tip_deflection" if "tip_deflection" in init else "initial.q"
+            raise self.error("initial.start", f"\"equilibrium\" excludes {given} (give one or the other)")
 
         beam, m = data["beam"], data["model"]
         try:
