@@ -223,6 +223,7 @@ def test_campbell_keeps_all_elastic_modes_with_a_free_hub():
     assert fL.shape == (6, 4) and fW.shape == (4, 4)
     assert np.all(np.isfinite(fL)) and np.all(fL > 10.0) and np.all(fW > 10.0)
     assert np.all(rW < 1.0) and rW[0] == pytest.approx(0.0599, rel=1e-2)
+    assert rL.shape == (6,) and np.nanmax(rL) < 1.0
 
 
 def test_campbell_tracks_modes_by_shape_continuity():

@@ -280,6 +280,7 @@ class Problem:
         self.left_domain = False  # set by rhs() at a state outside the definite domain
         self.t0 = float(t_start)
         self.t_end = None
+        self.start = None  # frozen-time evaluator: no initial state
         if t_end is not None:
             t_end = float(t_end)
             if not (math.isfinite(self.t0) and math.isfinite(t_end) and t_end > self.t0):

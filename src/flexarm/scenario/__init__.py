@@ -42,7 +42,8 @@ File format (every key in SI units; "Al-Bedoor & Khulief 1996" equation numbers)
     profile = "constant"
     initial = 0.0                # [rad]
 
-    [initial]                    # optional; default: undeflected beam at rest (q = 0)
+    [initial]                    # optional; default start = "auto" (the static equilibrium with
+                                 # gravity on the deflection, else the undeflected beam at rest)
     tip_deflection = -0.005      # D [m]: static tip-load shape of eq 47, projected by eq 48
     # q = [...]                  # or modal coordinates q_i [m kg^1/2] (n_modes entries)
     # q_rate = [...]             # modal rates [m kg^1/2 / s] (with either of the above)
