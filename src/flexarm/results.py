@@ -81,7 +81,7 @@ class SimulationResult:
 
     def __init__(self, *, model: Model, t, s, sdot, work, force, torque, status, message, dissipated=None,
                  nfev, njev, nlu, method, rtol, atol, wall_time=None, t_event=None, backend="plain",
-                 dynamic_modes=None, backend_reason=None, steps=None):
+                 dynamic_modes=None, backend_reason=None, steps=None, start=None):
         self.model = model
         self.t = np.asarray(t, dtype=float)
         s = np.asarray(s, dtype=float).reshape(len(self.t), model.n_dof)
@@ -101,6 +101,7 @@ class SimulationResult:
         self.dynamic_modes = model.n_modes if dynamic_modes is None else int(dynamic_modes)
         self.backend_reason = backend_reason
         self.steps = steps
+        self.start = start  # "rest", "equilibrium", "q0", "tip_deflection" (integrate.initial_state)
         self._energies = None
 
     # --------------------------------------------------------------- state views
