@@ -31,7 +31,7 @@ LT, RHO, EI = 3.657, 4.015, 756.65
 
 def scenario_text(*, title="short test", total_length=LT, initial=1.8, rate=0.5, angle_profile="constant",
                   angle_rate=None, tip_mass=0.0, n_modes=3, tip_deflection=-0.005, t_end=0.3, output_step=0.005,
-                  beam_extra=""):
+                  beam_extra="", length_profile="constant_rate"):
     angle = f'profile = "{angle_profile}"\ninitial = 0.0\n'
     if angle_rate is not None:
         angle += f"rate = {angle_rate!r}\n"
@@ -50,7 +50,7 @@ mass = {tip_mass!r}
 n_modes = {n_modes}
 
 [motion.length]
-profile = "constant_rate"
+profile = "{length_profile}"
 initial = {initial!r}
 rate = {rate!r}
 
@@ -127,8 +127,9 @@ def test_run_quiet_prints_nothing(short, tmp_path, capsys):
 
 
 def test_run_stops_early_when_length_leaves_range(tmp_path, capsys):
-    # L = 3.5 + 1.0 t reaches Lt = 3.657 m at t = 0.157 s < t_end = 0.4 s
-    p = write(tmp_path, "deploy_out.toml", scenario_text(initial=3.5, rate=1.0, t_end=0.4))
+    # a free length joint coasting at 1.0 m/s from 3.5 m reaches Lt = 3.657 m at t = 0.157 s < t_end = 0.4 s
+    # (a prescribed L = 3.5 + 1.0 t is now refused on loading: issue 13, trap 4)
+    p = write(tmp_path, "deploy_out.toml", scenario_text(initial=3.5, rate=1.0, t_end=0.4, length_profile="free"))
     out = tmp_path / "out"
     assert main(["run", str(p), "--out", str(out)]) == EXIT_EARLY_STOP
     o, e = capsys.readouterr()
@@ -147,7 +148,7 @@ def test_run_stops_early_when_length_leaves_range(tmp_path, capsys):
 
 
 def test_run_stops_early_quiet_still_reports_on_stderr(tmp_path, capsys):
-    p = write(tmp_path, "deploy_out.toml", scenario_text(initial=3.5, rate=1.0, t_end=0.4))
+    p = write(tmp_path, "deploy_out.toml", scenario_text(initial=3.5, rate=1.0, t_end=0.4, length_profile="free"))
     assert main(["run", str(p), "--out", str(tmp_path / "o"), "-q"]) == EXIT_EARLY_STOP
     o, e = capsys.readouterr()
     assert o == ""
@@ -514,7 +515,7 @@ def test_animate_mp4_without_ffmpeg_writes_gif(short, tmp_path, capsys, monkeypa
 def test_animate_early_stop_exit_1(tmp_path, capsys):
     from PIL import Image
 
-    p = write(tmp_path, "deploy_out.toml", scenario_text(initial=3.5, rate=1.0, t_end=0.4))
+    p = write(tmp_path, "deploy_out.toml", scenario_text(initial=3.5, rate=1.0, t_end=0.4, length_profile="free"))
     gif = tmp_path / "stop.gif"
     assert main(["animate", str(p), "--out", str(gif), "--fps", "20"]) == EXIT_EARLY_STOP
     _, e = capsys.readouterr()
@@ -616,7 +617,8 @@ def test_sweep_series_and_quiet(swept, tmp_path, capsys):
 
 
 def test_sweep_with_a_case_stopping_early_exits_1(tmp_path, capsys):
-    text = scenario_text(initial=3.5, rate=1.0, t_end=0.3) + '\n[sweep]\n"motion.length.rate" = [0.1, 1.0]\n'
+    text = (scenario_text(initial=3.5, rate=1.0, t_end=0.3, length_profile="free")
+            + '\n[sweep]\n"motion.length.rate" = [0.1, 1.0]\n')
     p = write(tmp_path, "out_of_range.toml", text)
     out = tmp_path / "o"
     assert main(["sweep", str(p), "--out", str(out)]) == EXIT_EARLY_STOP
@@ -625,7 +627,7 @@ def test_sweep_with_a_case_stopping_early_exits_1(tmp_path, capsys):
     assert "1 stopped early" in o
     header, rows = read_csv_mixed(out / "out_of_range_sweep.csv")
     assert len(rows) == 2 and [r[header.index("status")] for r in rows] == ["0", "1"]
-    assert float(rows[1][header.index("final_time")]) == pytest.approx((LT - 3.5) / 1.0, abs=1e-9)
+    assert float(rows[1][header.index("final_time")]) == pytest.approx((LT - 3.5) / 1.0, abs=1e-5)
     assert (out / "out_of_range_sweep.png").read_bytes()[:8] == PNG_SIGNATURE
 
 

@@ -186,9 +186,13 @@ def assert_same_run(res, ref):
 
 
 def test_batch_equals_single_runs_case_by_case():
-    # rate x tip mass x initial length: the L0 = 3.5 m cases reach Lt at t = 0.157 / 0.314 s (status 1)
+    # rate x tip mass x initial length: the L0 = 3.5 m cases reach Lt at t = 0.157 / 0.314 s (status 1).
+    # A free (coasting) length joint: a prescribed profile leaving (min_length, Lt) is refused on
+    # loading since the load-time range check (issue 13, trap 4), so the event needs a free joint.
+    motion = {"length": {"profile": "free", "initial": 1.8, "rate": 0.5},
+              "angle": {"profile": "constant", "initial": 0.0}}
     sc = load_scenario(swept({"motion.length.initial": [1.8, 3.5], "motion.length.rate": [0.5, 1.0],
-                              "tip.mass": [0.0, 2.0]}))
+                              "tip.mass": [0.0, 2.0]}, motion=motion))
     sw = run_sweep(sc)
     assert isinstance(sw, SweepResult) and sw.backend == "batch" and sw.reason is None
     assert len(sw) == 8 and sw.wall_time > 0
@@ -198,7 +202,7 @@ def test_batch_equals_single_runs_case_by_case():
         assert_same_run(res, case.run())
     # L0 = 3.5 m at 1.0 m/s stops at Lt; at 0.5 m/s it reaches Lt at 0.314 s > t_end
     assert sw.stopped == [6, 7] and not sw.success
-    assert sw.results[6].t[-1] == pytest.approx((LT - 3.5) / 1.0, abs=1e-9)
+    assert sw.results[6].t[-1] == pytest.approx((LT - 3.5) / 1.0, abs=1e-5)  # coasting: ~ constant rate
     assert "total_length" in sw.results[6].message
 
 

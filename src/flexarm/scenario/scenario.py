@@ -17,6 +17,7 @@ import difflib
 import itertools
 import math
 import os
+import warnings
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
@@ -27,6 +28,7 @@ from ..model import Model
 from ..results import SimulationResult
 from ..integrate.simulate import simulate
 from .schema import (
+    DEG_SUFFIX,
     JOINT_INFO,
     JOINTS,
     PROFILES,
@@ -249,11 +251,24 @@ class Scenario:
             if key in changes and isinstance(table, dict) and table.get("profile") in PROFILES:
                 profile = table["profile"]
                 keep = {"profile", *PROFILES[profile]}
+                keep |= {k + DEG_SUFFIX for k in PROFILES[profile]}
                 if profile == "free":
                     keep.add(JOINT_INFO[joint][3])
                 for k in list(table):
                     if k not in keep and f"motion.{joint}.{k}" not in changes:
                         del table[k]
+        # x and x_deg are one key in two units: setting one drops the other (unless both are set)
+        for key in changes:
+            if not (isinstance(key, str) and key.startswith("motion.")):
+                continue
+            parts = key.split(".")
+            if len(parts) != 3 or parts[1] not in JOINTS or changes[key] is None:
+                continue
+            name = parts[2]
+            other = name[: -len(DEG_SUFFIX)] if name.endswith(DEG_SUFFIX) else name + DEG_SUFFIX
+            table = data.get("motion", {}).get(parts[1])
+            if isinstance(table, dict) and f"motion.{parts[1]}.{other}" not in changes:
+                table.pop(other, None)
         init = data.get("initial")
         if isinstance(init, dict):
             for given, other in (("tip_deflection", "q"), ("q", "tip_deflection")):
@@ -434,18 +449,26 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list]:
         raise error("sweep", f"{n_cases} cases (grid {shape}); at most {MAX_SWEEP_CASES}: split the sweep")
     normalized = [[None] * n for n in sizes]
     cases = []
+    seen: dict = {}
     for ci, idx in enumerate(combos):
         changes = {k: swept[k][idx[j]] for j, k in enumerate(keys)}
         try:
-            case = base.replace(changes)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                case = base.replace(changes)
         except ScenarioError as exc:
             raise _case_error(exc, keys, idx, ci, changes, context) from None
+        for w in caught:  # one warning per key, naming the first case (not one per case)
+            text = str(w.message)
+            seen.setdefault(text.split(":", 1)[0], (ci, text, w.category))
         params = {}
         for j, k in enumerate(keys):
             params[k] = _lookup(case._data, k, changes[k])
             if normalized[j][idx[j]] is None:
                 normalized[j][idx[j]] = params[k]
         cases.append((params, case))
+    for ci, text, category in seen.values():
+        warnings.warn(f"sweep case {ci}: {text}", category, stacklevel=4)
     table = {"mode": mode}
     table.update({k: normalized[j] for j, k in enumerate(keys)})
     return table, cases

@@ -15,10 +15,10 @@ import numpy as np
 
 from .. import drives as _drives
 from ..model import EFFECTS, TIP_STIFFENING_OPTIONS, VARIANTS
-from ..integrate.problem import METHODS
+from ..integrate.problem import DEFAULTS, METHODS
 
 __all__ = [
-    "ScenarioError", "Field", "TABLES", "TOP_SCALARS", "REQUIRED_TABLES", "JOINTS", "PROFILES", "JOINT_INFO",
+    "ScenarioError", "FlexarmWarning", "LIMITS", "DEG_SUFFIX", "angle_unit", "reference_markdown", "Field", "TABLES", "TOP_SCALARS", "REQUIRED_TABLES", "JOINTS", "PROFILES", "JOINT_INFO",
     "DRIVE_CLASSES", "MODEL_KEYS", "RUN_ALIASES", "field_unit", "key_unit", "comments", "scenario_keys",
     "join_key", "covers", "is_real", "describe",
 ]
@@ -42,6 +42,38 @@ class ScenarioError(ValueError):
         return (type(self), (self.key, self.reason, self.source))
 
 
+class FlexarmWarning(UserWarning):
+    """A scenario value that is valid but implausible (an angle of 90 rad, a hub rate above the
+    beam's first natural frequency, ...): the run goes ahead, the warning says what looks wrong.
+    ``flexarm`` prints each as one line (``flexarm: warning: ...``); in Python filter them with
+    ``warnings.simplefilter("ignore", flexarm.scenario.FlexarmWarning)``."""
+
+
+# ----------------------------------------------------------------------------- limits
+def _limit(name, fallback):
+    """A bound from :data:`flexarm.integrate.DEFAULTS` when the core defines it, else ours."""
+    value = DEFAULTS.get(name)
+    return fallback if value is None else value
+
+
+#: the bounds of scenario values (one place; read from :data:`flexarm.integrate.DEFAULTS` when
+#: the core defines the same name, so that files and ``flexarm.simulate`` share them)
+LIMITS = dict(
+    max_abs_value=_limit("max_abs_value", 1e12),      # every number: |x| <= this (SI units)
+    max_t_end=_limit("max_t_end", 1e6),               # [s] t_end, durations, start times, output_step
+    min_duration=_limit("min_duration", 1e-9),        # [s] durations and output_step
+    min_rtol=_limit("min_rtol", 1e-14),               # [-]
+    max_rtol=_limit("max_rtol", 0.1),                 # [-]
+    max_atol=_limit("max_atol", 1.0),                 # [-]
+    max_output_rows=_limit("max_output_rows", 10_000_000),  # (t_end - t_start)/output_step + 1
+    max_frequency=_limit("max_frequency", 1e6),       # [Hz] sinusoid frequency
+    max_text=_limit("max_text", 10_000),              # characters of title / description
+)
+#: the suffix of the degree spelling of every angle key (rad -> deg, rad/s -> deg/s)
+DEG_SUFFIX = "_deg"
+_L = LIMITS
+
+
 # ----------------------------------------------------------------------------- schema
 @dataclass(frozen=True)
 class Field:
@@ -54,6 +86,8 @@ class Field:
     default: object = None    # None: no default, the key stays absent
     check: str = ""           # "" | "positive" | "nonnegative"
     choices: tuple = ()
+    lo: float | None = None   # smallest admissible value (inclusive), beyond check
+    hi: float | None = None   # largest admissible value (inclusive); default LIMITS["max_abs_value"] on |x|
 
 
 _F = Field
@@ -76,7 +110,7 @@ TABLES: dict[str, dict[str, Field]] = {
         "gravity": _F("number", "m/s^2", "gravitational acceleration g (eqs 23-24)", default=0.0),
     },
     "model": {
-        "n_modes": _F("integer", "-", "number of assumed modes k (eq 3)", default=3),
+        "n_modes": _F("integer", "-", "number of assumed modes k (eq 3)", default=3, lo=1, hi=60),
         "variant": _F("choice", "", "model variant: the paper's equations or the consistent second-order "
                                     "model", default="consistent", choices=tuple(VARIANTS)),
         "tip_stiffening": _F("choice", "", "tip-mass centrifugal stiffening (eqs 28, 41); default: the "
@@ -96,21 +130,23 @@ TABLES: dict[str, dict[str, Field]] = {
         "q_rate": _F("vector", "m kg^1/2 / s", "initial modal rates"),
     },
     "simulation": {
-        "t_end": _F("number", "s", "final time", required=True, check="positive"),
-        "output_step": _F("number", "s", "spacing of the output grid", check="positive"),
-        "rtol": _F("number", "-", "relative tolerance", check="positive"),
-        "atol": _F("number", "-", "absolute tolerance", check="positive"),
+        "t_end": _F("number", "s", "final time", required=True, check="positive", hi=_L["max_t_end"]),
+        "output_step": _F("number", "s", "spacing of the output grid (default t_end/1000); at most "
+                                             f"{_L['max_output_rows']:,} rows", check="positive",
+                          lo=_L["min_duration"], hi=_L["max_t_end"]),
+        "rtol": _F("number", "-", "relative tolerance", check="positive", lo=_L["min_rtol"], hi=_L["max_rtol"]),
+        "atol": _F("number", "-", "absolute tolerance", check="positive", hi=_L["max_atol"]),
         "method": _F("choice", "", "integration method", choices=tuple(sorted(METHODS))),
         "min_length": _F("number", "m", "smallest admissible free length", check="positive"),
         "max_deflection_ratio": _F("number", "-", "largest |u(L)|/L (small-deflection limit)",
-                                   check="positive"),
+                                   check="positive", hi=1.0),
         "dynamic_modes": _F("modes", "", "modes integrated dynamically: \"auto\", \"all\" or an integer "
                                          "(the others are quasi-static)"),
     },
 }
 TOP_SCALARS = {
-    "title": _F("string", "", "free text"),
-    "description": _F("string", "", "free text"),
+    "title": _F("string", "", f"free text (at most {_L['max_text']:,} characters)", hi=_L["max_text"]),
+    "description": _F("string", "", f"free text (at most {_L['max_text']:,} characters)", hi=_L["max_text"]),
 }
 REQUIRED_TABLES = ("beam", "motion", "simulation")
 JOINTS = ("length", "angle")
@@ -127,18 +163,20 @@ PROFILES: dict[str, dict[str, Field]] = {
     "smooth": {
         "initial": _F("number", "pos", "start position", required=True),
         "final": _F("number", "pos", "end position", required=True),
-        "duration": _F("number", "s", "duration of the move", required=True, check="positive"),
-        "start": _F("number", "s", "start time of the move", default=0.0, check="nonnegative"),
+        "duration": _F("number", "s", "duration of the move", required=True, check="positive",
+                       lo=_L["min_duration"], hi=_L["max_t_end"]),
+        "start": _F("number", "s", "start time of the move", default=0.0, check="nonnegative", hi=_L["max_t_end"]),
     },
     "sinusoid": {
         "initial": _F("number", "pos", "position at t = 0", required=True),
         "amplitude": _F("number", "pos", "amplitude", required=True),
-        "frequency": _F("number", "Hz", "frequency", required=True, check="positive"),
+        "frequency": _F("number", "Hz", "frequency", required=True, check="positive", hi=_L["max_frequency"]),
         "phase": _F("number", "rad", "phase", default=0.0),
     },
     "spin_up": {
         "final_rate": _F("number", "rate", "final rate Ws", required=True),
-        "duration": _F("number", "s", "spin-up time Ts", required=True, check="positive"),
+        "duration": _F("number", "s", "spin-up time Ts", required=True, check="positive",
+                       lo=_L["min_duration"], hi=_L["max_t_end"]),
         "initial": _F("number", "pos", "position at t = 0", default=0.0),
     },
     "free": {
@@ -186,6 +224,12 @@ def field_unit(field: Field, joint: str | None) -> str:
     return {"pos": pos, "rate": rate}.get(field.unit, field.unit)
 
 
+def angle_unit(unit: str) -> str | None:
+    """The degree unit of an angle unit ("rad" -> "deg", "rad/s" -> "deg/s"), else None: the
+    keys in these units also accept the spelling ``<key>_deg`` (:data:`DEG_SUFFIX`)."""
+    return {"rad": "deg", "rad/s": "deg/s"}.get(unit)
+
+
 def is_real(value) -> bool:
     """Whether ``value`` is a real number (an int or float, not a bool)."""
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
@@ -220,6 +264,9 @@ def scenario_keys() -> list[str]:
     for joint in JOINTS:
         keys.append(f"motion.{joint}")
         keys.extend(f"motion.{joint}.{k}" for k in ["profile", *profile_keys, JOINT_INFO[joint][3]])
+        degs = sorted({name + DEG_SUFFIX for spec in PROFILES.values() for name, f in spec.items()
+                       if angle_unit(field_unit(f, joint))})
+        keys.extend(f"motion.{joint}.{k}" for k in degs)
     return keys
 
 
@@ -259,6 +306,10 @@ def key_unit(key: str, data: dict) -> str:
         unit = TABLES[table][name].unit
         return "" if unit == "-" else unit
     parts = key.split(".")
+    if len(parts) == 3 and parts[0] == "motion" and parts[1] in JOINTS and parts[2].endswith(DEG_SUFFIX):
+        deg = angle_unit(key_unit(key[: -len(DEG_SUFFIX)], data))
+        if deg:
+            return deg
     if len(parts) == 3 and parts[0] == "motion" and parts[1] in JOINTS:
         joint, name = parts[1], parts[2]
         info = JOINT_INFO[joint]
@@ -270,3 +321,137 @@ def key_unit(key: str, data: dict) -> str:
         if field is not None:
             return field_unit(field, joint)
     return ""
+
+
+# ----------------------------------------------------------------------------- the key reference
+#: defaults that are not a value of the schema (they depend on other keys or come from the core)
+_DEFAULT_NOTES = {
+    "model.tip_stiffening": 'the variant\'s own ("paper" for variant "paper", "consistent" for "consistent")',
+    "model.centrifugal_stiffening": "true", "model.centripetal_softening": "true",
+    "model.axial_inertia": "the variant's own (on for \"consistent\", off for \"paper\")",
+    "model.gravity_axial": "the variant's own (on for \"consistent\", off for \"paper\")",
+    "model.gravity_transverse": "the variant's own (on for \"consistent\", off for \"paper\")",
+    "model.modal_damping": "0 (undamped)", "model.stiffness_damping": "0",
+    "initial.tip_deflection": "undeflected beam at rest (q = 0)", "initial.q": "0", "initial.q_rate": "0",
+    "simulation.output_step": "t_end/{output_points}",
+    "simulation.rtol": "{rtol:g}", "simulation.atol": "{atol:g}", "simulation.method": '"{method}"',
+    "simulation.min_length": "{min_length_ratio:g} total_length",
+    "simulation.max_deflection_ratio": "{max_deflection_ratio:g}",
+    "simulation.dynamic_modes": '"{dynamic_modes}"',
+}
+
+_KIND_NAMES = {"number": "number", "integer": "integer", "string": "string", "choice": "string (choice)",
+               "vector": "array of numbers", "number_or_vector": "number or array", "boolean": "boolean",
+               "modes": '"auto", "all" or integer'}
+
+
+def field_range(field: Field, unit: str = "") -> str:
+    """The admissible values of ``field`` as text (for the key reference)."""
+    u = f" {unit}" if unit and unit != "-" else ""
+    if field.kind == "choice":
+        return ", ".join(f'"{c}"' for c in field.choices)
+    if field.kind == "string":
+        return f"at most {field.hi:,} characters" if field.hi else "any text"
+    if field.kind == "boolean":
+        return "true, false"
+    if field.kind == "modes":
+        return '"auto", "all", 1 .. model.n_modes'
+    if field.kind == "integer":
+        return f"{field.lo} .. {field.hi}" if field.lo is not None and field.hi is not None else "integer"
+    if field.kind not in ("number", "vector", "number_or_vector"):
+        return ""
+    check = "nonnegative" if field.kind == "number_or_vector" else field.check
+    hi = field.hi if field.hi is not None else LIMITS["max_abs_value"]
+    if field.lo is not None:
+        return f"[{field.lo:g}, {hi:g}]{u}"
+    if check == "positive":
+        return f"(0, {hi:g}]{u}"
+    if check == "nonnegative":
+        return f"[0, {hi:g}]{u}"
+    return f"[-{hi:g}, {hi:g}]{u}"
+
+
+def _default_text(key: str, field: Field) -> str:
+    if field.required:
+        return "required"
+    if key in _DEFAULT_NOTES:
+        return _DEFAULT_NOTES[key].format(**DEFAULTS)
+    if field.default is None:
+        return "(absent)"
+    if isinstance(field.default, str):
+        return f'"{field.default}"'
+    return f"{field.default:g}" if isinstance(field.default, float) else str(field.default)
+
+
+def _row(key, field, unit):
+    unit_text = "" if unit in ("", "-") else unit
+    deg = angle_unit(unit)
+    doc = field.doc + (f"; or `{key.rsplit('.', 1)[-1]}{DEG_SUFFIX}` in {deg}" if deg else "")
+    return (f"| `{key}` | {_KIND_NAMES.get(field.kind, field.kind)} | {unit_text} | {_default_text(key, field)} "
+            f"| {field_range(field, unit)} | {doc} |")
+
+
+def reference_markdown() -> str:
+    """The scenario key reference (``docs/scenarios.md``) generated from the tables of this
+    module: every key with its type, unit, default, admissible range and description. Written by
+    ``docs/scripts/scenario_reference.py``; a test fails when the committed file differs."""
+    head = "| key | type | unit | default | range | description |\n|---|---|---|---|---|---|"
+    out = ["# Scenario files: the key reference", "",
+           "<!-- generated by docs/scripts/scenario_reference.py from flexarm.scenario.schema; "
+           "do not edit by hand -->", "",
+           "A scenario file is TOML in SI units (m, kg, s, N, rad). Load it with "
+           "`flexarm.load_scenario(path)` or run it with `flexarm run FILE.toml`; the full format, with "
+           "examples, is in the README and `scenarios/`. Every problem is reported as one line starting "
+           "with the dotted key at fault (`beam.flexural_rigidity: must be > 0, got -1.0`).", "",
+           "## General rules", "",
+           f"* **Units.** SI throughout. Angles are radians and angular rates rad/s; every angle key "
+           f"(unit rad or rad/s below) may instead be written in degrees with the suffix `{DEG_SUFFIX}` "
+           f"(`final_deg = 90`, `rate_deg = 30` [deg/s]), converted to radians on loading. Giving both "
+           f"`final` and `final{DEG_SUFFIX}` is an error. `Scenario.to_toml()` writes radians.",
+           f"* **Ranges.** Every number must be finite and, unless its row says otherwise, "
+           f"abs(x) <= {LIMITS['max_abs_value']:g}. Times (t_end, durations, start, output_step) are at most "
+           f"{LIMITS['max_t_end']:g} s; durations and output_step at least {LIMITS['min_duration']:g} s; the "
+           f"output grid at most {LIMITS['max_output_rows']:,} rows (t_end/output_step + 1).",
+           "* **Prescribed length.** A prescribed `[motion.length]` profile is checked on loading over "
+           "[0, t_end] (at its end points and every turning point): it must stay strictly inside "
+           "(simulation.min_length, beam.total_length). Reaching a limit, even exactly at t_end, is refused "
+           "(the run would stop there with status 1); a free joint is checked during the run.",
+           "* **Warnings** (`flexarm.scenario.FlexarmWarning`, one line `flexarm: warning: ...` from the "
+           "command line): an angle given as a position (initial, final, amplitude) or a move beyond "
+           "2 pi rad (did you mean degrees?); a hub rate above the first clamped-free natural frequency "
+           "omega_1 = 1.8751^2 sqrt(EI/(rho L0^4)) at the initial length.",
+           "* Unknown keys are errors with a \"did you mean\" suggestion.", ""]
+    out += ["## Top level", "", head]
+    out += [_row(name, f, f.unit) for name, f in TOP_SCALARS.items()]
+    out.append("")
+    for table, spec in TABLES.items():
+        if table == "motion":
+            continue
+        req = " (required)" if table in REQUIRED_TABLES else " (optional)"
+        out += [f"## `[{table}]`{req}", "", head]
+        out += [_row(f"{table}.{name}", f, f.unit) for name, f in spec.items()]
+        if table == "initial":
+            out += ["", "`tip_deflection` and `q` exclude each other; `q` and `q_rate` have `model.n_modes` "
+                        "entries."]
+        out.append("")
+    out += ["## `[motion.length]` and `[motion.angle]` (both required)", "",
+            "Each joint table has a `profile` key choosing one of the profiles below (`pos`/`rate` mean m "
+            "and m/s on `motion.length`, rad and rad/s on `motion.angle`); the other keys are the profile's.", ""]
+    for joint in JOINTS:
+        desc, pos, rate, load_key, load_unit, load_doc = JOINT_INFO[joint]
+        out.append(f"* `motion.{joint}`: {desc} [{pos}]; with profile \"free\" also `{load_key}` "
+                   f"[{load_unit}], the {load_doc} (constant, default 0).")
+    out.append("")
+    for profile, spec in PROFILES.items():
+        drive = DRIVE_CLASSES.get(profile, _drives.Free).__name__
+        out += [f"### profile = \"{profile}\" (`flexarm.drives.{drive}`)", "", head]
+        for name, f in spec.items():
+            for joint in JOINTS:
+                out.append(_row(f"motion.{joint}.{name}", f, field_unit(f, joint)))
+        out.append("")
+    out += ["## `[sweep]` (optional)", "",
+            "`mode = \"grid\"` (every combination, the last key fastest; default) or `\"zip\"` (element-wise); "
+            "every other key is a quoted dotted scenario key with a non-empty array of values "
+            "(`\"motion.length.rate\" = [0.05, 0.1]`, `\"motion.angle.final_deg\" = [45, 90]`). Each case is "
+            "validated on loading (at most 10,000 cases).", ""]
+    return "\n".join(out)

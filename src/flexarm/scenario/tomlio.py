@@ -104,3 +104,5 @@ def parse_toml(text: str, source=None) -> dict:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(None, f"invalid TOML: {exc}", source) from exc
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise ScenarioError(None, "invalid scenario: arrays or inline tables nested too deeply", source) from None

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import warnings
 from collections.abc import Mapping
 
 import numpy as np
@@ -22,8 +23,10 @@ from ..model import EFFECTS, Model
 from ..dynamics import tip_deflection
 from ..integrate.problem import DEFAULTS
 from .schema import (
+    DEG_SUFFIX,
     DRIVE_CLASSES,
     JOINT_INFO,
+    LIMITS,
     JOINTS,
     MODEL_KEYS,
     PROFILES,
@@ -31,7 +34,9 @@ from .schema import (
     TABLES,
     TOP_SCALARS,
     Field,
+    FlexarmWarning,
     ScenarioError,
+    angle_unit,
     describe,
     field_unit,
     is_real,
@@ -73,17 +78,21 @@ class Validator:
         unit = field.unit if unit is None else unit
         kind = field.kind
         if kind == "number":
-            return self.number(key, value, field.check, unit)
+            return self.number(key, value, field.check, unit, field.lo, field.hi)
         if kind == "integer":
             if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
                 raise self.error(key, f"expected an integer, got {describe(value)}")
             value = int(value)
-            if key == "model.n_modes" and value < 1:
-                raise self.error(key, f"must be >= 1, got {value!r}")
+            if field.lo is not None and value < field.lo:
+                raise self.error(key, f"must be >= {field.lo}, got {value!r}")
+            if field.hi is not None and value > field.hi:
+                raise self.error(key, f"must be <= {field.hi}, got {value!r}")
             return value
         if kind == "string":
             if not isinstance(value, str):
                 raise self.error(key, f"expected a string, got {describe(value)}")
+            if field.hi is not None and len(value) > field.hi:
+                raise self.error(key, f"too long: {len(value):,} characters (at most {field.hi:,})")
             return value
         if kind == "choice":
             if not isinstance(value, str):
@@ -113,12 +122,15 @@ class Validator:
                 return [self.number(f"{key}[{i}]", v, "nonnegative", unit) for i, v in enumerate(value)]
             return self.number(key, value, "nonnegative", unit)
         if kind == "vector":
-            if not isinstance(value, (list, tuple, np.ndarray)) or np.ndim(value) != 1:
+            # (np.ndim of a ragged list raises: check the container and each element instead)
+            if not isinstance(value, (list, tuple, np.ndarray)) or (isinstance(value, np.ndarray) and value.ndim != 1):
                 raise self.error(key, f"expected an array of numbers [{unit}], got {describe(value)}")
             return [self.number(f"{key}[{i}]", v, "", unit) for i, v in enumerate(value)]
         raise AssertionError(kind)  # pragma: no cover
 
-    def number(self, key, value, check="", unit=""):
+    def number(self, key, value, check="", unit="", lo=None, hi=None):
+        """``value`` as a finite float in range (``check`` "positive"/"nonnegative", ``lo`` <= x
+        <= ``hi``, and always abs(x) <= LIMITS["max_abs_value"]), or a ScenarioError naming ``key``."""
         if not is_real(value):
             hint = ""
             if isinstance(value, str):
@@ -139,21 +151,49 @@ class Validator:
             raise self.error(key, f"must be > 0, got {x!r}")
         if check == "nonnegative" and x < 0.0:
             raise self.error(key, f"must be >= 0, got {x!r}")
+        u = f" {unit}" if unit and unit != "-" else ""
+        if lo is not None and x < lo:
+            raise self.error(key, f"must be >= {lo:g}{u}, got {x!r}")
+        top = LIMITS["max_abs_value"] if hi is None else hi
+        if abs(x) > top:
+            one_sided = hi is not None or check in ("positive", "nonnegative") or (lo is not None and lo >= 0)
+            bound = f"<= {top:g}" if one_sided else f"between -{top:g} and {top:g}"
+            raise self.error(key, f"must be {bound}{u}, got {x!r} (out of the range a scenario accepts)")
         return x
 
     def fields(self, prefix, raw: Mapping, spec: dict[str, Field], joint=None) -> dict:
+        """The values of ``spec``'s keys in ``raw`` (defaults filled in). A key in rad or rad/s
+        may be given as ``<name>_deg`` in degrees (deg/s), converted here; not both."""
         out = {}
         for name, field in spec.items():
             key = join_key(prefix, name)
-            if name in raw:
-                out[name] = self.value(key, field, raw[name], field_unit(field, joint))
+            unit = field_unit(field, joint)
+            deg = angle_unit(unit) if field.kind == "number" else None
+            deg_name = name + DEG_SUFFIX
+            if deg and deg_name in raw:
+                if name in raw:
+                    raise self.error(key, f"given twice, as {key} [{unit}] and {join_key(prefix, deg_name)} "
+                                          f"[{deg}]: keep one")
+                lo = None if field.lo is None else math.degrees(field.lo)
+                hi = None if field.hi is None else math.degrees(field.hi)
+                x = self.number(join_key(prefix, deg_name), raw[deg_name], field.check, deg, lo, hi)
+                out[name] = math.radians(x)
+            elif name in raw:
+                out[name] = self.value(key, field, raw[name], unit)
             elif field.required:
-                unit = field_unit(field, joint)
                 u = f" [{unit}]" if unit and unit != "-" else ""
-                raise self.error(key, f"missing required key ({field.doc}{u})")
+                raise self.error(key, f"missing required key ({field.doc}{u}){self.misspelt(name, raw, spec)}")
             elif field.default is not None:
                 out[name] = field.default
         return out
+
+    @staticmethod
+    def misspelt(name, raw: Mapping, spec) -> str:
+        """'; found X: did you mean Y?' when a key of ``raw`` that ``spec`` does not know looks
+        like the missing ``name``."""
+        strays = [k for k in raw if isinstance(k, str) and k not in spec and not k.endswith(DEG_SUFFIX)]
+        close = difflib.get_close_matches(name, strays, n=1, cutoff=0.6)
+        return f"; found {close[0]!r}: did you mean {name!r}?" if close else ""
 
     def from_value_error(self, exc: ValueError, mapping: dict, fallback: str) -> ScenarioError:
         """Re-key a ValueError of a Model or drive constructor ("name must be ...")."""
@@ -241,8 +281,87 @@ class Validator:
             if u > ratio * L0:
                 raise self.error(key, f"initial tip deflection {u:g} m exceeds simulation.max_deflection_ratio"
                                       f" = {ratio:g} of the initial length {L0:g} m (small-deflection limit)")
+        self.output_rows(sim)
         drives = tuple(self.drive(j, data["motion"][j]) for j in JOINTS)
+        lmin = sim.get("min_length", min_ratio * Lt)
+        self.length_range(drives[0], lmin, Lt, sim["t_end"], "min_length" in sim)
+        self.plausibility(data, model, drives[1])
         return data, model, drives
+
+    # ---- load-time checks of the whole run
+    def output_rows(self, sim) -> None:
+        """Refuse an output grid above LIMITS["max_output_rows"] rows (it is allocated)."""
+        t_end = sim["t_end"]
+        step = sim.get("output_step")
+        if step is None:
+            return  # the default grid: DEFAULTS["output_points"] rows
+        rows = math.floor(t_end / step) + 1
+        limit = LIMITS["max_output_rows"]
+        if rows > limit:
+            raise self.error("simulation.output_step",
+                             f"{step:g} s over t_end = {t_end:g} s makes {rows:,} output rows (at most {limit:,}): "
+                             f"raise simulation.output_step to at least {t_end / (limit - 1):.3g} s or lower "
+                             f"simulation.t_end")
+
+    def length_range(self, drive, lmin, Lt, t_end, explicit_min) -> None:
+        """A prescribed length profile must stay strictly inside (min_length, total_length) over
+        [0, t_end]; it is evaluated at the ends and at every turning point in between (each
+        profile is monotone between them), so the check is exact, not sampled. Reaching a limit
+        is refused even at t_end exactly (the run's event would stop it there)."""
+        if not drive.prescribed:
+            return
+        times = profile_turning_points(drive, 0.0, t_end)
+        values = [drive.evaluate(t)[0] for t in times]
+        for i, (t, L) in enumerate(zip(times, values)):
+            if lmin < L < Lt:
+                continue
+            name = "simulation.min_length" if L <= lmin else "beam.total_length"
+            limit = lmin if L <= lmin else Lt
+            default = "" if explicit_min or L > lmin else " (the default, 0.05 beam.total_length)"
+            t_hit = t
+            if i > 0:  # monotone between times[i-1] (inside) and t: bisect for the crossing
+                a, b = times[i - 1], t
+                for _ in range(80):
+                    m = 0.5 * (a + b)
+                    Lm = drive.evaluate(m)[0]
+                    if lmin < Lm < Lt:
+                        a = m
+                    else:
+                        b = m
+                t_hit = b
+            raise self.error("motion.length",
+                             f"the prescribed free length reaches {name} = {limit:g} m{default} at t = {t_hit:.6g} "
+                             f"s (L = {L:.6g} m at t = {t:.6g} s); it must stay inside ({lmin:g}, {Lt:g}) m up to "
+                             f"simulation.t_end = {t_end:g} s: end the run earlier or change the profile")
+
+    def plausibility(self, data, model, angle_drive) -> None:
+        """Warnings (:class:`FlexarmWarning`) for valid but implausible angle values: an angle
+        position or move beyond 2 pi rad, a hub rate above the first clamped-free frequency."""
+        spec = data["motion"]["angle"]
+        profile = spec["profile"]
+        turn = 2.0 * math.pi
+        hint = "angles are in rad (if you meant degrees, write {0}_deg; if the value is intended, ignore this)"
+        checks = [("initial", abs(spec.get("initial", 0.0)), "an initial angle")]
+        if profile == "smooth":
+            checks.append(("final", abs(spec["final"] - spec["initial"]), "a move final - initial"))
+        if profile == "sinusoid":
+            checks.append(("amplitude", 2.0 * abs(spec["amplitude"]), "a peak-to-peak move 2 amplitude"))
+        for name, value, what in checks:
+            if value > turn:
+                self.warn(f"motion.angle.{name}", f"{what} of {value:.4g} rad ({value / turn:.3g} turns); "
+                                                  + hint.format(name))
+        rate, name = peak_rate(spec)
+        L0 = data["motion"]["length"]["initial"]
+        w1 = 1.8751040687119611 ** 2 * math.sqrt(model.flexural_rigidity / (model.mass_per_length * L0 ** 4))
+        if rate > w1:
+            self.warn(f"motion.angle.{name}",
+                      f"hub rate up to {rate:.4g} rad/s ({math.degrees(rate):.4g} deg/s) exceeds the beam's first "
+                      f"clamped-free natural frequency omega_1 = {w1:.4g} rad/s at L = {L0:g} m; "
+                      + hint.format(name))
+
+    def warn(self, key, reason) -> None:
+        where = f" (in {self.context})" if self.context else ""
+        warnings.warn(f"{key}: {reason}{where}", FlexarmWarning, stacklevel=2)
 
     def motion(self, raw) -> dict:
         motion = self.table("motion", raw)
@@ -262,14 +381,18 @@ class Validator:
         table = self.table(prefix, raw)
         names = tuple(PROFILES)
         if "profile" not in table:
-            raise self.error(f"{prefix}.profile", f"missing required key (one of {', '.join(map(repr, names))})")
+            hint = self.misspelt("profile", table, ())
+            raise self.error(f"{prefix}.profile", f"missing required key (one of {', '.join(map(repr, names))})"
+                                                  f"{hint}")
         profile = self.value(f"{prefix}.profile", Field("choice", choices=names), table["profile"])
         spec = PROFILES[profile]
         desc, _, _, load_key, load_unit, load_doc = JOINT_INFO[joint]
         other_joint = "angle" if joint == "length" else "length"
         other_load = JOINT_INFO[other_joint][3]
         allowed = ["profile", *spec] + ([load_key] if profile == "free" else [])
+        allowed += [k + DEG_SUFFIX for k, f in spec.items() if f.kind == "number" and angle_unit(field_unit(f, joint))]
         all_profile_keys = {k for s in PROFILES.values() for k in s}
+        all_profile_keys |= {k + DEG_SUFFIX for k in all_profile_keys}
         for k in table:
             if k in allowed:
                 continue
@@ -302,3 +425,41 @@ class Validator:
             return DRIVE_CLASSES[spec["profile"]](**params)
         except ValueError as exc:
             raise self.from_value_error(exc, mapping, prefix) from exc
+
+
+# ----------------------------------------------------------------------------- profile extremes
+def profile_turning_points(drive, t0: float, t1: float) -> list[float]:
+    """Sorted times in [t0, t1] between which the prescribed ``drive`` is monotone: the ends and
+    every turning point of a built-in profile (constant, constant_rate, smooth and spin_up are
+    monotone; a sinusoid turns where its velocity vanishes, of which two suffice when the
+    window holds a full period: they give both extremes). A profile without a known form (a
+    user callable) is sampled at 2001 points."""
+    code = drive.code()
+    if code is None:
+        return list(np.linspace(t0, t1, 2001))
+    kind, p = code
+    times = {t0, t1}
+    if kind == _drives.SINUSOID:
+        w, phase = 2.0 * math.pi * p[2], p[3]
+        n = math.ceil((w * t0 + phase - 0.5 * math.pi) / math.pi)
+        for j in range(3):
+            t = (0.5 * math.pi + (n + j) * math.pi - phase) / w
+            if t0 <= t <= t1:
+                times.add(t)
+    elif kind not in (_drives.CONSTANT, _drives.CONSTANT_RATE, _drives.SMOOTH, _drives.SPIN_UP):
+        return list(np.linspace(t0, t1, 2001))
+    return sorted(times)
+
+
+def peak_rate(spec: dict) -> tuple[float, str]:
+    """(largest |rate| [unit/s] of a normalized profile table over all time, the key that sets it)."""
+    profile = spec["profile"]
+    if profile in ("constant_rate", "free"):
+        return abs(spec.get("rate", 0.0)), "rate"
+    if profile == "smooth":  # cycloidal: peak 2 (final - initial)/duration at mid-move
+        return 2.0 * abs(spec["final"] - spec["initial"]) / spec["duration"], "final"
+    if profile == "sinusoid":
+        return abs(spec["amplitude"]) * 2.0 * math.pi * spec["frequency"], "amplitude"
+    if profile == "spin_up":
+        return abs(spec["final_rate"]), "final_rate"
+    return 0.0, "initial"
