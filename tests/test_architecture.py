@@ -43,7 +43,7 @@ FLOORS = [
     ("flexarm.measure", 8), ("flexarm.reproduce", 8),
     ("flexarm.cli", 9), ("flexarm.__main__", 10),
 ]
-LEAVES = ("flexarm.plots", "flexarm.plot_worker")
+LEAVES = ("flexarm.plots", "flexarm.plot_worker", "flexarm.fileio")
 
 
 def module_name(path: Path) -> str:

@@ -138,8 +138,9 @@ def test_plot_result_to_a_file_does_not_import_pyplot(tmp_path):
 
 
 def test_plot_result_marks_early_stop(tmp_path):
-    r = load_paper_scenario("fig2_fast").replace({"motion.length.initial": 3.5, "motion.length.rate": 1.0,
-                                                  "simulation.t_end": 0.4}).run()
+    # a coasting free length joint (a prescribed profile leaving the range is refused on loading)
+    r = load_paper_scenario("fig2_fast").replace({"motion.length.profile": "free", "motion.length.initial": 3.5,
+                                                  "motion.length.rate": 1.0, "simulation.t_end": 0.4}).run()
     assert r.status == 1
     fig = plots.plot_result(r, tmp_path / "stop.png")
     assert "stopped" in fig._suptitle.get_text()

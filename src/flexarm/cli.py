@@ -17,9 +17,22 @@ per value of the others); with ``--series`` also ``<name>_case<i>.csv``, the tim
 case i (0-based, the rows of the table). Exit code 1 if any case stopped early.
 
 Exit codes: 0 success; 1 the simulation stopped early (left its valid domain, failed or was
-interrupted: the data computed so far are still written); 2 invalid input (scenario file,
-arguments). User errors print one line, never a traceback. Heavy imports (SciPy's
-integrators, matplotlib) happen inside the subcommands, so ``flexarm --help`` stays fast.
+interrupted by Ctrl-C or SIGTERM: the data computed so far are still written); 2 invalid input
+(scenario file, arguments, an output folder it refuses); 3 an internal error (a bug: the line
+says how to report it). User errors print one line, never a traceback; text from the scenario
+(titles, keys) is printed with control characters escaped. Warnings about implausible values
+(:class:`flexarm.scenario.FlexarmWarning`) are one line each, ``flexarm: warning: ...``, on
+stderr. Heavy imports (SciPy's integrators, matplotlib) happen inside the subcommands, so
+``flexarm --help`` stays fast.
+
+Output files (CSV, figures, GIF, report.md) are written atomically (:mod:`flexarm.fileio`: a
+temporary file in the output folder, then renamed): an interrupted or killed command leaves the
+previous file or the complete new one. ``--out`` refuses a file in it that is a symbolic link
+pointing outside the folder; existing files are replaced and the command says so in one line
+on stderr (``flexarm: note: replaced 2 existing files in DIR: ...``; not with -q). Ctrl-C or
+SIGTERM during ``run`` keeps the rows computed so far and writes them (exit 1); during
+``sweep`` it writes the table of the cases that finished (exit 1). A run that cannot take the
+compiled path says so in one line (``flexarm: note: plain (SciPy) path: <reason>``).
 
 Start-up matters (a later ``flexarm run`` of a paper case is mostly imports): figures are drawn
 without pyplot (:mod:`flexarm.plots`); ``run`` draws its PNG in a helper process that imports
@@ -40,21 +53,51 @@ from __future__ import annotations
 
 import argparse
 import gc
+import signal
 import sys
 from pathlib import Path
 
 from . import __version__
 
-EXIT_OK, EXIT_EARLY_STOP, EXIT_INPUT = 0, 1, 2
+EXIT_OK, EXIT_EARLY_STOP, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+#: the figure formats of --format
+FIGURE_FORMATS = ("png", "pdf", "svg")
+#: the longest line of user-supplied text the command line prints (the rest is cut)
+MAX_LINE = 2000
+INTERNAL_ERROR = "flexarm: internal error: {}: {} — please report it with the command and scenario file"
 
 
 class _UserError(Exception):
     pass
 
 
+def clean(text, limit=MAX_LINE) -> str:
+    """``text`` safe to print on one terminal line: control characters (escape sequences,
+    newlines, ...) shown as ``\\x1b``-style escapes, cut to ``limit`` characters."""
+    text = str(text)
+    if text.isprintable() and len(text) <= limit:
+        return text
+    out = "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii") for ch in text)
+    if len(out) > limit:
+        out = out[:limit] + f"... ({len(out) - limit:,} more characters)"
+    return out
+
+
 def _say(args, *text):
     if not getattr(args, "quiet", False):
         print(*text)
+
+
+def _note(args, text):
+    """One line on stderr (not with -q)."""
+    if text and not getattr(args, "quiet", False):
+        print(f"flexarm: note: {clean(text)}", file=sys.stderr)
+
+
+def _outdir(args):
+    from .fileio import OutputDir
+
+    return OutputDir(args.out)
 
 
 def _load(path):
@@ -92,30 +135,55 @@ class _Progress:
             self.bar.close()
 
 
-def _compiled(scenario) -> bool:
-    """Whether the scenario runs on the compiled path (:mod:`flexarm.integrate.dop853`) without a progress
-    callback; anything unexpected counts as no."""
+def _obstacle(scenario) -> str | None:
+    """Why the scenario cannot run on the compiled path (:mod:`flexarm.integrate.dop853`) without a
+    progress callback (None: it can); anything unexpected counts as a reason."""
     try:
-        from .integrate.problem import DEFAULTS, compiled_path_obstacle
+        from .integrate import DEFAULTS, compiled_path_obstacle
 
         sim = scenario.data["simulation"]
         return compiled_path_obstacle(*scenario.drives(), method=sim.get("method", DEFAULTS["method"]),
-                                      progress=None, atol=sim.get("atol", DEFAULTS["atol"])) is None
-    except Exception:  # pragma: no cover - defensive: fall back to the progress bar
-        return False
+                                      progress=None, atol=sim.get("atol", DEFAULTS["atol"]))
+    except Exception as exc:  # pragma: no cover - defensive: fall back to the progress bar
+        return f"eligibility unknown ({type(exc).__name__})"
+
+
+def _compiled(scenario) -> bool:
+    return _obstacle(scenario) is None
+
+
+def fallback_line(res, obstacle) -> str | None:
+    """The one line saying a run took the plain (SciPy) path and why, or None when it took the
+    compiled one: the result's own ``backend_reason`` when the core gives it, else the
+    eligibility rule's answer asked before the run."""
+    backend = getattr(res, "backend", None)
+    if backend is not None and backend != "plain":
+        return None
+    reason = getattr(res, "backend_reason", None) or obstacle
+    if backend is None and reason is None:
+        return None
+    return f"plain (SciPy) path, typically 10-20x slower than the compiled one: {reason or 'not eligible'}"
 
 
 def _simulate(args, scenario, desc):
-    if _compiled(scenario):
-        # no bar: a progress callback would send the run to the plain path, and the compiled
-        # path finishes a paper case in milliseconds
-        return scenario.run()
-    t_end = scenario.data["simulation"]["t_end"]
-    prog = _Progress(args, t_end, desc)
+    obstacle = _obstacle(scenario)
     try:
-        return scenario.run(progress=prog if prog.bar is not None else None)
-    finally:
-        prog.close()
+        if obstacle is None:
+            # no bar: a progress callback would send the run to the plain path (until the core
+            # reports progress from the compiled loop), and the compiled path is fast
+            res = scenario.run()
+        else:
+            t_end = scenario.data["simulation"]["t_end"]
+            prog = _Progress(args, t_end, desc)
+            try:
+                res = scenario.run(progress=prog if prog.bar is not None else None)
+            finally:
+                prog.close()
+    except ValueError as exc:  # simulate's checks of the initial state (ScenarioError included)
+        where = f"{scenario.source}: " if scenario.source else ""
+        raise _UserError(f"{where}{exc}") from None
+    _note(args, fallback_line(res, obstacle))
+    return res
 
 
 def cmd_run(args) -> int:
@@ -125,22 +193,24 @@ def cmd_run(args) -> int:
         sc = _load(args.scenario)
         stem = Path(args.scenario).stem
         if sc.sweep is not None and not args.quiet:
-            print(f"flexarm: note: {args.scenario} has a [sweep] table ({len(sc.cases())} cases); this runs its "
-                  f"base case only (`flexarm sweep {args.scenario}` runs the cases)", file=sys.stderr)
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        res = _simulate(args, sc, stem)
-        csv = res.to_csv(out / f"{stem}.csv")
-        png = out / f"{stem}.png"
+            print(f"flexarm: note: {clean(args.scenario)} has a [sweep] table ({len(sc.cases())} cases); this runs "
+                  f"its base case only (`flexarm sweep {clean(args.scenario)}` runs the cases)", file=sys.stderr)
+        out = _outdir(args)
+        csv, png = out.target(f"{stem}.csv"), out.target(f"{stem}.{args.format}")
+        res = _simulate(args, sc, stem)  # (Ctrl-C / SIGTERM: the run returns status 2 with its rows)
+        with out.atomic(csv.name) as tmp:
+            res.to_csv(tmp)
         title = sc.title or stem
-        handed = worker.draw(res, png, title)
-        if not args.quiet:  # the summary's energies (a pass over every output point) while the PNG is drawn
-            _say(args, title)
-            _say(args, res.summary())
-        worker.finish(handed, res, png, title)
+        with out.atomic(png.name) as tmp:
+            handed = worker.draw(res, tmp, title, args.dpi)
+            if not args.quiet:  # the summary's energies (a pass over every output point) while the figure is drawn
+                _say(args, clean(title))
+                _say(args, "\n".join(clean(line) for line in res.summary().splitlines()))
+            worker.finish(handed, res, tmp, title, args.dpi)
     _say(args, f"wrote {csv} and {png}")
+    _note(args, out.note())
     if not res.success:
-        print(f"flexarm: run stopped early: {res.message}", file=sys.stderr)
+        print(f"flexarm: run stopped early: {clean(res.message)}", file=sys.stderr)
         return EXIT_EARLY_STOP
     return EXIT_OK
 
@@ -153,8 +223,8 @@ def cmd_sweep(args) -> int:
     if sc.sweep is None:
         raise _UserError(f"{args.scenario}: no [sweep] table (add one, e.g. [sweep] \"tip.mass\" = [0.0, 1.0]; "
                          f"`flexarm run` runs a single scenario)")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _outdir(args)
+    csv_path, png_path = out.target(f"{stem}_sweep.csv"), out.target(f"{stem}_sweep.{args.format}")
     n = len(sc.cases())
     bar = None
     if not args.quiet and sys.stderr.isatty():
@@ -168,20 +238,34 @@ def cmd_sweep(args) -> int:
     finally:
         if bar is not None:
             bar.close()
-    csv = sweep.to_csv(out / f"{stem}_sweep.csv")
-    png = out / f"{stem}_sweep.png"
-    sweep.plot(png, title=sc.title or stem)
-    series = [res.to_csv(out / f"{stem}_case{i}.csv") for i, res in enumerate(sweep.results)] if args.series else []
-    _say(args, sc.title or stem)
-    _say(args, sweep.summary())
-    _say(args, f"wrote {csv} and {png}")
+    csv = sweep.to_csv(csv_path)  # first: an interruption while drawing keeps the table
+    series = []
+    try:
+        if args.series:
+            for i, res in enumerate(sweep.results):
+                with out.atomic(f"{stem}_case{i}.csv") as tmp:
+                    res.to_csv(tmp)
+                series.append(out.path / f"{stem}_case{i}.csv")
+        png = png_path
+        if len(sweep):
+            sweep.plot(png, title=sc.title or stem, dpi=args.dpi)
+    except KeyboardInterrupt:
+        print(f"flexarm: interrupted while writing; the table {csv} is complete", file=sys.stderr)
+        return EXIT_EARLY_STOP
+    _say(args, clean(sc.title or stem))
+    _say(args, clean(sweep.summary()))
+    _say(args, f"wrote {csv} and {png}" if len(sweep) else f"wrote {csv}")
     if series:
         _say(args, f"wrote {len(series)} time series {series[0]} .. {series[-1].name}")
+    _note(args, out.note())
+    if sweep.interrupted:
+        print(f"flexarm: sweep interrupted: {len(sweep)} of {n} cases finished, written to {csv}", file=sys.stderr)
+        return EXIT_EARLY_STOP
     stopped = sweep.stopped
     if stopped:
         first = stopped[0]
-        print(f"flexarm: {len(stopped)} of {n} cases stopped early (case {first}: {sweep.results[first].message})",
-              file=sys.stderr)
+        print(f"flexarm: {len(stopped)} of {n} cases stopped early (case {first}: "
+              f"{clean(sweep.results[first].message)})", file=sys.stderr)
         return EXIT_EARLY_STOP
     return EXIT_OK
 
@@ -202,8 +286,10 @@ def cmd_reproduce(args) -> int:
 
         bar = tqdm(total=n_runs, desc="reproduce", unit="run", leave=False)
     t0 = time.perf_counter()
+    out = _outdir(args)
     try:
-        outcomes = reproduce(names, args.out, progress=(lambda key: bar.update(1)) if bar else None)
+        outcomes = reproduce(names, args.out, progress=(lambda key: bar.update(1)) if bar else None,
+                             fmt=args.format, dpi=args.dpi, outdir=out)
     finally:
         if bar is not None:
             bar.close()
@@ -213,6 +299,7 @@ def cmd_reproduce(args) -> int:
                              for f in oc["findings"])
         _say(args, f"{name}: {oc['png']}  paper's statement: {verdicts}")
     _say(args, f"wrote {Path(args.out) / 'report.md'} ({wall:.1f} s)")
+    _note(args, out.note())
     failed = [k for oc in outcomes.values() for k, r in oc["runs"].items() if r["status"] != 0]
     if failed:
         print(f"flexarm: runs stopped early: {', '.join(failed)}", file=sys.stderr)
@@ -275,11 +362,13 @@ def cmd_campbell(args) -> int:
 def cmd_bench(args) -> int:
     import runpy
 
-    here = Path(__file__).resolve()
-    candidates = [Path.cwd() / "benchmarks" / "run.py"] + [p / "benchmarks" / "run.py" for p in here.parents]
-    script = next((c for c in candidates if c.is_file()), None)
+    script = bench_script()
     if script is None:
-        raise _UserError("benchmarks/run.py not found: run `flexarm bench` from a checkout of the flexarm repository")
+        raise _UserError("the benchmark suite is not available: this flexarm is installed without its repository "
+                         "(e.g. from a wheel); `flexarm bench` runs benchmarks/run.py of the checkout it was "
+                         "installed from (git clone the repository and `pip install -e .`)")
+    if not getattr(args, "quiet", False):
+        print(f"flexarm: note: running {script}", file=sys.stderr)
     argv = [str(script)] + (["--quick"] if args.quick else []) + (["--json", args.json] if args.json else [])
     saved = sys.argv
     try:
@@ -292,29 +381,48 @@ def cmd_bench(args) -> int:
     return EXIT_OK
 
 
+def bench_script(package_file=None) -> Path | None:
+    """``benchmarks/run.py`` of the repository this flexarm was installed from (src layout:
+    ``<repo>/src/flexarm/__init__.py``), or None (an installed wheel has no repository). Never
+    the current directory's: that would run whatever checkout one stands in."""
+    here = Path(package_file or __file__).resolve().parent  # src/flexarm
+    repo = here.parents[1] if len(here.parents) > 1 else None
+    if repo is None or here.parent.name != "src":
+        return None
+    script = repo / "benchmarks" / "run.py"
+    return script if script.is_file() else None
+
+
 def cmd_animate(args) -> int:
     from .plots import animate
 
-    sc = _load(args.scenario)
+    from .fileio import OutputDir
+
     stem = Path(args.scenario).stem
     out = Path(args.out) if args.out else Path(f"{stem}.gif")
+    if out.suffix.lower() not in (".gif", ".mp4"):
+        raise _UserError(f"--out {clean(out)}: give a .gif or .mp4 file name")
     if out.parent.exists() and not out.parent.is_dir():
         raise _UserError(f"--out {out}: {out.parent} is not a directory")
     if out.is_dir():
         raise _UserError(f"--out {out}: is a directory; give a .gif or .mp4 file name")
+    sc = _load(args.scenario)
     if out.suffix.lower() == ".mp4":
         import shutil
 
         if shutil.which("ffmpeg") is None:
             out = out.with_suffix(".gif")
             _say(args, "ffmpeg not found: writing a GIF instead")
-    if out.parent and not out.parent.exists():
-        out.parent.mkdir(parents=True, exist_ok=True)
+    folder = OutputDir(out.parent if str(out.parent) else ".")
+    folder.target(out.name)
     res = _simulate(args, sc, stem)
+    if len(res.t) == 0:
+        raise _UserError(f"{args.scenario}: the run produced no output to animate ({clean(res.message)})")
     n = animate(res, out, scale=args.scale, fps=args.fps)
     _say(args, f"wrote {out} ({n} frames, deflection x {args.scale:g})")
+    _note(args, folder.note())
     if not res.success:
-        print(f"flexarm: run stopped early: {res.message}", file=sys.stderr)
+        print(f"flexarm: run stopped early: {clean(res.message)}", file=sys.stderr)
         return EXIT_EARLY_STOP
     return EXIT_OK
 
@@ -339,12 +447,38 @@ def _finite(text):
     return _number(text)
 
 
+def _ranged(lo, hi, integer=False):
+    """An argparse type: a number (an integer with ``integer``) in [lo, hi]."""
+    def parse(text):
+        if integer:
+            try:
+                v = int(text)
+            except ValueError:
+                raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        else:
+            v = _number(text)
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"must be between {lo:g} and {hi:g}, got {text}")
+        return v
+
+    parse.__name__ = "integer" if integer else "number"
+    return parse
+
+
+def _figure_options(parser, what="figures"):
+    parser.add_argument("--format", choices=FIGURE_FORMATS, default="png",
+                        help=f"file format of the {what} (default png)")
+    parser.add_argument("--dpi", type=_ranged(10, 1200), default=None,
+                        help="resolution of raster figures [dots per inch] (default 110 for run, 100 otherwise)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="flexarm",
         description="Elastic beam on prismatic and revolute joints (Al-Bedoor & Khulief, JSV 190(2), 1996). "
                     "Without a subcommand: `flexarm reproduce` (all six figures into ./flexarm-out).",
-        epilog="Exit codes: 0 success, 1 simulation stopped early, 2 invalid input.")
+        epilog="Exit codes: 0 success, 1 simulation stopped early or interrupted, 2 invalid input, "
+               "3 internal error.")
     p.add_argument("--version", action="version", version=f"flexarm {__version__}")
     quiet = argparse.ArgumentParser(add_help=False)
     quiet.add_argument("-q", "--quiet", action="store_true", help="print nothing on success, no progress bar")
@@ -355,6 +489,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "and report.md with each statement of the paper and the measured numbers.")
     r.add_argument("figures", nargs="*", metavar="FIG", help="fig2 ... fig7 or all (default: all)")
     r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
+    _figure_options(r)
     r.set_defaults(func=cmd_reproduce)
 
     r = sub.add_parser("run", parents=[quiet], help="run one scenario file",
@@ -362,6 +497,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "joint motion, drive force/torque) and print a summary.")
     r.add_argument("scenario", help="scenario TOML file")
     r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
+    _figure_options(r, "figure")
     r.set_defaults(func=cmd_run)
 
     r = sub.add_parser("sweep", parents=[quiet], help="run every case of a scenario's [sweep] table",
@@ -372,6 +508,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="scenario TOML file with a [sweep] table")
     r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
     r.add_argument("--series", action="store_true", help="also write <name>_case<i>.csv, each case's time series")
+    _figure_options(r, "figure")
     r.set_defaults(func=cmd_sweep)
 
     r = sub.add_parser("modes", parents=[quiet], help="frozen-time natural frequencies",
@@ -389,7 +526,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="scenario TOML file")
     r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
     r.add_argument("--hub", choices=("locked", "free"), default="locked", help="hub locked on its motion or free")
-    r.add_argument("--points", type=int, default=40, help="points per sweep (default 40)")
+    r.add_argument("--points", type=_ranged(2, 100_000, integer=True), default=40, help="points per sweep (default 40)")
     r.set_defaults(func=cmd_campbell)
 
     r = sub.add_parser("bench", help="run the benchmark suite (benchmarks/run.py of a repository checkout)",
@@ -405,7 +542,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="scenario TOML file")
     r.add_argument("--out", help="output file .gif or .mp4 (default <scenario>.gif)")
     r.add_argument("--scale", type=_positive, default=20.0, help="deflection magnification (default 20)")
-    r.add_argument("--fps", type=_positive, default=20.0, help="frames per second of simulated time (default 20)")
+    r.add_argument("--fps", type=_ranged(1, 100), default=20.0,
+                   help="frames per second of simulated time, 1 to 100 (default 20)")
     r.set_defaults(func=cmd_animate)
     p.commands = tuple(sub.choices)  # the subcommand names (main: no subcommand means reproduce)
     return p
@@ -430,19 +568,34 @@ def main(argv=None) -> int:
     gc_enabled = gc.isenabled()
     gc.disable()
     _freeze_heap_at_exit()
+    previous_term = _sigterm_as_interrupt()
+    warn_state = _warnings_as_lines()
     try:
         return args.func(args)
     except _UserError as exc:
-        print(f"flexarm: error: {exc}", file=sys.stderr)
+        print(f"flexarm: error: {clean(exc)}", file=sys.stderr)
         return EXIT_INPUT
     except KeyboardInterrupt:
         print("flexarm: interrupted", file=sys.stderr)
         return EXIT_EARLY_STOP
     except OSError as exc:  # output directory not writable, --out names a file, ...
         where = f" {exc.filename}" if exc.filename else ""
-        print(f"flexarm: error:{where}: {exc.strerror or exc}", file=sys.stderr)
+        print(f"flexarm: error:{clean(where)}: {clean(exc.strerror or exc)}", file=sys.stderr)
         return EXIT_INPUT
+    except MemoryError:
+        print("flexarm: error: out of memory (lower simulation.t_end or raise simulation.output_step)",
+              file=sys.stderr)
+        return EXIT_INPUT
+    except Exception as exc:
+        if _is_user_error(exc):  # a ScenarioError or refused output reached from a library call
+            print(f"flexarm: error: {clean(exc)}", file=sys.stderr)
+            return EXIT_INPUT
+        print(clean(INTERNAL_ERROR.format(type(exc).__name__, exc), 4 * MAX_LINE), file=sys.stderr)
+        return EXIT_INTERNAL
     finally:
+        warn_state.__exit__(None, None, None)
+        if previous_term is not None:
+            signal.signal(signal.SIGTERM, previous_term)
         # hand what the command allocated to the oldest generation without a traversal, so
         # re-enabling does not start with a young generation of 10^5 objects (an in-process
         # caller's later full collections still see, and free, all of it)
@@ -451,6 +604,46 @@ def main(argv=None) -> int:
             gc.unfreeze()
         if gc_enabled:
             gc.enable()
+
+
+def _is_user_error(exc) -> bool:
+    """A ScenarioError (any layer may raise one) or an output target the CLI refuses."""
+    names = {c.__name__ for c in type(exc).__mro__}
+    return bool(names & {"ScenarioError", "UnsafeOutputError"})
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _sigterm_as_interrupt():
+    """SIGTERM behaves as Ctrl-C while a command runs (the run keeps its rows, a sweep its
+    finished cases, files are written whole or not at all); returns the previous handler (None
+    when it could not be set: not the main thread)."""
+    try:
+        return signal.signal(signal.SIGTERM, _raise_interrupt)
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not the main thread / no SIGTERM
+        return None
+
+
+def _warnings_as_lines():
+    """FlexarmWarning (by class name: flexarm.scenario is not imported for --help) printed as one
+    line each, ``flexarm: warning: ...``; others as Python prints them. Returns the context to exit."""
+    import warnings
+
+    ctx = warnings.catch_warnings()
+    ctx.__enter__()
+    default = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if category.__name__ == "FlexarmWarning":
+            print(f"flexarm: warning: {clean(message)}", file=sys.stderr)
+        else:
+            default(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
+    warnings.filterwarnings("always", message=".*", category=UserWarning, module="flexarm")
+    return ctx
 
 
 _FREEZE_REGISTERED = False

@@ -74,14 +74,14 @@ class FigureWorker:
         except Exception:  # no usable interpreter (embedded Python, ...): draw in-process
             self.close()
 
-    def draw(self, res, path, title) -> bool:
+    def draw(self, res, path, title, dpi=None) -> bool:
         """Hand the curves of ``res`` (a SimulationResult) to the helper; False if there is
-        none or it went away."""
+        none or it went away. ``path``'s suffix chooses the format (png, pdf, svg)."""
         if self.proc is None:
             return False
         import pickle
 
-        job = dict(path=os.path.abspath(path), title=title,
+        job = dict(path=os.path.abspath(path), title=title, dpi=dpi,
                    res=dict(t=res.t, tip_deflection=res.tip_deflection, length=res.length, angle=res.angle,
                             force=res.force, torque=res.torque, success=res.success, message=res.message))
         try:
@@ -102,13 +102,13 @@ class FigureWorker:
             sys.stderr.write(text)
         return ok
 
-    def finish(self, handed: bool, res, path, title) -> None:
+    def finish(self, handed: bool, res, path, title, dpi=None) -> None:
         """Make sure the figure exists: wait for the helper if the job was ``handed`` to it
         (:meth:`draw`'s answer), and draw it here if not or if the helper failed."""
         if not (handed and self.wait()):
             from .plots import plot_result
 
-            plot_result(res, path, title=title)
+            plot_result(res, path, title=title, dpi=dpi)
 
     def close(self):
         """Kill the helper if it still runs (an error, an early exit) and reap it."""
@@ -150,7 +150,7 @@ def serve(plots_path) -> int:
     if not data:  # the command ended without a figure to draw
         return 0
     job = pickle.loads(data)
-    plots.plot_result(SimpleNamespace(**job["res"]), job["path"], title=job["title"])
+    plots.plot_result(SimpleNamespace(**job["res"]), job["path"], title=job["title"], dpi=job.get("dpi"))
     sys.stdout.buffer.write(DONE)
     sys.stdout.flush()
     return 0

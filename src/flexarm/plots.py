@@ -23,6 +23,19 @@ from pathlib import Path
 
 import numpy as np
 
+try:
+    from .fileio import atomic_path
+except ImportError:  # loaded by its path (the figure helper of flexarm.plot_worker): the sibling file
+    import importlib.util as _util
+
+    _spec = _util.spec_from_file_location("flexarm_fileio", Path(__file__).with_name("fileio.py"))
+    _fileio = _util.module_from_spec(_spec)
+    _spec.loader.exec_module(_fileio)
+    atomic_path = _fileio.atomic_path
+
+#: the file formats the figures are written in (by the path's suffix)
+FORMATS = ("png", "pdf", "svg")
+
 __all__ = ["plot_result", "plot_paper_figure", "plot_frequencies", "plot_sweep", "plot_campbell", "animate",
            "new_figure", "save_figure"]
 
@@ -43,9 +56,14 @@ def new_figure(path, figsize):
 
 
 def save_figure(fig, path, dpi):
-    """Write ``fig`` to ``path`` (if not None) at ``dpi``; returns ``fig``."""
+    """Write ``fig`` to ``path`` (if not None) at ``dpi``, atomically (a temporary file in the
+    same folder, then renamed: :func:`flexarm.fileio.atomic_path`), in the format of the path's
+    suffix (png, pdf, svg, ...); returns ``fig``."""
     if path is not None:
-        fig.savefig(path, dpi=dpi)
+        path = Path(path)
+        fmt = path.suffix[1:].lower() or None
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=dpi, format=fmt)
     return fig
 
 
@@ -66,37 +84,74 @@ def _is_real(value) -> bool:
 _RESULT_MARGINS = dict(left=0.14, right=0.86, bottom=0.075, top=0.94, hspace=0.12)
 
 
-def plot_result(res, path=None, title=None):
+def _twin_pair(ax, t, y1, y2, style1, style2, label1, label2):
+    """Two curves of different units on ``ax`` and its twin: distinct colours, line styles and
+    markers (curves with the same shape lie on top of each other on a twin axis), one legend."""
+    n = len(t)
+    every = max(1, n // 12)
+    (a,) = ax.plot(t, y1, color=style1, ls="-", lw=1.6, label=label1)
+    ax.set_ylabel(label1, color=style1)
+    ax2 = ax.twinx()
+    (b,) = ax2.plot(t, y2, color=style2, ls="--", lw=1.4, marker="o", ms=3.5, markevery=every, label=label2)
+    ax2.set_ylabel(label2, color=style2)
+    ax.legend(handles=[a, b], fontsize=7, loc="best")
+    ax.grid(alpha=0.3)
+    return ax2
+
+
+def plot_result(res, path=None, title=None, *, ax=None, dpi=None):
     """Tip deflection [mm], joint motion (L [m], theta [rad]) and drive loads (F [N], T [N m])
-    against time [s]. Returns the figure; writes it to ``path`` when given."""
-    fig = new_figure(path, (7.5, 7.5))
-    axes = fig.subplots(3, 1, sharex=True)
+    against time [s], in three panels. The two curves of a panel share it on twin axes, drawn
+    solid and dashed with markers (with the same profile they would hide each other).
+
+    Parameters
+    ----------
+    res : SimulationResult
+    path : str or Path, optional
+        Write the figure there (format by suffix: png, pdf, svg), atomically.
+    title : str, optional
+    ax : Axes or sequence of 3 Axes, optional
+        Draw into the caller's axes: three axes get the three panels; a single Axes gets the tip
+        deflection only. The caller's figure keeps its layout and title.
+    dpi : float, optional
+        Resolution of a raster file (default 110).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure drawn into (never switches the matplotlib backend; without ``path`` and
+        ``ax`` a pyplot figure on the user's backend).
+    """
+    own = ax is None
+    if own:
+        fig = new_figure(path, (7.5, 7.5))
+        axes = list(fig.subplots(3, 1, sharex=True))
+    elif hasattr(ax, "plot"):  # one Axes: the tip deflection
+        axes = [ax]
+        fig = ax.figure
+    else:
+        axes = list(np.ravel(np.asarray(ax, dtype=object)))
+        if len(axes) != 3:
+            raise ValueError(f"ax must be one Axes or 3 Axes (tip deflection, joints, loads), got {len(axes)}")
+        fig = axes[0].figure
     t = res.t
     axes[0].plot(t, res.tip_deflection * 1e3, color="C0")
     axes[0].set_ylabel("tip deflection [mm]")
     axes[0].grid(alpha=0.3)
-    ax = axes[1]
-    ax.plot(t, res.length, color="C1", label="L [m]")
-    ax.set_ylabel("free length L [m]", color="C1")
-    ax2 = ax.twinx()
-    ax2.plot(t, res.angle, color="C2", label="θ [rad]")
-    ax2.set_ylabel("hub angle θ [rad]", color="C2")
-    ax.grid(alpha=0.3)
-    ax = axes[2]
-    ax.plot(t, res.force, color="C3")
-    ax.set_ylabel("force F [N]", color="C3")
-    ax2 = ax.twinx()
-    ax2.plot(t, res.torque, color="C4")
-    ax2.set_ylabel("torque T [N m]", color="C4")
-    ax.set_xlabel("time [s]")
-    ax.grid(alpha=0.3)
-    status = "" if res.success else f"  (stopped: {res.message})"
-    fig.suptitle((title or "flexarm simulation") + status, fontsize=10)
-    fig.subplots_adjust(**_RESULT_MARGINS)
-    return save_figure(fig, path, 110)
+    if len(axes) == 3:
+        _twin_pair(axes[1], t, res.length, res.angle, "C1", "C2", "free length L [m]", "hub angle θ [rad]")
+        _twin_pair(axes[2], t, res.force, res.torque, "C3", "C4", "force F [N]", "torque T [N m]")
+    axes[-1].set_xlabel("time [s]")
+    if own:
+        status = "" if res.success else f"  (stopped: {res.message})"
+        fig.suptitle((title or "flexarm simulation") + status, fontsize=10)
+        fig.subplots_adjust(**_RESULT_MARGINS)
+    elif title:
+        axes[0].set_title(title, fontsize=10)
+    return save_figure(fig, path, 110 if dpi is None else dpi)
 
 
-def plot_paper_figure(figure, results, path=None, *, ax=None):
+def plot_paper_figure(figure, results, path=None, *, ax=None, dpi=None):
     """One of the paper's figures: tip deflection [mm] against time [s], one line per curve,
     the caption's legend words; ``figure`` a :class:`flexarm.paper.PaperFigure`, ``results``
     maps curve key -> SimulationResult."""
@@ -111,10 +166,10 @@ def plot_paper_figure(figure, results, path=None, *, ax=None):
     ax.grid(alpha=0.3)
     if own:
         fig.tight_layout()
-    return save_figure(fig, path, 100)
+    return save_figure(fig, path, 100 if dpi is None else dpi)
 
 
-def plot_frequencies(x, freqs, reference=None, xlabel="", path=None, title=None, *, ax=None):
+def plot_frequencies(x, freqs, reference=None, xlabel="", path=None, title=None, *, ax=None, dpi=None):
     """Frequencies [rad/s] against a parameter (Campbell-style); ``freqs`` is (n_x, k)."""
     fig, ax, own = _target(ax, path, (6.5, 4.0))
     freqs = np.atleast_2d(freqs)
@@ -130,10 +185,10 @@ def plot_frequencies(x, freqs, reference=None, xlabel="", path=None, title=None,
         ax.set_title(title, fontsize=10)
     if own:
         fig.tight_layout()
-    return save_figure(fig, path, 100)
+    return save_figure(fig, path, 100 if dpi is None else dpi)
 
 
-def plot_sweep(sweep, ax=None, path=None, title=None):
+def plot_sweep(sweep, ax=None, path=None, title=None, *, dpi=None):
     """The cases of a sweep (:class:`flexarm.scenario.SweepResult`): max |tip deflection| [mm]
     against the first swept key, one line per value of the other keys (grid; a single line for
     zip), the cases that stopped early marked with a red cross. Non-numeric values of the first
@@ -179,7 +234,7 @@ def plot_sweep(sweep, ax=None, path=None, title=None):
     ax.set_title(f"{name}\n{len(sweep)} cases ({sweep.mode}), backend {sweep.backend}", fontsize=9)
     if own:
         fig.tight_layout()
-    return save_figure(fig, path, 100)
+    return save_figure(fig, path, 100 if dpi is None else dpi)
 
 
 def plot_campbell(table, ax=None, path=None, title=None):
@@ -277,5 +332,6 @@ def animate(res, path, scale=10.0, fps=20, n_frames=None, dpi=80):
         writer = animation.FFMpegWriter(fps=fps)
     else:
         writer = animation.PillowWriter(fps=fps)
-    anim.save(str(path), writer=writer, dpi=dpi)
+    with atomic_path(path) as tmp:  # (the writers pick the format from the writer, not the name)
+        anim.save(str(tmp), writer=writer, dpi=dpi)
     return len(idx)

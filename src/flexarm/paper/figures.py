@@ -210,7 +210,7 @@ FIGURES = {
                         "As the deployment rate is increased, the frequency decreases and the amplitude increases.",
                         _check_fig2),
     "fig3": PaperFigure("fig3", "Tip deflection of a deploying beam",
-                        (Curve("fig3_end_mass", "With end mass", "-"), Curve("fig3_no_mass", "Without end mass", ":")),
+                        (Curve("fig3_end_mass", "With 2 kg end mass", "-"), Curve("fig3_no_mass", "Without end mass", ":")),
                         "A 2 kg end mass increases both the period and the amplitude.", _check_fig3),
     "fig4": PaperFigure("fig4", "Tip deflection of a retracted beam",
                         (Curve("fig4_fast", "Fast retraction (L=3-0.2t m)", "-"),
@@ -227,6 +227,6 @@ FIGURES = {
                          Curve("fig6_none", "No rotation", "--")),
                         "During retraction the amplitude grows with the rotation rate.", _check_fig6),
     "fig7": PaperFigure("fig7", "Tip deflection of a deploying beam (L=1.8+0.1t m, θ̇=0.785 rad/s)",
-                        (Curve("fig7_no_mass", "Without end mass", "-"), Curve("fig7_end_mass", "With end mass", ":")),
+                        (Curve("fig7_no_mass", "Without end mass", "-"), Curve("fig7_end_mass", "With 2 kg end mass", ":")),
                         "An end mass mainly lengthens the period.", _check_fig7),
 }

@@ -11,9 +11,22 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from ..fileio import write_text
 from .figures import FIGURES, load_paper_scenario
 
-__all__ = ["reproduce", "run_figure", "write_report", "select_figures", "count_runs"]
+__all__ = ["reproduce", "run_figure", "write_report", "select_figures", "count_runs", "format_seconds"]
+
+
+def format_seconds(seconds) -> str:
+    """A wall time for people: "2.31 s", "41.2 ms", "870 us" (never "0.0 s")."""
+    if seconds is None:
+        return "n/a"
+    s = float(seconds)
+    if s >= 1.0:
+        return f"{s:.2f} s"
+    if s >= 1e-3:
+        return f"{s * 1e3:.3g} ms"
+    return f"{s * 1e6:.3g} us"
 
 
 def select_figures(figures=None) -> list:
@@ -74,41 +87,45 @@ def write_report(outcomes: dict, path) -> Path:
     for name, oc in outcomes.items():
         fig = FIGURES[name]
         lines += [f"## {name.replace('fig', 'Figure ')}: {fig.caption}", "",
-                  f"![{name}]({name}.png)", "",
+                  f"![{name}]({Path(oc['png']).name if oc.get('png') else name + '.png'})", "",
                   "Curves: " + "; ".join(f"{c.label} (`{c.key}.csv`)" for c in fig.curves), ""]
         for f in oc["findings"]:
             verdict = {True: "**supported**", False: "**not supported**", None: "not decided"}[f.supported]
             lines += [f"> {f.statement}", "", f"Measure: {f.measure}.", "",
                       _table(f.table, _HEADERS.get(name, [f"c{i}" for i in range(len(f.table[0]))])), "",
                       f"Verdict: {verdict}. {f.detail}", ""]
-        lines += ["Runs: " + ", ".join(f"{k} {v['wall']:.1f} s ({v['nfev']} evaluations, status {v['status']})"
+        lines += ["Runs: " + ", ".join(f"{k} {format_seconds(v['wall'])} ({v['nfev']} evaluations, status {v['status']})"
                                         for k, v in oc["runs"].items()), ""]
-    path = Path(path)
-    path.write_text("\n".join(lines))
-    return path
+    return write_text(path, "\n".join(lines))
 
 
-def reproduce(figures=None, out="flexarm-out", progress=None) -> dict:
-    """Run the paper's figures (:func:`select_figures`) and write PNG, CSV and report.md into ``out``.
+def reproduce(figures=None, out="flexarm-out", progress=None, *, fmt="png", dpi=None, outdir=None) -> dict:
+    """Run the paper's figures (:func:`select_figures`) and write the figures (``fmt``: png,
+    pdf or svg, at ``dpi``), CSV and report.md into ``out``, every file atomically. ``outdir``:
+    a :class:`flexarm.fileio.OutputDir` to write through (the CLI's, which checks links and
+    records replaced files); default one for ``out``.
 
-    Returns ``{fig: {"findings": [...], "runs": {...}, "png": path}}``.
+    Returns ``{fig: {"findings": [...], "runs": {...}, "png": path}}`` (``png``: the figure's
+    path, whatever its format).
     """
+    from ..fileio import OutputDir
+
     from ..plots import plot_paper_figure
 
     names = select_figures(figures)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    outdir = OutputDir(out) if outdir is None else outdir
     outcomes = {}
     for n in names:
         t0 = time.perf_counter()
         results = run_figure(n, progress=progress)
         runs = {}
         for key, r in results.items():
-            r.to_csv(out / f"{key}.csv")
-            runs[key] = dict(wall=r.wall_time or 0.0, nfev=r.nfev, status=r.status)
+            with outdir.atomic(f"{key}.csv") as tmp:
+                r.to_csv(tmp)
+            runs[key] = dict(wall=r.wall_time, nfev=r.nfev, status=r.status)
         fig = FIGURES[n]
-        png = out / f"{n}.png"
-        plot_paper_figure(fig, results, png)
+        png = outdir.target(f"{n}.{fmt}")
+        plot_paper_figure(fig, results, png, dpi=dpi)
         outcomes[n] = dict(findings=fig.check(results), runs=runs, png=png, wall=time.perf_counter() - t0)
-    write_report(outcomes, out / "report.md")
+    write_report(outcomes, outdir.target("report.md"))
     return outcomes

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..fileio import atomic_path
 from ..results import SimulationResult
 from ..integrate.problem import DEFAULTS, check_initial_state, compiled_path_obstacle
 from .schema import ScenarioError, covers, key_unit
@@ -51,8 +52,14 @@ class SweepResult:
         Why the loop was taken (None for the batch).
     wall_time : float
         Wall time of :func:`run_sweep` [s] (checks, integration and result assembly).
+    interrupted : bool
+        The sweep was stopped by Ctrl-C (or SIGTERM in the command line): ``params``,
+        ``scenarios`` and ``results`` hold the cases that finished (a case cut short by the
+        interruption has status 2, its rows so far), ``n_planned`` the number of cases of the table.
+    n_planned : int
+        The number of cases of the ``[sweep]`` table.
 
-    ``len(sweep)`` is the number of cases; iterating gives ``(params, result)`` pairs, as does
+    ``len(sweep)`` is the number of cases run; iterating gives ``(params, result)`` pairs, as does
     ``sweep[i]``.
     """
 
@@ -60,13 +67,17 @@ class SweepResult:
     COLUMNS = ("status", "message", "final_time", "max_abs_tip_deflection", "final_tip_deflection",
                "max_abs_force", "max_abs_torque", "final_length", "nfev")
 
-    def __init__(self, scenario, params, scenarios, results, backend, reason, wall_time):
+    def __init__(self, scenario, params, scenarios, results, backend, reason, wall_time, *, interrupted=False,
+                 n_planned=None):
         self.scenario = scenario
         sweep = scenario.sweep or {"mode": "grid"}
         self.mode = sweep["mode"]
         self.keys = [k for k in sweep if k != "mode"]
-        self.params, self.scenarios, self.results = params, scenarios, results
+        n = len(results)
+        self.params, self.scenarios, self.results = list(params)[:n], list(scenarios)[:n], results
         self.backend, self.reason, self.wall_time = backend, reason, wall_time
+        self.interrupted = bool(interrupted)
+        self.n_planned = len(params) if n_planned is None else n_planned
 
     def __len__(self):
         return len(self.results)
@@ -124,21 +135,21 @@ class SweepResult:
                 return repr(float(v))
             return format_value(v)
 
-        with path.open("w", newline="") as fh:
+        with atomic_path(path) as tmp, tmp.open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(names)
             for row in rows:
                 w.writerow([cell(row[name]) for name in names])
         return path
 
-    def plot(self, path=None, title=None, *, ax=None):
+    def plot(self, path=None, title=None, *, ax=None, dpi=None):
         """max |tip deflection| [mm] against the first swept key, one line per value of the
         other keys (grid; a single line for zip); cases that stopped early are marked with a
         red cross (:func:`flexarm.plots.plot_sweep`). Returns the matplotlib figure; writes it to
         ``path`` when given (without pyplot, as :mod:`flexarm.plots`)."""
         from ..plots import plot_sweep
 
-        return plot_sweep(self, ax=ax, path=path, title=title)
+        return plot_sweep(self, ax=ax, path=path, title=title, dpi=dpi)
 
     def unit(self, key: str) -> str:
         """The unit of a swept dotted key ('' for none, a table or ``"case"``)."""
@@ -156,7 +167,9 @@ class SweepResult:
         how = (f"{self.mode} {sizes} of {', '.join(self.keys)}" if self.mode == "grid" else
                f"zip of {', '.join(self.keys)}") if self.keys else "no sweep"
         backend = self.backend + (f" ({self.reason})" if self.reason else "")
-        return (f"{len(self)} cases ({how}), backend {backend}, wall time {self.wall_time:.3g} s, "
+        done = (f"INTERRUPTED after {len(self)} of {self.n_planned} cases" if self.interrupted else
+                f"{len(self)} cases")
+        return (f"{done} ({how}), backend {backend}, wall time {self.wall_time:.3g} s, "
                 f"{len(self.stopped)} stopped early")
 
     def __repr__(self):
@@ -188,6 +201,9 @@ def run_sweep(scenario, *, batch=None, on_case=None, **overrides) -> SweepResult
     Returns
     -------
     SweepResult
+        Ctrl-C (KeyboardInterrupt) during the runs does not lose the cases that finished: the
+        result holds them, with ``interrupted = True`` (the batch runs in chunks of cases for
+        this, each chunk one :func:`flexarm.simulate_batch` call on one shared output grid).
 
     Notes
     -----
@@ -235,20 +251,36 @@ def run_sweep(scenario, *, batch=None, on_case=None, **overrides) -> SweepResult
         reason = _batch_obstacle(scenarios, passthrough)
     if batch is True and reason is not None:
         raise ValueError(f"run_sweep(batch=True): the cases cannot run as one batch: {reason}")
-    if reason is None:
-        results = _run_batch(scenarios, passthrough, t_start)
-        if on_case is not None:
+    results: list = []
+    interrupted = False
+    try:
+        if reason is None:
+            backend = "batch"
+            step = _shared_output_step(scenarios, t_start)
+            for lo in range(0, n, _chunk_size(n)):
+                chunk = scenarios[lo:lo + _chunk_size(n)]
+                done = _run_batch(chunk, passthrough, t_start, step)
+                results.extend(done)
+                if on_case is not None:
+                    for i in range(lo, lo + len(done)):
+                        on_case(i, n)
+                if any(r.status == 2 for r in done):
+                    interrupted = True
+                    break
+        else:
+            backend = "loop"
             for i in range(n):
-                on_case(i, n)
-        backend = "batch"
-    else:
-        results = []
-        for i in range(n):
-            results.append(_run_case(i, params[i], scenarios[i], passthrough, sc))
-            if on_case is not None:
-                on_case(i, n)
-        backend = "loop"
-    return SweepResult(sc, params, scenarios, results, backend, reason, time.perf_counter() - wall0)
+                res = _run_case(i, params[i], scenarios[i], passthrough, sc)
+                results.append(res)
+                if on_case is not None:
+                    on_case(i, n)
+                if res.status == 2:  # the run saw Ctrl-C: it kept its rows; the sweep stops here
+                    interrupted = True
+                    break
+    except KeyboardInterrupt:
+        interrupted = True
+    return SweepResult(sc, params, scenarios, results, backend, reason, time.perf_counter() - wall0,
+                       interrupted=interrupted, n_planned=n)
 
 
 # ----------------------------------------------------------------------------- the batch
@@ -291,7 +323,23 @@ def _batch_obstacle(cases: list, passthrough: dict) -> str | None:
     return None
 
 
-def _run_batch(cases: list, passthrough: dict, t_start: float) -> list:
+def _chunk_size(n: int) -> int:
+    """Cases per :func:`flexarm.simulate_batch` call: about 8 chunks (Ctrl-C is seen between
+    them and loses at most the current one), at least 16 cases (the cores stay busy)."""
+    return max(16, math.ceil(n / 8))
+
+
+def _shared_output_step(cases: list, t_start: float) -> float:
+    """The output step every chunk of the batch shares: simulate_batch's own default over all
+    cases ((max t_end - t_start)/output_points) unless the scenarios give one."""
+    kw = cases[0].simulate_kwargs()
+    if kw.get("output_step") is not None:
+        return kw["output_step"]
+    t_max = max(c.simulate_kwargs()["t_end"] for c in cases)
+    return (t_max - t_start) / DEFAULTS["output_points"]
+
+
+def _run_batch(cases: list, passthrough: dict, t_start: float, step=None) -> list:
     """The cases in one :func:`flexarm.simulate_batch` call (:func:`_batch_obstacle` said yes)."""
     from ..fast import simulate_batch
 
@@ -308,7 +356,8 @@ def _run_batch(cases: list, passthrough: dict, t_start: float) -> list:
     return simulate_batch(
         [c.model() for c in cases], [c.drives()[0] for c in cases], [c.drives()[1] for c in cases],
         [kw["t_end"] for kw in kws], t_start=t_start, **initial,
-        output_step=first.get("output_step", DEFAULTS["output_step"]), rtol=first.get("rtol", DEFAULTS["rtol"]),
+        output_step=first.get("output_step", DEFAULTS["output_step"]) if step is None else step,
+        rtol=first.get("rtol", DEFAULTS["rtol"]),
         atol=first.get("atol", DEFAULTS["atol"]), max_step=passthrough.get("max_step", DEFAULTS["max_step"]),
         min_length=[kw.get("min_length") for kw in kws],
         max_deflection_ratio=first.get("max_deflection_ratio", DEFAULTS["max_deflection_ratio"]),
