@@ -200,7 +200,7 @@ def cmd_run(args) -> int:
         res = _simulate(args, sc, stem)  # (Ctrl-C / SIGTERM: the run returns status 2 with its rows)
         with out.atomic(csv.name) as tmp:
             res.to_csv(tmp)
-        title = sc.title or stem
+        title = clean(sc.title or stem, 200)  # (also for the figure: no control characters in a title)
         with out.atomic(png.name) as tmp:
             handed = worker.draw(res, tmp, title, args.dpi)
             if not args.quiet:  # the summary's energies (a pass over every output point) while the figure is drawn
@@ -248,7 +248,7 @@ def cmd_sweep(args) -> int:
                 series.append(out.path / f"{stem}_case{i}.csv")
         png = png_path
         if len(sweep):
-            sweep.plot(png, title=sc.title or stem, dpi=args.dpi)
+            sweep.plot(png, title=clean(sc.title or stem, 200), dpi=args.dpi)
     except KeyboardInterrupt:
         print(f"flexarm: interrupted while writing; the table {csv} is complete", file=sys.stderr)
         return EXIT_EARLY_STOP

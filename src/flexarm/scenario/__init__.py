@@ -10,74 +10,16 @@ dict) and run it with :func:`run_scenario` or :meth:`Scenario.run`::
     >>> res = sc.run(t_end=1.0)                                    # doctest: +SKIP
     >>> fast = sc.replace(**{"motion.length.rate": 1.0})           # doctest: +SKIP
 
-File format (every key in SI units; "Al-Bedoor & Khulief 1996" equation numbers)::
-
-    title = "optional free text"
-    description = "optional free text"
-
-    [beam]                       # required
-    total_length = 3.657         # Lt [m], > 0: free part L plus the part behind the hub
-    mass_per_length = 4.015      # rho [kg/m], > 0
-    flexural_rigidity = 756.65   # EI [N m^2], > 0 (strain energy, eq 22)
-
-    [hub]                        # optional
-    inertia = 0.0                # Jh [kg m^2], >= 0, default 0 (kinetic energy, eqs 13-21)
-
-    [tip]                        # optional
-    mass = 0.0                   # m_e [kg], >= 0, default 0 (point mass at x = L)
-
-    [environment]                # optional
-    gravity = 0.0                # g [m/s^2], default 0 = horizontal plane (eqs 23-24)
-
-    [model]                      # optional
-    n_modes = 3                  # k [-], integer 1..60, default 3 (assumed modes, eq 3)
-    tip_stiffening = "paper"     # "paper" (eqs 28, 41) or "consistent", default "paper"
-
-    [motion.length]              # required: the prismatic joint, coordinate L [m]
-    profile = "constant_rate"
-    initial = 1.8                # [m], must lie in (0, total_length)
-    rate = 0.5                   # [m/s]
-
-    [motion.angle]               # required: the revolute joint, coordinate theta [rad]
-    profile = "constant"
-    initial = 0.0                # [rad]
-
-    [initial]                    # optional; default: undeflected beam at rest (q = 0)
-    tip_deflection = -0.005      # D [m]: static tip-load shape of eq 47, projected by eq 48
-    # q = [...]                  # or modal coordinates q_i [m kg^1/2] (n_modes entries)
-    # q_rate = [...]             # modal rates [m kg^1/2 / s] (with either of the above)
-
-    [simulation]                 # required
-    t_end = 3.6                  # [s], > 0
-    output_step = 0.005          # [s], > 0         (default: flexarm.simulate's)
-    rtol = 1e-9                  # [-], > 0          (default: flexarm.simulate's)
-    atol = 1e-12                 # [-], > 0          (default: flexarm.simulate's)
-    method = "DOP853"            # one of flexarm.integrate.METHODS
-    min_length = 0.2             # [m], in (0, total_length) (default 0.05 total_length)
-    max_deflection_ratio = 0.25  # [-], > 0          (default 0.25)
-    dynamic_modes = "auto"       # "auto", "all" or 1..n_modes: the higher modes are quasi-static
-
-    [sweep]                      # optional: a list of cases (a parameter sweep), see below
-    mode = "grid"                # "grid" (every combination, default) or "zip" (element-wise)
-    "motion.length.rate" = [0.05, 0.1, 0.2]   # [m/s] any dotted key that Scenario.replace takes
-    "tip.mass" = [0.0, 1.0, 3.0]              # [kg]
-
-Profiles of ``[motion.length]`` / ``[motion.angle]`` (positions in m or rad, rates in m/s
-or rad/s; see :mod:`flexarm.drives`):
-
-=================  ==========================================  ==========================
-profile            keys (optional ones with their default)      drive
-=================  ==========================================  ==========================
-``constant``       initial                                      :class:`~flexarm.drives.Constant`
-``constant_rate``  initial, rate                                :class:`~flexarm.drives.ConstantRate`
-``smooth``         initial, final, duration [s], start [s] = 0  :class:`~flexarm.drives.Smooth`
-``sinusoid``       initial, amplitude, frequency [Hz], phase    :class:`~flexarm.drives.Sinusoid`
-                   [rad] = 0
-``spin_up``        final_rate, duration [s], initial = 0        :class:`~flexarm.drives.SpinUp`
-``free``           initial, rate = 0, and ``force`` [N] on      :class:`~flexarm.drives.Free`
-                   motion.length or ``torque`` [N m] on         (constant applied load)
-                   motion.angle, = 0
-=================  ==========================================  ==========================
+The key reference -- every table and key with its type, unit, default, admissible range and
+meaning -- is ``docs/scenarios.md``, generated from :mod:`~flexarm.scenario.schema` (the one
+source: :func:`flexarm.scenario.schema.reference_markdown`; a test fails if the two drift).
+The examples in ``scenarios/`` show the format. In brief: ``[beam]``, ``[motion.length]``,
+``[motion.angle]`` and ``[simulation]`` are required; ``[hub]``, ``[tip]``, ``[environment]``,
+``[model]``, ``[initial]`` and ``[sweep]`` are optional. Every key is SI (m, kg, s, N, rad);
+every angle key also takes degrees as ``<key>_deg`` (``final_deg = 90``, ``rate_deg`` in
+deg/s). Every number has a range checked on loading; a prescribed length profile must stay
+inside (``min_length``, ``total_length``) up to ``t_end``; implausible values (an angle of 90
+rad, a hub rate above the first natural frequency) raise :class:`FlexarmWarning`.
 
 Sweeps. The optional ``[sweep]`` table turns the file into a list of cases: every other key in
 it is a dotted scenario key (quoted, ``"tip.mass"``; an unquoted ``tip.mass`` works as well,
@@ -107,13 +49,15 @@ and writing), :mod:`~flexarm.scenario.scenario` (Scenario, loading, running, the
 public API; the submodules' other names are for the package itself.
 """
 
-from .schema import PROFILES, ScenarioError
+from .schema import LIMITS, PROFILES, FlexarmWarning, ScenarioError
 from .scenario import MAX_SWEEP_CASES, SWEEP_MODES, Scenario, default_scenario, load_scenario, run_scenario
 from .sweep import SweepResult, run_sweep
 
 __all__ = [
     "Scenario",
     "ScenarioError",
+    "FlexarmWarning",
+    "LIMITS",
     "load_scenario",
     "run_scenario",
     "default_scenario",
