@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import flexarm
-from flexarm.drives import Constant, ConstantRate, Free, SpinUp, UserProfile
+from flexarm.drives import ConstantRate, Free, Smooth, SpinUp, UserProfile
 
 PAPER_BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)
 
@@ -82,8 +82,14 @@ def test_simulate_and_simulate_batch_share_one_validator(model, bad, key):
 def test_grid_and_step_inputs(model):
     with pytest.raises(ValueError, match="t_eval"):  # before: integrated past t_end
         flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.0, 1.0, t_eval=[math.nan])
-    with pytest.raises(ValueError, match="t_end - t_start"):
+    with pytest.raises(ValueError, match="t_end"):
         flexarm.simulate(model, ConstantRate(1.8, 0.0), 0.0, 1e17)
+    with pytest.raises(ValueError, match="t_end - t_start"):
+        flexarm.simulate(model, ConstantRate(1.8, 0.0), 0.0, 2e6)
+    with pytest.raises(ValueError, match="mass_per_length"):  # before: accepted, then a hang
+        flexarm.Model(3.657, 1e308, 756.65)
+    with pytest.raises(ValueError, match="duration"):  # before: ZeroDivisionError
+        SpinUp(6.0, 5e-324)
     with pytest.raises(ValueError, match="output rows"):  # before: 26.8 GiB allocated up front
         flexarm.simulate(model, ConstantRate(1.8, 0.0), 0.0, 10.0, output_step=1e-9)
     r = flexarm.simulate(model, ConstantRate(1.8, 0.5), 0.0, 0.1, max_step=None)  # before: a numba error
@@ -173,3 +179,22 @@ def test_cli_sigint_on_a_long_compiled_run_exits_1_with_the_rows(tmp_path):
     assert time.perf_counter() - sent < 30
     rows = (tmp_path / "out" / "long.csv").read_text().splitlines()
     assert len(rows) > 2 and rows[0].startswith("t,")
+
+
+def test_result_table_summary_and_files(model, tmp_path):
+    """to_pandas had no time index, no units and 10 columns; the summary omitted max |F|, |T|,
+    the start and the path; to_csv wrote in place."""
+    r = flexarm.simulate(model, ConstantRate(1.8, 0.5), Smooth(0.0, 0.5, 1.0), 1.0, tip_deflection=-0.005)
+    df = r.to_pandas()
+    assert df.index.name == "t" and np.array_equal(df.index.to_numpy(), r.t)
+    assert df.attrs["units"]["force"] == "N" and df.attrs["units"]["q1"] == "m kg^1/2"
+    assert {"length_rate", "q3_rate", "work", "jacobi_integral", "torque"} <= set(df.columns)
+    np.testing.assert_array_equal(df["torque"].to_numpy(), r.torque)
+    text = r.summary()
+    assert f"max |T| = {np.max(np.abs(r.torque)):.4g} N m" in text and "max |F|" in text
+    assert "start:" in text and "path: fast" in text
+    path = tmp_path / "run.csv"
+    path.write_text("old\n")
+    r.to_csv(path)
+    assert path.read_text().splitlines()[0].startswith("t,length") and oct(path.stat().st_mode & 0o777) != "0o600"
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left

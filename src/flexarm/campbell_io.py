@@ -115,7 +115,9 @@ def write_campbell_csv(table: CampbellTable, path, hz: bool = False) -> Path:
              for L, f, r in zip(table.lengths, table.freq_vs_length, rL)]
             + [("angle_rate", table.length, W, *(f * scale), *([r * scale] if rigid else []))
                for W, f, r in zip(table.rates, table.freq_vs_rate, rW)])
-    with path.open("w") as fh:
+    from .fileio import atomic_path
+
+    with atomic_path(path) as tmp, tmp.open("w") as fh:
         fh.write(header + "\n")
         for r in rows:
             fh.write(",".join([r[0]] + [repr(float(v)) for v in r[1:]]) + "\n")

@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+from .model.checks import LIMITS as _LIMITS
 from .model.checks import check_real as _real
 
 __all__ = [
@@ -160,7 +161,8 @@ class Smooth(Prescribed):
     def __post_init__(self):
         object.__setattr__(self, "initial", _real("initial", self.initial))
         object.__setattr__(self, "final", _real("final", self.final))
-        object.__setattr__(self, "duration", _real("duration", self.duration, positive=True))
+        object.__setattr__(self, "duration", _real("duration", self.duration, lower=_LIMITS["min_duration"],
+                                                  upper=_LIMITS["max_t_end"]))
         object.__setattr__(self, "start", _real("start", self.start, nonnegative=True))
 
     def code(self):
@@ -182,7 +184,8 @@ class Sinusoid(Prescribed):
     def __post_init__(self):
         object.__setattr__(self, "initial", _real("initial", self.initial))
         object.__setattr__(self, "amplitude", _real("amplitude", self.amplitude))
-        object.__setattr__(self, "frequency", _real("frequency", self.frequency, positive=True))
+        object.__setattr__(self, "frequency", _real("frequency", self.frequency, positive=True,
+                                                   upper=_LIMITS["max_frequency"]))
         object.__setattr__(self, "phase", _real("phase", self.phase))
 
     def code(self):
@@ -206,7 +209,8 @@ class SpinUp(Prescribed):
 
     def __post_init__(self):
         object.__setattr__(self, "final_rate", _real("final_rate", self.final_rate))
-        object.__setattr__(self, "duration", _real("duration", self.duration, positive=True))
+        object.__setattr__(self, "duration", _real("duration", self.duration, lower=_LIMITS["min_duration"],
+                                                  upper=_LIMITS["max_t_end"]))
         object.__setattr__(self, "initial", _real("initial", self.initial))
 
     def code(self):

@@ -30,6 +30,15 @@ class UnsafeOutputError(ValueError):
     """An output target flexarm refuses to write (a symbolic link out of the output folder)."""
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _umask()
+
+
 @contextlib.contextmanager
 def atomic_path(path):
     """Yield a temporary :class:`~pathlib.Path` next to ``path``; on success it replaces ``path``.
@@ -41,6 +50,7 @@ def atomic_path(path):
     folder = path.parent if str(path.parent) else Path(".")
     fd, name = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=f".tmp{path.suffix}")
     os.close(fd)
+    os.chmod(name, 0o666 & ~_UMASK)  # mkstemp makes 0600: give the file the permissions open() would
     tmp = Path(name)
     try:
         yield tmp

@@ -218,30 +218,58 @@ class SimulationResult:
         return cols
 
     def to_csv(self, path) -> Path:
-        """Write columns ``t, length, angle, tip_deflection, force, torque, q1 .. qk`` (SI)."""
+        """Write columns ``t, length, angle, tip_deflection, force, torque, q1 .. qk`` (SI),
+        atomically (a temporary file in the same folder, then renamed: an interrupted write
+        leaves the old file or the complete new one)."""
+        from .fileio import atomic_path
+
         path = Path(path)
         cols = self.columns()
         names = list(cols)
         data = np.column_stack([cols[n] for n in names]) if len(self.t) else np.empty((0, len(names)))
-        with path.open("w", newline="") as fh:
+        with atomic_path(path) as tmp, tmp.open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(names)
             for row in data:
                 w.writerow([repr(float(v)) for v in row])
         return path
 
-    def plot(self, path=None, title=None):
+    def plot(self, path=None, title=None, *, ax=None, dpi=None):
         """Quick look: tip deflection, joint motion and drive loads against time
-        (:func:`flexarm.plots.plot_result`). Returns the matplotlib figure."""
+        (:func:`flexarm.plots.plot_result`: ``ax`` one Axes or three; never switches the
+        backend). Returns the matplotlib figure."""
         from .plots import plot_result
 
-        return plot_result(self, path, title=title)
+        return plot_result(self, path, title=title, ax=ax, dpi=dpi)
+
+    #: units of the columns of :meth:`to_pandas` (and of the CSV)
+    UNITS = {"t": "s", "length": "m", "angle": "rad", "length_rate": "m/s", "angle_rate": "rad/s",
+             "tip_deflection": "m", "force": "N", "torque": "N m", "work": "J", "dissipated": "J",
+             "kinetic_energy": "J", "strain_energy": "J", "gravity_energy": "J", "centrifugal_energy": "J",
+             "jacobi_integral": "J", "q": "m kg^1/2", "q_rate": "m kg^1/2/s"}
 
     def to_pandas(self):
-        """The columns as a ``pandas.DataFrame`` (pandas must be installed)."""
+        """Every output as a ``pandas.DataFrame`` indexed by time ``t`` [s]: joint positions and
+        rates, the modal coordinates and rates, tip deflection, force, torque, work, dissipated
+        energy and the energies; units in ``df.attrs["units"]``, the run's status, message and
+        backend in ``df.attrs``."""
         import pandas as pd
 
-        return pd.DataFrame(self.columns())
+        cols = {"length": self.length, "angle": self.angle, "length_rate": self.length_rate,
+                "angle_rate": self.angle_rate, "tip_deflection": self.tip_deflection, "force": self.force,
+                "torque": self.torque, "work": self.work, "dissipated": self.dissipated}
+        units = {name: self.UNITS[name] for name in cols}
+        for i in range(self.model.n_modes):
+            cols[f"q{i + 1}"] = self.q[:, i]
+            cols[f"q{i + 1}_rate"] = self.q_rate[:, i]
+            units[f"q{i + 1}"], units[f"q{i + 1}_rate"] = self.UNITS["q"], self.UNITS["q_rate"]
+        for name in ("kinetic_energy", "strain_energy", "gravity_energy", "centrifugal_energy", "jacobi_integral"):
+            cols[name] = getattr(self, name)
+            units[name] = self.UNITS[name]
+        df = pd.DataFrame(cols, index=pd.Index(self.t, name="t"))
+        df.attrs.update(units=dict(units, t="s"), status=self.status, message=self.message, backend=self.backend,
+                        start=getattr(self, "start", None))
+        return df
 
     def summary(self) -> str:
         """A few lines: status, extremes, final state, energy balance."""
@@ -251,9 +279,13 @@ class SimulationResult:
             h = self.jacobi_integral  # computed once: each evaluation assembles every output state
             bal = h - h[0] - self.work + self.dissipated
             scale = max(np.max(np.abs(h - h[0])), np.max(np.abs(self.work)), 1e-300)
+            path = self.backend + (f" ({self.backend_reason})" if self.backend_reason else "")
             lines += [
-                f"t = {self.t[0]:g} .. {self.t[-1]:g} s, {len(self.t)} output points, nfev = {self.nfev}",
-                f"max |tip deflection| = {np.max(np.abs(tip)) * 1e3:.4g} mm",
+                f"t = {self.t[0]:g} .. {self.t[-1]:g} s, {len(self.t)} output points, nfev = {self.nfev}, "
+                f"path: {path}",
+                f"start: {self.start or 'given state'}",
+                f"max |tip deflection| = {np.max(np.abs(tip)) * 1e3:.4g} mm, max |F| = {np.max(np.abs(self.force)):.4g} N,"
+                f" max |T| = {np.max(np.abs(self.torque)):.4g} N m",
                 f"final L = {self.length[-1]:.6g} m, theta = {self.angle[-1]:.6g} rad, "
                 f"tip = {tip[-1] * 1e3:.4g} mm",
                 f"energy balance: max |dh - W| = {np.max(np.abs(bal)):.3g} J "

@@ -33,9 +33,10 @@ import numpy as np
 from .. import drives as _drives
 from ..model import Model
 from ..model import terms as _terms
+from ..model.checks import LIMITS as _LIMITS
 from ..model.checks import check_real
 
-__all__ = ["DEFAULTS", "METHODS", "IMPLICIT_METHODS", "Problem", "as_drive", "select_dynamic_modes",
+__all__ = ["DEFAULTS", "LIMITS", "METHODS", "IMPLICIT_METHODS", "Problem", "as_drive", "select_dynamic_modes",
            "initial_state", "output_grid", "compiled_path_obstacle", "check_initial_state"]
 
 #: run defaults (one place; ``flexarm.simulate``, ``simulate_batch``, scenarios and the CLI read them)
@@ -55,14 +56,9 @@ DEFAULTS = dict(
     auto_stiffness_gain=10.0,   # ... and the rest go quasi-static if that cuts omega_max >= 10x
     max_steps=None,             # cap on step attempts (None: no cap); reached -> status 1
     max_wall_time=None,         # [s] cap on computing time (None: no cap); reached -> status 1
-    # bounds where a larger value can only be a mistake (checked by Problem: simulate,
-    # simulate_batch and the scenario validator alike)
-    rtol_range=(1e-14, 0.1),    # [-]
-    atol_max=1.0,               # [-]
-    max_deflection_ratio_max=1.0,   # [-]: beyond |u| = L the small-deflection model means nothing
-    max_duration=1e6,           # [s] t_end - t_start
-    max_output_rows=10_000_000,  # rows of the output grid (each ~ (2k + 6) x 8 bytes)
 )
+#: the bounds of every input (one table, :data:`flexarm.model.checks.LIMITS`)
+LIMITS = _LIMITS
 #: integration methods: SciPy's OdeSolver classes of the same names (imported on first use)
 METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
 #: the methods that use a Jacobian: they get :meth:`Problem.jacobian` when all modes are dynamic
@@ -192,7 +188,7 @@ def initial_state(model: Model, length, angle, *, q0=None, q_rate0=None, tip_def
 def output_grid(t0: float, t_end: float, output_step=None, t_eval=None) -> np.ndarray:
     """The output times: ``t_eval`` (checked) or t0, t0 + step, ..., t_end (the last point is
     t_end exactly; default step (t_end - t0)/1000)."""
-    limit = DEFAULTS["max_output_rows"]
+    limit = LIMITS["max_output_rows"]
     if t_eval is not None:
         t_eval = np.asarray(t_eval, dtype=float)
         if t_eval.ndim != 1 or t_eval.size == 0 or not np.all(np.isfinite(t_eval)) or np.any(np.diff(t_eval) <= 0) \
@@ -257,10 +253,9 @@ class Problem:
         if method not in METHODS:
             raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
         self.method = method
-        lo, hi = DEFAULTS["rtol_range"]
-        self.rtol = check_real("rtol", rtol, lower=lo, upper=hi)
+        self.rtol = check_real("rtol", rtol, lower=LIMITS["min_rtol"], upper=LIMITS["max_rtol"])
         if np.ndim(atol) == 0:
-            self.atol = check_real("atol", atol, positive=True, upper=DEFAULTS["atol_max"])
+            self.atol = check_real("atol", atol, positive=True, upper=LIMITS["max_atol"])
         else:
             self.atol = np.asarray(atol, dtype=float)
             if not (np.all(np.isfinite(self.atol)) and np.all(self.atol > 0)):
@@ -277,7 +272,7 @@ class Problem:
         if self.min_length >= Lt:
             raise ValueError(f"min_length must be < total_length = {Lt}, got {self.min_length}")
         self.max_deflection_ratio = check_real("max_deflection_ratio", max_deflection_ratio, positive=True,
-                                               upper=DEFAULTS["max_deflection_ratio_max"])
+                                               upper=LIMITS["max_deflection_ratio"])
         k = model.n_modes
         self.n = k + 2
         self.nd = nd = k if dynamic_modes is None else select_dynamic_modes(model, dynamic_modes)
@@ -314,8 +309,8 @@ class Problem:
             t_end = check_real("t_end", t_end)
             if not t_end > self.t0:
                 raise ValueError(f"t_end must be > t_start = {self.t0}, got {t_end!r}")
-            if t_end - self.t0 > DEFAULTS["max_duration"]:
-                raise ValueError(f"t_end - t_start must be <= {DEFAULTS['max_duration']:g} s (a longer run of this "
+            if t_end - self.t0 > LIMITS["max_t_end"]:
+                raise ValueError(f"t_end - t_start must be <= {LIMITS['max_t_end']:g} s (a longer run of this "
                                  f"model can only be a mistake), got {t_end - self.t0:g} s")
             self.t_end = t_end
             self.t_eval = output_grid(self.t0, t_end, output_step, t_eval)

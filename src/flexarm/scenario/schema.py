@@ -16,6 +16,7 @@ import numpy as np
 from .. import drives as _drives
 from ..model import EFFECTS, TIP_STIFFENING_OPTIONS, VARIANTS
 from ..integrate.problem import DEFAULTS, METHODS
+from ..model.checks import LIMITS as _CORE_LIMITS
 from ..physics.equilibrium import START_OPTIONS
 
 __all__ = [
@@ -51,25 +52,9 @@ class FlexarmWarning(UserWarning):
 
 
 # ----------------------------------------------------------------------------- limits
-def _limit(name, fallback):
-    """A bound from :data:`flexarm.integrate.DEFAULTS` when the core defines it, else ours."""
-    value = DEFAULTS.get(name)
-    return fallback if value is None else value
-
-
-#: the bounds of scenario values (one place; read from :data:`flexarm.integrate.DEFAULTS` when
-#: the core defines the same name, so that files and ``flexarm.simulate`` share them)
-LIMITS = dict(
-    max_abs_value=_limit("max_abs_value", 1e12),      # every number: |x| <= this (SI units)
-    max_t_end=_limit("max_t_end", 1e6),               # [s] t_end, durations, start times, output_step
-    min_duration=_limit("min_duration", 1e-9),        # [s] durations and output_step
-    min_rtol=_limit("min_rtol", 1e-14),               # [-]
-    max_rtol=_limit("max_rtol", 0.1),                 # [-]
-    max_atol=_limit("max_atol", 1.0),                 # [-]
-    max_output_rows=_limit("max_output_rows", 10_000_000),  # (t_end - t_start)/output_step + 1
-    max_frequency=_limit("max_frequency", 1e6),       # [Hz] sinusoid frequency
-    max_text=_limit("max_text", 10_000),              # characters of title / description
-)
+#: the bounds of scenario values: the one table of every input, shared with the Model, the
+#: drives and ``flexarm.simulate`` (:data:`flexarm.model.checks.LIMITS`)
+LIMITS = _CORE_LIMITS
 #: the suffix of the degree spelling of every angle key (rad -> deg, rad/s -> deg/s)
 DEG_SUFFIX = "_deg"
 _L = LIMITS
