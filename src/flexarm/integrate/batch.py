@@ -65,7 +65,8 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
 
     models = per_case(models)
     lengths, angles = per_case(lengths), per_case(angles)
-    t_ends = np.array(per_case(t_end), dtype=float)
+    t_start = check_real("t_start", t_start)
+    t_ends = np.array([check_real("t_end", v) for v in per_case(t_end)])
     tips = per_case(tip_deflection)
     q0s = [None] * ncase if q0 is None else (list(q0) if np.ndim(q0) == 2 else [q0] * ncase)
     qd0s = [None] * ncase if q_rate0 is None else (list(q_rate0) if np.ndim(q_rate0) == 2 else [q_rate0] * ncase)

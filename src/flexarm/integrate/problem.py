@@ -127,8 +127,16 @@ def select_dynamic_modes(model: Model, dynamic_modes=DEFAULTS["dynamic_modes"]) 
     return int(dynamic_modes)
 
 
+def _array(name, value) -> np.ndarray:
+    """``value`` as a float array, or ValueError naming ``name`` (ragged or non-numeric input)."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a number or a flat sequence of numbers, got {value!r}") from exc
+
+
 def _vector(name, value, k):
-    arr = np.asarray(value, dtype=float).ravel()
+    arr = _array(name, value).ravel()
     if arr.size != k:
         raise ValueError(f"{name} must have n_modes = {k} entries, got {arr.size}")
     if not np.all(np.isfinite(arr)):
@@ -190,7 +198,7 @@ def output_grid(t0: float, t_end: float, output_step=None, t_eval=None) -> np.nd
     t_end exactly; default step (t_end - t0)/1000)."""
     limit = LIMITS["max_output_rows"]
     if t_eval is not None:
-        t_eval = np.asarray(t_eval, dtype=float)
+        t_eval = _array("t_eval", t_eval)
         if t_eval.ndim != 1 or t_eval.size == 0 or not np.all(np.isfinite(t_eval)) or np.any(np.diff(t_eval) <= 0) \
                 or t_eval[0] < t0 or t_eval[-1] > t_end:
             raise ValueError("t_eval must be finite, increasing and lie within [t_start, t_end]")
@@ -257,7 +265,7 @@ class Problem:
         if np.ndim(atol) == 0:
             self.atol = check_real("atol", atol, positive=True, upper=LIMITS["max_atol"])
         else:
-            self.atol = np.asarray(atol, dtype=float)
+            self.atol = _array("atol", atol)
             if not (np.all(np.isfinite(self.atol)) and np.all(self.atol > 0)):
                 raise ValueError(f"atol must be finite and > 0, got {atol!r}")
         if max_step is None or (isinstance(max_step, (int, float)) and max_step == math.inf):

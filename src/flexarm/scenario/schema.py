@@ -134,6 +134,10 @@ TABLES: dict[str, dict[str, Field]] = {
                                    check="positive", hi=1.0),
         "dynamic_modes": _F("modes", "", "modes integrated dynamically: \"auto\", \"all\" or an integer "
                                          "(the others are quasi-static)"),
+        "max_steps": _F("number", "-", "cap on the integrator's step attempts (reached: the run stops, status "
+                                       "1, its data kept; default none)", check="positive"),
+        "max_wall_time": _F("number", "s", "cap on the computing time (reached: the run stops, status 1, its "
+                                           "data kept; default none)", check="positive"),
     },
 }
 TOP_SCALARS = {

@@ -289,7 +289,8 @@ _BATCH_KEYWORDS = ("max_step", "t_start")
 #: the scenario keys every case of the batch shares (simulate_batch takes one value)
 _SHARED = (("simulation.rtol", "rtol"), ("simulation.atol", "atol"),
            ("simulation.max_deflection_ratio", "max_deflection_ratio"), ("simulation.output_step", "output_step"),
-           ("the number of dynamic modes (simulation.dynamic_modes)", "dynamic_modes"))
+           ("the number of dynamic modes (simulation.dynamic_modes)", "dynamic_modes"),
+           ("simulation.max_steps", "max_steps"))
 
 
 def _initial_kwargs(case, t_start: float) -> dict:
@@ -313,6 +314,8 @@ def _batch_obstacle(cases: list, passthrough: dict) -> str | None:
     for i, reason in enumerate(why):
         if reason is not None:  # (numba missing: every case says so, no case to name)
             return reason if all(w == reason for w in why) else f"case {i}: {reason}"
+    if any("max_wall_time" in kw for kw in kws):
+        return "simulation.max_wall_time (the batch has no wall-time cap)"
     if any("q0" in kw for kw in kws) and any("tip_deflection" in kw for kw in kws):
         return "the cases mix initial.tip_deflection and initial.q (the batch takes one form)"
     shared = {"model.n_modes": [c.model().n_modes for c in cases]}
@@ -362,6 +365,7 @@ def _run_batch(cases: list, passthrough: dict, t_start: float, step=None) -> lis
         min_length=[kw.get("min_length") for kw in kws],
         max_deflection_ratio=first.get("max_deflection_ratio", DEFAULTS["max_deflection_ratio"]),
         dynamic_modes=first.get("dynamic_modes", DEFAULTS["dynamic_modes"]),
+        max_steps=first.get("max_steps", DEFAULTS["max_steps"]),
         start=[kw.get("start", "auto") for kw in kws])
 
 
