@@ -290,19 +290,23 @@ class _BarSpy:
 
 
 def test_run_in_a_terminal_keeps_the_compiled_path(short, tmp_path, monkeypatch, capsys):
-    # a progress bar means a per-step callback, which the compiled path cannot take: a run that
-    # is eligible for it gets no bar (it takes milliseconds), others keep theirs
+    # a progress bar on a terminal no longer sends a run to the plain path: the compiled loop
+    # reports progress between its calls, so both paths get a bar and the eligible run stays fast
     from flexarm import cli, fast
+    from flexarm.integrate import dop853
 
     if not fast.AVAILABLE:
         pytest.skip("numba not installed")
     monkeypatch.setattr(cli, "_Progress", _BarSpy)
     _BarSpy.made.clear()
+    compiled = []
+    real_run = dop853.run
+    monkeypatch.setattr(dop853, "run", lambda *a, **k: compiled.append(1) or real_run(*a, **k))
     assert main(["run", str(short), "--out", str(tmp_path / "a"), "-q"]) == EXIT_OK
-    assert _BarSpy.made == []
+    assert _BarSpy.made == ["short"] and compiled == [1]
     plain = write(tmp_path, "plain.toml", scenario_text(t_end=0.05) + 'method = "RK45"\n')
     assert main(["run", str(plain), "--out", str(tmp_path / "b"), "-q"]) == EXIT_OK
-    assert _BarSpy.made == ["plain"]
+    assert _BarSpy.made == ["short", "plain"] and compiled == [1]
     capsys.readouterr()
 
 

@@ -167,16 +167,19 @@ def test_cli_sigint_on_a_long_compiled_run_exits_1_with_the_rows(tmp_path):
         t_end = 100000.0
         output_step = 1.0
     """))
+    # warm numba's cache for this case first, so that the SIGINT reaches the integration, not
+    # the compiler
+    flexarm.run_scenario(scenario, t_end=0.1)
     env = dict(os.environ, FLEXARM_PLOT_WORKER="0")
     proc = subprocess.Popen([sys.executable, "-m", "flexarm", "run", str(scenario), "--out", str(tmp_path / "out"),
                              "-q"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    time.sleep(8.0)  # start-up, compilation or cache load, then integration
+    time.sleep(4.0)  # start-up and cache load, then integration
     sent = time.perf_counter()
     proc.send_signal(signal.SIGINT)
     proc.wait(timeout=60)
-    # the process exits after writing the CSV and the figure; the integration itself stops at once
+    # the integration stops at once; the process writes the CSV and exits (0.2 s measured)
     assert proc.returncode == 1, proc.stderr.read().decode()
-    assert time.perf_counter() - sent < 30
+    assert time.perf_counter() - sent < 1.0
     rows = (tmp_path / "out" / "long.csv").read_text().splitlines()
     assert len(rows) > 2 and rows[0].startswith("t,")
 

@@ -38,15 +38,15 @@ compiled path says so in one line (``flexarm: note: plain (SciPy) path: <reason>
 Start-up matters (a later ``flexarm run`` of a paper case is mostly imports): figures are drawn
 without pyplot (:mod:`flexarm.plots`); ``run`` draws its PNG in a helper process that imports
 matplotlib while this one loads the scenario and simulates (:class:`flexarm.plot_worker.FigureWorker`,
-always joined before the command returns; ``FLEXARM_PLOT_WORKER=0`` draws in-process); a run that
-takes the compiled path gets no progress bar (a per-step callback would force the plain path,
-and the compiled run takes milliseconds); the summary is computed only when printed; and the
+always joined before the command returns; ``FLEXARM_PLOT_WORKER=0`` draws in-process); the
+progress bar (on a terminal) is fed by either path, the compiled loop reporting between its
+calls; the summary is computed only when printed; and the
 cyclic garbage collector is off while a command runs (see :func:`main`).
 
 Each command is its arguments plus a call or two into the library: :mod:`flexarm.scenario`
 (load, run, sweep), :mod:`flexarm.paper` (reproduce), :mod:`flexarm.analysis` and
 :mod:`flexarm.campbell_io` (modes, campbell), :mod:`flexarm.plots` (figures). Whether a run takes
-the compiled path (no progress bar then) is asked of
+the compiled path (and if not, the one line saying why) is asked of
 :func:`flexarm.integrate.compiled_path_obstacle`, the one eligibility rule.
 """
 
@@ -169,17 +169,14 @@ def fallback_line(res, obstacle) -> str | None:
 def _simulate(args, scenario, desc):
     obstacle = _obstacle(scenario)
     try:
-        if obstacle is None:
-            # no bar: a progress callback would send the run to the plain path (until the core
-            # reports progress from the compiled loop), and the compiled path is fast
-            res = scenario.run()
-        else:
-            t_end = scenario.data["simulation"]["t_end"]
-            prog = _Progress(args, t_end, desc)
-            try:
-                res = scenario.run(progress=prog if prog.bar is not None else None)
-            finally:
-                prog.close()
+        # a progress bar on both paths: the compiled loop reports between its calls, so the
+        # bar does not force the plain path
+        t_end = scenario.data["simulation"]["t_end"]
+        prog = _Progress(args, t_end, desc)
+        try:
+            res = scenario.run(progress=prog if prog.bar is not None else None)
+        finally:
+            prog.close()
     except ValueError as exc:  # simulate's checks of the initial state (ScenarioError included)
         where = f"{scenario.source}: " if scenario.source else ""
         raise _UserError(f"{where}{exc}") from None
