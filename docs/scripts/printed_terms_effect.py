@@ -34,7 +34,7 @@ from scipy.integrate import solve_ivp
 import flexarm
 from flexarm.drives import Free
 from flexarm.paper import FIGURES, load_paper_scenario
-from flexarm.simulate import initial_state
+from flexarm.integrate import initial_state
 from printed_eom import EQ45_FLAGS, EQ46_FLAGS, READING_A, READING_B, PrintedAssembler
 
 RTOL, ATOL = 1e-9, 1e-12
