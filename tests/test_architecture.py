@@ -35,7 +35,7 @@ FLOORS = [
     ("flexarm.drives", 1),
     ("flexarm.physics", 2),
     ("flexarm.results", 3),
-    ("flexarm.integrate", 4),
+    ("flexarm.integrate", 4), ("flexarm.integrate.stepper", 4),
     ("flexarm.dynamics", 5), ("flexarm.jacobian", 5), ("flexarm.analysis", 5), ("flexarm.fast", 5),
     ("flexarm.modes", 5), ("flexarm.integrals", 5),
     ("flexarm.scenario", 6), ("flexarm.campbell_io", 6),

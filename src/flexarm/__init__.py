@@ -33,6 +33,7 @@ __all__ = [
     "UserProfile",
     "Free",
     "simulate_batch",
+    "Simulator",
     "load_scenario",
     "run_scenario",
     "Scenario",
@@ -50,6 +51,10 @@ def __getattr__(name):
         from .integrate.batch import simulate_batch
 
         return simulate_batch
+    if name == "Simulator":  # numba is imported when the first Simulator is built
+        from .integrate.stepper import Simulator
+
+        return Simulator
     if name in ("load_scenario", "run_scenario", "Scenario", "ScenarioError", "default_scenario", "run_sweep",
                 "SweepResult"):
         from . import scenario

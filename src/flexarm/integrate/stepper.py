@@ -1,0 +1,296 @@
+r"""Step-wise simulation on the compiled path: :class:`Simulator`, for closing control loops.
+
+A Simulator holds one run (a :class:`flexarm.integrate.Problem`: one validator, its own copy
+of the packed parameters ``P``) and advances it by ``sim.step(dt, force=..., torque=...)``: the
+inputs (the free joints' force F [N] and torque T [N m]) are held constant over the step
+(zero-order hold: they are written into the free joints' load slots of the run's ``P``) and
+the compiled DOP853 loop (:func:`flexarm.integrate.dop853.integrate`) integrates to the new
+time, keeping its step size from one call to the next, as one run would. With the same inputs
+a stepped run is one compiled ``simulate`` run with ``output_step = dt`` (the same step
+sequence: the loop pauses between its calls without changing it).
+
+The per-step cost is the compiled loop plus a few microseconds of Python: the output buffers,
+the output time and the state live in arrays allocated once (``docs/performance.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+
+from ..model import Model
+from ..model import terms as _terms
+from ..model.checks import LIMITS, check_real
+from ..results import MSG_SUCCESS
+from .problem import DEFAULTS, Problem, select_dynamic_modes
+
+__all__ = ["Simulator", "StepOutputs"]
+
+#: the outputs of one step (:attr:`Simulator.outputs`): time [s], L [m], theta [rad], their
+#: rates, the tip deflection u(L) [m] in the hub frame, the joint loads F [N] and T [N m]
+#: (the drive loads of prescribed joints, the applied loads of free joints), the modal
+#: coordinates q [m kg^1/2] and rates (arrays of n_modes), and the status (0 running or done,
+#: 1 stopped by a domain event, -1 step failure)
+StepOutputs = namedtuple("StepOutputs", "t length angle length_rate angle_rate tip_deflection force torque "
+                                        "q q_rate status")
+
+#: step attempts per call of the compiled loop (between calls Python sees Ctrl-C)
+_BUDGET = 1 << 20
+
+
+class _Snapshot:
+    """An opaque copy of a Simulator's state (:meth:`Simulator.snapshot`)."""
+
+    __slots__ = ("owner", "t", "ti", "y", "h", "loads", "status", "message", "grid", "Y", "QF", "q_prev", "outputs")
+
+    def __repr__(self):
+        return f"<flexarm.Simulator snapshot at t = {self.t:.9g} s, status {self.status}>"
+
+
+class Simulator:
+    """One run of the beam, advanced step by step on the compiled path (for control loops).
+
+    Parameters
+    ----------
+    model : Model
+    length, angle : drive or number
+        As in :func:`flexarm.simulate`: built-in prescribed profiles (:mod:`flexarm.drives`) or
+        :class:`flexarm.Free` ``(initial, rate, load)`` for the joints the controller drives
+        (``load`` is the input held until the first ``step`` that sets it). User profiles and
+        load callables need Python at every step: ValueError (the compiled path's rule,
+        :func:`flexarm.integrate.compiled_path_obstacle`).
+    t_start, q0, q_rate0, tip_deflection, start, rtol, atol, max_step, min_length,
+    max_deflection_ratio, dynamic_modes
+        As in :func:`flexarm.simulate` (checked by :class:`flexarm.integrate.Problem`).
+
+    Attributes
+    ----------
+    t : float
+        Current time [s].
+    state : (ndarray, ndarray)
+        Full coordinates s = [L, theta, q...] and rates sdot at ``t`` (copies).
+    outputs : StepOutputs
+        The outputs at ``t`` (those of the last step, or of the initial state).
+    status, message
+        0 and the success message while running; 1 (a domain event) or -1 (a step failure)
+        with its message once the simulator has stopped (at the event: ``t`` is its time).
+    problem : Problem
+        The run's data (its ``P`` holds the held loads).
+
+    Examples
+    --------
+    >>> import flexarm
+    >>> model = flexarm.Model(3.657, 4.015, 756.65, hub_inertia=1.0)
+    >>> sim = flexarm.Simulator(model, 1.8, flexarm.Free(0.0))
+    >>> for _ in range(100):
+    ...     out = sim.step(1e-3, torque=-20.0 * (sim.outputs.angle - 0.1) - 5.0 * sim.outputs.angle_rate)
+    """
+
+    def __init__(self, model: Model, length, angle, *, t_start=0.0, q0=None, q_rate0=None, tip_deflection=None,
+                 start="auto", rtol=DEFAULTS["rtol"], atol=DEFAULTS["atol"], max_step=DEFAULTS["max_step"],
+                 min_length=None, max_deflection_ratio=DEFAULTS["max_deflection_ratio"],
+                 dynamic_modes=DEFAULTS["dynamic_modes"]):
+        if not isinstance(model, Model):
+            raise ValueError(f"model must be a flexarm.Model, got {type(model).__name__}")
+        nd = select_dynamic_modes(model, dynamic_modes)
+        t0 = check_real("t_start", t_start)
+        # the Problem checks everything (t_end only sizes an output grid this class does not use)
+        problem = Problem(model, length, angle, t_end=t0 + 1.0, t_start=t0, q0=q0, q_rate0=q_rate0,
+                          tip_deflection=tip_deflection, rtol=rtol, atol=atol, max_step=max_step,
+                          min_length=min_length, max_deflection_ratio=max_deflection_ratio, dynamic_modes=nd,
+                          start=start)
+        obstacle = problem.compiled_obstacle()
+        if obstacle is not None:
+            raise ValueError(f"flexarm.Simulator runs on the compiled path only, which cannot take {obstacle}")
+        from . import dop853  # numba: imported on first use, not at ``import flexarm``
+        from ..physics.state import tip_deflection as _tip
+
+        self._integrate = dop853.integrate
+        self._outcome = dop853.outcome
+        self._paused = dop853.PAUSED
+        self._tip = _tip
+        self.problem = problem
+        self.model = model
+        self.P = problem.P  # the run's own copy (Problem built it from model.terms)
+        self._n = n = problem.n
+        self._k = model.n_modes
+        self._nd = nd
+        self._rtol, self._atol, self._max_step = problem.rtol, float(problem.atol), problem.max_step
+        #: the load slot of each joint in P (None: prescribed)
+        self._slot = [None if d.prescribed else _terms.DRIVE0 + _terms.DRIVE_SLOTS * j + 3
+                      for j, d in enumerate(problem.drives)]
+        self._y = np.empty_like(problem.y0)
+        self._Y = np.empty((1, 2 * n + 2))
+        self._QF = np.empty((1, 2))
+        self._row = self._Y[0]
+        self._tout = np.empty(1)
+        self._q_prev = np.zeros(self._k)  # quasi-static modes: coordinates at the previous output
+        self.outputs = None
+        self._initial = None
+        self._token = object()
+        self._reset_to_initial()
+        self._initial = self.snapshot()
+
+    # ---------------------------------------------------------------- state
+    def _reset_to_initial(self):
+        p = self.problem
+        self._y[:] = p.y0
+        self._t = self._ti = p.t0
+        self._h = 0.0  # the first step selects its initial step size with the inputs it holds
+        self._grid = (p.t0, 0.0, 0)  # (anchor, dt, count): t = anchor + count * dt without drift
+        for j, d in enumerate(p.drives):
+            if self._slot[j] is not None:
+                self.P[self._slot[j]] = d.load
+        self.status, self.message = 0, MSG_SUCCESS
+        self._record_here()
+        self._q_prev[:] = self._row[2:self._n]
+        self.outputs = self._make_outputs(0.0)
+
+    def _record_here(self):
+        """The output row at the current (t, y) without advancing (y is left unchanged)."""
+        self._tout[0] = self._ti
+        y = self._y.copy()
+        self._integrate(y, self._ti, self._tout, self._rtol, self._atol, self._max_step, self.P, self._Y, self._QF,
+                        1.0, 0)
+
+    def _make_outputs(self, dt):
+        row = self._row
+        n = self._n
+        q = row[2:n].copy()
+        qd = row[n + 2:2 * n].copy()
+        if self._nd < self._k:  # quasi-static modes are not integrated: their rates by backward difference
+            nd = self._nd
+            qd[nd:] = (q[nd:] - self._q_prev[nd:]) / dt if dt > 0.0 else 0.0
+            self._q_prev[:] = q
+        QF = self._QF
+        return StepOutputs(self._t, float(row[0]), float(row[1]), float(row[n]), float(row[n + 1]),
+                           self._tip(self.P, row[0], row, 2, self._k), float(QF[0, 0]), float(QF[0, 1]), q, qd,
+                           self.status)
+
+    @property
+    def t(self) -> float:
+        return self._t
+
+    @property
+    def state(self):
+        """(s, sdot): full coordinates and rates at :attr:`t` (copies)."""
+        n = self._n
+        o = self.outputs
+        sd = self._row[n:2 * n].copy()
+        sd[2:] = o.q_rate
+        return self._row[:n].copy(), sd
+
+    @property
+    def work(self) -> float:
+        """Work of the joint loads since the start [J] (the ODE state's W)."""
+        return float(self._y[-2])
+
+    @property
+    def dissipated(self) -> float:
+        """Energy dissipated by damping since the start [J]."""
+        return float(self._y[-1])
+
+    # ---------------------------------------------------------------- stepping
+    def step(self, dt, force=None, torque=None) -> StepOutputs:
+        """Advance by ``dt`` [s] with the inputs held constant over it; return the outputs there.
+
+        ``force`` [N] (prismatic joint) and ``torque`` [N m] (revolute joint) are the loads of
+        the free joints (None keeps the held value); a value for a prescribed joint is a
+        ValueError. After a domain event or a step failure the simulator stays at the stop and
+        further calls raise RuntimeError (:meth:`reset`, :meth:`restore`)."""
+        if self.status != 0:
+            raise RuntimeError(f"the simulator has stopped at t = {self._t:.9g} s: {self.message} "
+                               "(call reset() or restore() to go on)")
+        try:
+            dt = float(dt)
+        except (TypeError, ValueError):
+            raise ValueError(f"dt must be a real number > 0 [s], got {dt!r}") from None
+        if not 0.0 < dt < math.inf:
+            raise ValueError(f"dt must be finite and > 0 [s], got {dt!r}")
+        P = self.P
+        for j, (name, value) in enumerate((("force", force), ("torque", torque))):
+            if value is None:
+                continue
+            slot = self._slot[j]
+            if slot is None:
+                joint = "length" if j == 0 else "angle"
+                raise ValueError(f"{name} is an input of a free {joint} joint only: the {joint} drive "
+                                 f"{self.problem.drives[j]!r} is prescribed")
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                raise ValueError(f"{name} must be a real number, got {value!r}") from None
+            if not abs(v) <= LIMITS["max_abs_value"]:  # (also NaN)
+                raise ValueError(f"{name} must be finite and at most {LIMITS['max_abs_value']:g} in magnitude, "
+                                 f"got {value!r}")
+            P[slot] = v
+        anchor, grid_dt, count = self._grid
+        if dt == grid_dt:  # the same dt: t on a grid anchor + count dt (as simulate's output grid)
+            count += 1
+            target = anchor + count * dt
+        else:
+            anchor, count = self._t, 1
+            target = anchor + dt
+        if not target > self._t:
+            raise ValueError(f"dt = {dt!r} s is too small to advance from t = {self._t!r} s")
+        self._tout[0] = target
+        y = self._y
+        integrate = self._integrate
+        while True:
+            nw, st, code, t_last, _, h, _ = integrate(y, self._ti, self._tout, self._rtol, self._atol,
+                                                      self._max_step, P, self._Y, self._QF, self._h, _BUDGET)
+            self._ti = t_last  # the loop's own time (t + (target - t) may round off target)
+            self._h = h
+            if st != self._paused:
+                break
+        t_prev = self._t
+        if st == 0:
+            self._grid = (anchor, dt, count)
+            self._t = target
+        else:
+            self.status, self.message, _ = self._outcome(st, code, t_last, P)
+            self._t = self._ti
+            self._grid = (self._t, 0.0, 0)
+            if nw == 0:
+                self._record_here()
+        self.outputs = out = self._make_outputs(self._t - t_prev)
+        return out
+
+    # ---------------------------------------------------------------- rewinding
+    def reset(self) -> None:
+        """Back to the initial state (time, state, the free joints' initial loads, status 0)."""
+        self.restore(self._initial)
+
+    def snapshot(self) -> _Snapshot:
+        """An opaque copy of the simulator's state (t, state, step size, held loads, status)
+        for :meth:`restore`."""
+        s = _Snapshot()
+        s.owner = self._token
+        s.t, s.ti, s.y, s.h = self._t, self._ti, self._y.copy(), self._h
+        s.loads = [None if o is None else float(self.P[o]) for o in self._slot]
+        s.status, s.message, s.grid = self.status, self.message, self._grid
+        s.Y, s.QF, s.q_prev = self._Y.copy(), self._QF.copy(), self._q_prev.copy()
+        s.outputs = self.outputs._replace(q=self.outputs.q.copy(), q_rate=self.outputs.q_rate.copy())
+        return s
+
+    def restore(self, snap) -> None:
+        """Return to a :meth:`snapshot` of this simulator: its continuation is the same, bit for bit."""
+        if not isinstance(snap, _Snapshot) or snap.owner is not self._token:
+            raise ValueError("snap must be a snapshot() of this Simulator")
+        self._t, self._ti, self._h = snap.t, snap.ti, snap.h
+        self._y[:] = snap.y
+        for o, v in zip(self._slot, snap.loads):
+            if o is not None:
+                self.P[o] = v
+        self.status, self.message, self._grid = snap.status, snap.message, snap.grid
+        self._Y[:] = snap.Y
+        self._QF[:] = snap.QF
+        self._q_prev[:] = snap.q_prev
+        o = snap.outputs
+        self.outputs = o._replace(q=o.q.copy(), q_rate=o.q_rate.copy())
+
+    def __repr__(self):
+        return (f"<flexarm.Simulator t = {self._t:.9g} s, status {self.status}, "
+                f"drives {self.problem.drives[0]!r}, {self.problem.drives[1]!r}>")
