@@ -1,0 +1,225 @@
+"""flexarm.Simulator: step-wise simulation on the compiled path (control issue §2).
+
+Independent references for a stepped run with piecewise-constant inputs: (a) the restart
+approach (one ``flexarm.simulate`` per hold interval from the last state), (b) one plain-path
+run (SciPy's DOP853) whose load callable looks the inputs up in the same table."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import flexarm
+from flexarm import fast
+from flexarm.drives import Constant, ConstantRate, Free, Smooth, UserProfile
+from flexarm.dynamics import jacobi_integral
+
+pytestmark = pytest.mark.skipif(not fast.AVAILABLE, reason="numba not installed")
+
+BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65, n_modes=3)
+
+
+def amp(x):
+    return float(np.max(np.abs(x)))
+
+
+@pytest.fixture(scope="module")
+def model():
+    return flexarm.Model(**BEAM, hub_inertia=1.0)
+
+
+# piecewise-constant inputs: (length drive, angle drive, force table or None, torque table or None)
+DT = 0.01
+N_HOLD = 20
+TORQUES = 6.0 * np.sin(0.7 * np.arange(N_HOLD)) + 2.0
+FORCES = 4.0 * np.cos(0.9 * np.arange(N_HOLD))
+CASES = {
+    "free-hub-smooth-length": (Smooth(1.8, 2.2, 0.2), Free(0.0, 0.1, 0.0), None, TORQUES),
+    "both-free": (Free(1.8, 0.05, 0.0), Free(0.0, 0.0, 0.0), FORCES, TORQUES),
+}
+
+
+def stepped(model, length, angle, forces, torques, dt=DT):
+    sim = flexarm.Simulator(model, length, angle)
+    rows = [sim.outputs]
+    for i in range(N_HOLD):
+        rows.append(sim.step(dt, force=None if forces is None else forces[i],
+                             torque=None if torques is None else torques[i]))
+    assert sim.status == 0
+    return sim, rows
+
+
+def restarted(model, length, angle, forces, torques, dt=DT):
+    """The restart approach: one simulate() per hold interval from the last state."""
+    s, sd = None, None
+    tips, ts = [0.0], [0.0]
+    for i in range(N_HOLD):
+        t0, t1 = i * dt, (i + 1) * dt
+        drives = []
+        for j, (d, table) in enumerate(((length, forces), (angle, torques))):
+            if d.prescribed:
+                drives.append(d)
+            else:
+                pos, rate = (d.initial, d.rate) if s is None else (s[j], sd[j])
+                drives.append(Free(pos, rate, float(table[i])))
+        kw = {} if s is None else dict(q0=s[2:], q_rate0=sd[2:])
+        r = flexarm.simulate(model, *drives, t_end=t1, t_start=t0, output_step=dt, **kw)
+        assert r.success and r.backend == "fast"
+        s, sd = r.s[-1], r.sdot[-1]
+        tips.append(r.tip_deflection[-1])
+        ts.append(r.t[-1])
+    return np.array(ts), np.array(tips), s, sd
+
+
+def table_lookup(table, dt=DT):
+    edges = dt * np.arange(len(table))
+    return lambda t: float(table[min(max(int(np.searchsorted(edges, t, side="right")) - 1, 0), len(table) - 1)])
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_stepping_with_held_inputs_matches_restarts_and_one_plain_run(model, name):
+    length, angle, forces, torques = CASES[name]
+    sim, rows = stepped(model, length, angle, forces, torques)
+    tip = np.array([o.tip_deflection for o in rows])
+    t = np.array([o.t for o in rows])
+    assert amp(tip) > 1e-4  # the inputs excite the beam: the comparison is not vacuous
+    # (a) the restart approach
+    ts, tips, s_end, sd_end = restarted(model, length, angle, forces, torques)
+    np.testing.assert_allclose(t, ts, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(tip, tips, rtol=0, atol=1e-6 * amp(tip))
+    s, sd = sim.state
+    np.testing.assert_allclose(s[:2], s_end[:2], rtol=0, atol=1e-9)
+    # (b) one plain-path run, the loads looked up in the same table
+    drives = [d if d.prescribed else Free(d.initial, d.rate, table_lookup(tab))
+              for d, tab in ((length, forces), (angle, torques))]
+    r = flexarm.simulate(model, *drives, t_end=N_HOLD * DT, t_eval=t, backend="plain", rtol=1e-11, atol=1e-13)
+    assert r.success and r.backend == "plain"
+    np.testing.assert_allclose(tip, r.tip_deflection, rtol=0, atol=1e-6 * amp(tip))
+    np.testing.assert_allclose([o.angle for o in rows], r.angle, rtol=0, atol=1e-9)
+    # the outputs at the end of a hold report the input held over it (the plain run's table at
+    # a boundary time is already the next value)
+    np.testing.assert_array_equal([o.torque for o in rows][1:], torques)
+    np.testing.assert_array_equal(r.torque[:-1], torques)
+
+
+def test_constant_inputs_are_one_compiled_run_with_output_step_dt(model):
+    dt, n = 1e-3, 300
+    length, angle = Smooth(1.8, 2.4, 0.3), Free(0.0, 0.2, 3.0)
+    sim = flexarm.Simulator(model, length, angle)
+    rows = [sim.outputs] + [sim.step(dt) if i % 2 else sim.step(dt, torque=3.0) for i in range(n)]
+    r = flexarm.simulate(model, length, angle, t_end=n * dt, output_step=dt)
+    assert r.backend == "fast" and r.t.size == n + 1
+    for field, col in (("t", r.t), ("length", r.length), ("angle", r.angle), ("length_rate", r.length_rate),
+                       ("angle_rate", r.angle_rate), ("tip_deflection", r.tip_deflection), ("force", r.force),
+                       ("torque", r.torque)):
+        got = np.array([getattr(o, field) for o in rows])
+        np.testing.assert_allclose(got, col, rtol=1e-12, atol=1e-15, err_msg=field)
+    np.testing.assert_array_equal(np.array([o.q for o in rows]), r.s[:, 2:])
+    np.testing.assert_array_equal(np.array([o.q_rate for o in rows]), r.sdot[:, 2:])
+    assert sim.work == pytest.approx(r.work[-1], rel=1e-12)
+
+
+def test_quasi_static_modes_step_like_one_run():
+    model = flexarm.Model(**{**BEAM, "n_modes": 4}, hub_inertia=1.0)
+    dt, n = 2e-3, 50
+    sim = flexarm.Simulator(model, 1.8, Free(0.0, 0.0, 5.0), dynamic_modes=2)
+    rows = [sim.step(dt) for _ in range(n)]
+    r = flexarm.simulate(model, 1.8, Free(0.0, 0.0, 5.0), t_end=n * dt, output_step=dt, dynamic_modes=2)
+    np.testing.assert_allclose(np.array([o.q for o in rows]), r.s[1:, 2:], rtol=0, atol=1e-12 * amp(r.s[:, 2:]))
+    # the quasi-static modes' rates: backward differences of their coordinates
+    qd = np.array([o.q_rate for o in rows])[:, 2:]
+    np.testing.assert_allclose(qd[1:], np.diff(r.s[1:, 4:], axis=0) / dt, rtol=1e-9, atol=1e-15)
+
+
+def test_snapshot_restore_and_reset_reproduce_the_continuation_bit_for_bit(model):
+    sim = flexarm.Simulator(model, Free(1.8, 0.0, 1.0), Free(0.0))
+    rng = np.random.default_rng(3)
+    u = rng.normal(size=(150, 2))
+    first = [sim.step(1e-3, force=f, torque=3 * t) for f, t in u[:50]]
+    snap = sim.snapshot()
+    a = [sim.step(1e-3, force=f, torque=3 * t) for f, t in u[50:]]
+    sim.restore(snap)
+    assert sim.t == first[-1].t and sim.outputs.tip_deflection == first[-1].tip_deflection
+    np.testing.assert_array_equal(sim.outputs.q, first[-1].q)
+    b = [sim.step(1e-3, force=f, torque=3 * t) for f, t in u[50:]]
+    for x, y in zip(a, b):
+        assert x.t == y.t and x.tip_deflection == y.tip_deflection and x.angle == y.angle and x.length == y.length
+        np.testing.assert_array_equal(x.q_rate, y.q_rate)
+    sim.reset()
+    assert sim.t == 0.0 and sim.outputs.length == 1.8 and sim.outputs.force == 1.0
+    c = [sim.step(1e-3, force=f, torque=3 * t) for f, t in u[:50]]
+    assert [o.tip_deflection for o in c] == [o.tip_deflection for o in first]
+    with pytest.raises(ValueError, match="snap"):
+        flexarm.Simulator(model, 1.8, Free(0.0)).restore(snap)
+
+
+def test_an_event_stops_the_simulator_with_its_message(model):
+    # the beam pushed out of the hub reaches total_length
+    sim = flexarm.Simulator(model, Free(3.5, 0.0, 0.0), Constant(0.0))
+    snap = sim.snapshot()
+    out = None
+    for _ in range(2000):
+        out = sim.step(1e-2, force=40.0)
+        if sim.status != 0:
+            break
+    assert sim.status == 1 and out.status == 1
+    assert "total_length" in sim.message
+    assert out.length == pytest.approx(model.total_length, abs=1e-9)
+    assert sim.t == out.t and sim.t % 1e-2 > 1e-9  # stopped at the event, between grid points
+    r = flexarm.simulate(model, Free(3.5, 0.0, 40.0), Constant(0.0), t_end=5.0)
+    assert r.status == 1 and sim.t == pytest.approx(r.t_event, abs=1e-9)
+    with pytest.raises(RuntimeError, match="total_length"):
+        sim.step(1e-2)
+    sim.restore(snap)
+    assert sim.status == 0 and sim.step(1e-2, force=0.0).status == 0
+
+
+def test_bad_inputs_name_the_parameter(model):
+    sim = flexarm.Simulator(model, Smooth(1.8, 2.0, 0.5), Free(0.0))
+    for dt in (0.0, -1e-3, float("nan"), float("inf"), "x"):
+        with pytest.raises(ValueError, match="dt"):
+            sim.step(dt)
+    with pytest.raises(ValueError, match="torque"):
+        sim.step(1e-3, torque=float("nan"))
+    with pytest.raises(ValueError, match="torque"):
+        sim.step(1e-3, torque="big")
+    with pytest.raises(ValueError, match="force.*prescribed"):
+        sim.step(1e-3, force=1.0)
+    assert sim.t == 0.0 and sim.status == 0  # nothing happened
+    with pytest.raises(ValueError, match="torque.*prescribed"):
+        flexarm.Simulator(model, Free(1.8), ConstantRate(0.0, 1.0)).step(1e-3, torque=1.0)
+    with pytest.raises(ValueError, match="angle drive"):
+        flexarm.Simulator(model, 1.8, Free(0.0, load=lambda t: 1.0))
+    with pytest.raises(ValueError, match="length drive"):
+        flexarm.Simulator(model, UserProfile(lambda t: (1.8, 0.0, 0.0)), 0.0)
+    with pytest.raises(ValueError, match="rtol"):
+        flexarm.Simulator(model, 1.8, Free(0.0), rtol=-1.0)
+    with pytest.raises(ValueError, match="t_start"):
+        flexarm.Simulator(model, 1.8, Free(0.0), t_start=float("nan"))
+    with pytest.raises(ValueError, match="initial length"):
+        flexarm.Simulator(model, 5.0, Free(0.0))
+
+
+def test_energy_balance_over_a_stepped_pd_loop(model):
+    # Jacobi integral change = work of the joint loads (no damping) along a PD-controlled run
+    sim = flexarm.Simulator(model, Free(1.8, 0.0, 0.0), Free(0.0, 0.0, 0.0), q0=[1e-3, 0.0, 0.0])
+    s, sd = sim.state
+    h0 = jacobi_integral(model, s, sd)
+    dh, work = [], []
+    o = sim.outputs
+    for _ in range(400):
+        o = sim.step(1e-3, force=-30.0 * (o.length - 2.0) - 8.0 * o.length_rate,
+                     torque=-40.0 * (o.angle - 0.5) - 10.0 * o.angle_rate)
+        s, sd = sim.state
+        dh.append(jacobi_integral(model, s, sd) - h0)
+        work.append(sim.work - sim.dissipated)
+    scale = max(amp(work), amp(dh))
+    assert scale > 1e-2
+    np.testing.assert_allclose(dh, work, rtol=0, atol=1e-7 * scale)
+
+
+def test_import_flexarm_keeps_numba_out_and_exports_simulator():
+    code = "import sys, flexarm; assert 'numba' not in sys.modules; assert 'Simulator' in flexarm.__all__; " \
+           "flexarm.Simulator; assert 'numba' not in sys.modules"
+    subprocess.run([sys.executable, "-c", code], check=True)
