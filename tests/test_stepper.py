@@ -187,6 +187,10 @@ def test_bad_inputs_name_the_parameter(model):
     with pytest.raises(ValueError, match="force.*prescribed"):
         sim.step(1e-3, force=1.0)
     assert sim.t == 0.0 and sim.status == 0  # nothing happened
+    both = flexarm.Simulator(model, Free(1.8, 0.0, 2.0), Free(0.0))
+    with pytest.raises(ValueError, match="torque"):
+        both.step(1e-3, force=5.0, torque=float("inf"))
+    assert both.step(1e-3).force == 2.0  # a refused call holds nothing
     with pytest.raises(ValueError, match="torque.*prescribed"):
         flexarm.Simulator(model, Free(1.8), ConstantRate(0.0, 1.0)).step(1e-3, torque=1.0)
     with pytest.raises(ValueError, match="angle drive"):

@@ -203,29 +203,21 @@ class Simulator:
         if self.status != 0:
             raise RuntimeError(f"the simulator has stopped at t = {self._t:.9g} s: {self.message} "
                                "(call reset() or restore() to go on)")
-        try:
-            dt = float(dt)
-        except (TypeError, ValueError):
-            raise ValueError(f"dt must be a real number > 0 [s], got {dt!r}") from None
+        if dt.__class__ is not float:
+            try:
+                dt = float(dt)
+            except (TypeError, ValueError):
+                raise ValueError(f"dt must be a real number > 0 [s], got {dt!r}") from None
         if not 0.0 < dt < math.inf:
             raise ValueError(f"dt must be finite and > 0 [s], got {dt!r}")
         P = self.P
-        for j, (name, value) in enumerate((("force", force), ("torque", torque))):
-            if value is None:
-                continue
-            slot = self._slot[j]
-            if slot is None:
-                joint = "length" if j == 0 else "angle"
-                raise ValueError(f"{name} is an input of a free {joint} joint only: the {joint} drive "
-                                 f"{self.problem.drives[j]!r} is prescribed")
-            try:
-                v = float(value)
-            except (TypeError, ValueError):
-                raise ValueError(f"{name} must be a real number, got {value!r}") from None
-            if not abs(v) <= LIMITS["max_abs_value"]:  # (also NaN)
-                raise ValueError(f"{name} must be finite and at most {LIMITS['max_abs_value']:g} in magnitude, "
-                                 f"got {value!r}")
-            P[slot] = v
+        # both checked before either is held (a refused call changes nothing)
+        fs = None if force is None else self._load_slot(0, "force", force)
+        ts = None if torque is None else self._load_slot(1, "torque", torque)
+        if fs is not None:
+            P[fs] = force
+        if ts is not None:
+            P[ts] = torque
         anchor, grid_dt, count = self._grid
         if dt == grid_dt:  # the same dt: t on a grid anchor + count dt (as simulate's output grid)
             count += 1
@@ -257,6 +249,20 @@ class Simulator:
                 self._record_here()
         self.outputs = out = self._make_outputs(self._t - t_prev)
         return out
+
+    def _load_slot(self, j, name, value):
+        """The slot in P of joint j's load, after checking ``value`` (ValueError naming ``name``)."""
+        slot = self._slot[j]
+        if slot is None:
+            joint = "length" if j == 0 else "angle"
+            raise ValueError(f"{name} is an input of a free {joint} joint only: the {joint} drive "
+                             f"{self.problem.drives[j]!r} is prescribed")
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise ValueError(f"{name} must be a real number, got {value!r}")
+        if not abs(value) <= LIMITS["max_abs_value"]:  # (also NaN)
+            raise ValueError(f"{name} must be finite and at most {LIMITS['max_abs_value']:g} in magnitude, "
+                             f"got {value!r}")
+        return slot
 
     # ---------------------------------------------------------------- rewinding
     def reset(self) -> None:
