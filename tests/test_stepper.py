@@ -227,3 +227,18 @@ def test_import_flexarm_keeps_numba_out_and_exports_simulator():
     code = "import sys, flexarm; assert 'numba' not in sys.modules; assert 'Simulator' in flexarm.__all__; " \
            "flexarm.Simulator; assert 'numba' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def _block_after(path, heading):
+    text = path.read_text()
+    part = text[text.index(heading):]
+    return part[part.index("```python") + len("```python"):].split("```", 1)[0]
+
+
+def test_the_documented_examples_run():
+    from pathlib import Path
+
+    root = Path(__file__).parents[1]
+    exec(compile(_block_after(root / "docs" / "control.md", "## Step-wise simulation"), "control.md", "exec"), {})
+    readme = "import flexarm\nfrom flexarm import Free\n" + _block_after(root / "README.md", "### Step-wise simulation")
+    exec(compile(readme, "README.md", "exec"), {})
