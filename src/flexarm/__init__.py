@@ -40,6 +40,9 @@ __all__ = [
     "default_scenario",
     "run_sweep",
     "SweepResult",
+    "linearize",
+    "linearize_along",
+    "nlsys",
     "__version__",
 ]
 
@@ -50,6 +53,11 @@ def __getattr__(name):
         from .integrate.batch import simulate_batch
 
         return simulate_batch
+    if name in ("linearize", "linearize_along", "nlsys"):
+        # python-control is imported only when a linear or nonlinear I/O model is built
+        from . import linear
+
+        return getattr(linear, name)
     if name in ("load_scenario", "run_scenario", "Scenario", "ScenarioError", "default_scenario", "run_sweep",
                 "SweepResult"):
         from . import scenario
