@@ -264,8 +264,15 @@ def _joint_kind(name, value):
 def _statespace(plant, t, x0, u0, name):
     control = _control()
     A, B, C, D = plant.linear(t, x0, u0)
-    sys = control.ss(A, B, C, D, states=plant.states, inputs=plant.inputs, outputs=plant.outputs,
-                     name=name)
+    if B.shape[1] == 0 and C.shape[0] == 1:
+        # python-control 0.10 turns a (1, 0) D into (0, 0): build with the output twice, then trim
+        sys = control.ss(A, B, np.vstack([C, C]), np.zeros((2, 0)), states=plant.states, inputs=[],
+                         outputs=[*plant.outputs, "_"], name=name)
+        sys.set_outputs(plant.outputs)
+        sys.C, sys.D = C, D
+    else:
+        sys = control.ss(A, B, C, D, states=plant.states, inputs=plant.inputs, outputs=plant.outputs,
+                         name=name)
     _, _, s, sd, ac = plant.evaluate(t, x0, u0)
     #: the operating point: states x*, inputs u* (absolute loads / accelerations), outputs y*
     sys.operating_point = dict(x=x0.copy(), u=u0.copy(), y=plant.output(s, sd, ac).real)
@@ -432,11 +439,11 @@ def linearize_along(source, times, *, length_joint=None, hub=None, outputs=("tip
              _joint_kind("hub", default[1] if hub is None else hub))
     outputs, h = _check_outputs(outputs, model.n_modes, section_height)
     out = []
-    for t in times:
+    for i, t in enumerate(times):
         s, sd, acc = frozen(float(t))
         acc = np.where([kinds[j] == "locked" for j in (0, 1)], 0.0, acc)
         plant, x0, u0 = _frozen_plant(model, s, sd, acc, kinds, outputs, h, float(t))
-        out.append((float(t), _statespace(plant, float(t), x0, u0, f"flexarm_t{t:g}")))
+        out.append((float(t), _statespace(plant, float(t), x0, u0, f"flexarm_t{i}")))
     return out
 
 

@@ -1,0 +1,222 @@
+"""Issue 10 §1: linear models for python-control (``flexarm.linearize``, ``linearize_along``,
+``nlsys``).
+
+Independent references: the clamped-free frequencies eps_i^2 sqrt(EI/(rho L^4)) with
+eps = 1.8751, 4.6941, 7.8548 (Blevins, *Formulas for Natural Frequency and Mode Shape*, 1979,
+table 8-1, case "clamped-free"); the nonlinear integrator :func:`flexarm.simulate`; python-control's
+own finite-difference ``control.linearize``; the modal analysis of :mod:`flexarm.analysis`
+(same kernel, other code path: eigenvalues of the first-order Jacobian with its own
+classification).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+control = pytest.importorskip("control")
+
+import flexarm  # noqa: E402
+from flexarm.analysis import modal_analysis  # noqa: E402
+
+# the paper's beam (Al-Bedoor & Khulief 1996, table 1): Lt = 3.657 m, rho = 4.015 kg/m, EI = 756.65 N m^2
+LT, RHO, EI = 3.657, 4.015, 756.65
+
+
+def paper_model(**kw):
+    return flexarm.Model(LT, RHO, EI, **{**dict(hub_inertia=1.0, n_modes=3), **kw})
+
+
+def upper_eigs(A):
+    lam = np.linalg.eigvals(A)
+    return lam[lam.imag > 1e-9 * np.abs(lam).max()]
+
+
+@pytest.mark.parametrize("hub", ["locked", "free"])
+@pytest.mark.parametrize("gravity", [0.0, 9.81])
+@pytest.mark.parametrize("tip_mass", [0.0, 0.5])
+def test_eigenvalues_equal_modal_analysis(hub, gravity, tip_mass):
+    """The elastic eigenvalues of linearize's A are modal_analysis's (hub locked/free, gravity
+    on/off, with/without a tip mass; a turning hub and a tilted arm), to 1e-8 relative."""
+    m = paper_model(gravity=gravity, tip_mass=tip_mass)
+    L, W, th = 2.0, 1.5, 0.4
+    lin = flexarm.linearize(m, L, angle=th, angle_rate=W, hub=hub)
+    ma = modal_analysis(m, L, W, th, hub=hub)
+    lam = np.linalg.eigvals(lin.A)
+    worst = 0.0
+    for ref in ma.eigenvalues:
+        worst = max(worst, np.min(np.abs(lam - ref)) / abs(ref))
+    print(f"hub={hub} g={gravity} me={tip_mass}: max relative eigenvalue difference {worst:.2e}")
+    assert worst < 1e-8
+    assert lin.nstates == 2 * (3 + (hub == "free"))
+
+
+def test_clamped_free_frequencies_blevins():
+    """Locked joints, no gravity, no rotation, no tip mass: omega_i = eps_i^2 sqrt(EI/(rho L^4))
+    with eps = 1.8751, 4.6941, 7.8548 (Blevins table 8-1; 5 digits given there)."""
+    m = flexarm.Model(LT, RHO, EI, n_modes=6)
+    L = 2.5
+    lin = flexarm.linearize(m, L)
+    w = np.sort(upper_eigs(lin.A).imag)[:3]
+    ref = np.array([1.8751, 4.6941, 7.8548]) ** 2 * np.sqrt(EI / (RHO * L**4))
+    assert np.allclose(w, ref, rtol=2e-4), (w, ref)  # 5 significant digits of eps
+    assert np.allclose(np.linalg.eigvals(lin.A).real, 0.0, atol=1e-9 * w.max())  # undamped
+
+
+def test_linear_and_nonlinear_pulse_responses():
+    """Free hub (Jh = 1 kg m^2), L = 2 m, at rest, no gravity: a torque pulse T = A sin^2(pi
+    t/0.1 s) over 0.1 s. The linear model's tip deflection (control.forced_response) and the
+    nonlinear simulate agree within 1 % of the peak for small A; the error grows with A (the
+    hub rate's centrifugal stiffening, ~A^2)."""
+    m = paper_model()
+    lin = flexarm.linearize(m, 2.0, hub="free")
+    tau, t_end = 0.1, 2.0
+    tg = np.linspace(0.0, t_end, 2001)
+    amps = [1.0, 10.0, 100.0, 200.0, 300.0, 500.0]
+    errs = []
+    for A in amps:
+        def pulse(t, A=A):
+            return A * np.sin(np.pi * t / tau) ** 2 if t < tau else 0.0
+
+        res = flexarm.simulate(m, flexarm.Constant(2.0), flexarm.Free(0.0, 0.0, load=pulse), t_end=t_end, t_eval=tg)
+        assert res.success
+        yl = control.forced_response(lin, T=tg, U=np.array([pulse(t) for t in tg])).outputs
+        yn = res.tip_deflection
+        errs.append(float(np.max(np.abs(yl - yn)) / np.max(np.abs(yn))))
+    errs = np.array(errs)
+    crossing = {lvl: float(np.exp(np.interp(np.log(lvl), np.log(errs), np.log(amps)))) for lvl in (0.01, 0.05)}
+    print("pulse amplitude [N m] -> error / peak:", dict(zip(amps, np.round(errs, 6))),
+          "; 1 % at", round(crossing[0.01]), "N m, 5 % at", round(crossing[0.05]), "N m")
+    assert errs[0] < 1e-3 and errs[1] < 0.01
+    assert np.all(np.diff(errs[1:]) > 0)  # diverges as the pulse grows
+    assert errs[-1] > 0.05
+
+
+@pytest.mark.parametrize("length_joint", ["locked", "free"])
+def test_control_linearize_of_nlsys_agrees(length_joint):
+    """control.linearize (finite differences of nlsys) gives flexarm.linearize's A, B, C, D to
+    1e-6 relative to each matrix's norm: gravity, a tip mass, a turning tilted free hub."""
+    m = paper_model(gravity=9.81, tip_mass=0.5)
+    outs = ["tip_deflection", "tip_velocity", "tip_acceleration", "root_moment", "theta", "L_rate"]
+    lin = flexarm.linearize(m, 2.0, hub="free", length_joint=length_joint, angle=0.3, angle_rate=1.0,
+                            outputs=outs)
+    op = lin.operating_point
+    Ld = flexarm.Constant(2.0) if length_joint == "locked" else flexarm.Free(2.0, 0.0, load=op["u"][0])
+    nl = flexarm.nlsys(m, Ld, flexarm.Free(0.3, 1.0, load=op["u"][-1]), outputs=outs)
+    assert nl.state_labels == lin.state_labels and nl.input_labels == lin.input_labels
+    assert np.allclose(nl.x0, op["x"]) and np.allclose(nl.u0, op["u"])
+    fd = control.linearize(nl, op["x"], op["u"])
+    for k in "ABCD":
+        a, b = getattr(fd, k), getattr(lin, k)
+        rel = np.linalg.norm(a - b) / np.linalg.norm(b)
+        print(f"{length_joint}: {k} relative difference {rel:.1e}")
+        assert rel < 1e-6, k
+    # the operating point is an equilibrium of everything but theta (which turns at Omega)
+    f = nl.updfcn(0.0, op["x"], op["u"], {})
+    expect = np.zeros_like(f)
+    expect[nl.state_labels.index("theta")] = 1.0
+    assert np.allclose(f, expect, atol=1e-9)
+
+
+def test_nlsys_input_output_response_matches_simulate():
+    """control.input_output_response integrates nlsys: a free hub at rest under a constant
+    torque of 2 N m, against flexarm.simulate of the same run (the compiled path)."""
+    m = paper_model()
+    nl = flexarm.nlsys(m, 2.0, flexarm.Free(0.0, 0.0), outputs=["theta", "tip_deflection"])
+    T = np.linspace(0.0, 0.2, 21)
+    r = control.input_output_response(nl, T, U=np.full(T.size, 2.0), X0=nl.x0,
+                                      solve_ivp_kwargs=dict(rtol=1e-10, atol=1e-12))
+    res = flexarm.simulate(m, 2.0, flexarm.Free(0.0, 0.0, load=2.0), t_end=0.2, t_eval=T)
+    assert np.allclose(r.outputs[0], res.s[:, 1], rtol=1e-6, atol=1e-9)
+    assert np.allclose(r.outputs[1], res.tip_deflection, rtol=1e-5, atol=1e-9 * np.abs(res.tip_deflection).max())
+
+
+def test_names_and_operating_point():
+    m = paper_model(gravity=9.81)
+    lin = flexarm.linearize(m, 2.0, hub="free", length_joint="prescribed",
+                            outputs=["tip_deflection", "root_strain", "theta_rate", "q2"], section_height=0.02)
+    assert lin.state_labels == ["theta", "q1", "q2", "q3", "theta_rate", "q1_rate", "q2_rate", "q3_rate"]
+    assert lin.input_labels == ["L_ddot", "T"]
+    assert lin.output_labels == ["tip_deflection", "root_strain", "theta_rate", "q2"]
+    lin2 = flexarm.linearize(m, 2.0, hub="prescribed", length_joint="free")
+    assert lin2.state_labels == ["L", "q1", "q2", "q3", "L_rate", "q1_rate", "q2_rate", "q3_rate"]
+    assert lin2.input_labels == ["F", "theta_ddot"]
+    lin3 = flexarm.linearize(m, 2.0)
+    assert lin3.input_labels == [] and lin3.nstates == 6
+    # the holding torque of the horizontal arm under gravity: the weight moment of the free part L
+    # minus that of the part behind the hub, rho g (L^2 - (Lt - L)^2) / 2 (statics of a rigid
+    # lever; the sag changes it by ~1e-3)
+    T_hold = lin.operating_point["u"][1]
+    assert T_hold == pytest.approx(RHO * 9.81 * (2.0**2 - (LT - 2.0) ** 2) / 2, rel=0.01)
+    assert lin.operating_point["u"][0] == 0.0
+    # the operating output: the static sag
+    y0 = lin.operating_point["y"]
+    assert y0[0] < 0  # the static sag
+    # root strain of a cantilever under its weight w = rho g: M(0) = -w L^2 / 2 (statics), eps = M h / (2 EI);
+    # 3 modes resolve the root moment to ~2 %
+    assert y0[1] == pytest.approx(-RHO * 9.81 * 2.0**2 / 2 * 0.01 / EI, rel=0.03)
+
+
+def test_root_strain_is_root_moment_times_h_over_2EI():
+    m = paper_model()
+    lin = flexarm.linearize(m, 2.0, hub="free", outputs=["root_moment", "root_strain"], section_height=0.03)
+    assert np.allclose(lin.C[1], lin.C[0] * 0.015 / EI, rtol=1e-12)
+
+
+def test_tip_acceleration_is_derivative_of_tip_velocity_plus_hub_term():
+    """At rest (Omega = 0) with a free hub: a_perp = d/dt u_t(L) + L theta_ddot, so its C, D rows
+    are C_vel A + L A_thetarate and C_vel B + L B_thetarate (the derivation in linear.py)."""
+    m = paper_model(tip_mass=0.3)
+    L = 2.0
+    lin = flexarm.linearize(m, L, hub="free", outputs=["tip_velocity", "tip_acceleration"])
+    i = lin.state_labels.index("theta_rate")
+    assert np.allclose(lin.C[1], lin.C[0] @ lin.A + L * lin.A[i], rtol=1e-10, atol=1e-10 * np.abs(lin.C[1]).max())
+    assert np.allclose(lin.D[1], lin.C[0] @ lin.B + L * lin.B[i], rtol=1e-10)
+
+
+def test_linearize_along_a_steady_run_equals_linearize():
+    """Along a steady rotation started at its equilibrium, the frozen model at any time is the
+    operating-point model (prescribed joints, accelerations as inputs)."""
+    m = paper_model()
+    res = flexarm.simulate(m, flexarm.Constant(2.0), flexarm.ConstantRate(0.0, 2.0), t_end=0.5)
+    lin = flexarm.linearize(m, 2.0, angle=1.0, angle_rate=2.0, hub="prescribed", length_joint="prescribed")
+    out = flexarm.linearize_along(res, [0.25, 0.5])
+    assert [t for t, _ in out] == [0.25, 0.5]
+    for _, s in out:
+        assert s.input_labels == ["L_ddot", "theta_ddot"]
+        for k in "ABCD":
+            assert np.allclose(getattr(s, k), getattr(lin, k), rtol=1e-6, atol=1e-6 * np.abs(getattr(lin, k)).max())
+    from flexarm.integrate import Problem
+
+    out2 = flexarm.linearize_along(Problem(m, flexarm.Constant(2.0), flexarm.ConstantRate(0.0, 2.0)), [0.5])
+    assert np.allclose(out2[0][1].A, lin.A)
+
+
+def test_errors_name_the_parameter():
+    m = paper_model()
+    with pytest.raises(ValueError, match="hub"):
+        flexarm.linearize(m, 2.0, hub="spinning")
+    with pytest.raises(ValueError, match="length_joint"):
+        flexarm.linearize(m, 2.0, length_joint=1)
+    with pytest.raises(ValueError, match="section_height"):
+        flexarm.linearize(m, 2.0, outputs=["root_strain"])
+    with pytest.raises(ValueError, match="section_height"):
+        flexarm.linearize(m, 2.0, outputs=["root_strain"], section_height=-1.0)
+    with pytest.raises(ValueError, match="outputs"):
+        flexarm.linearize(m, 2.0, outputs=["tip_jerk"])
+    with pytest.raises(ValueError, match="length"):
+        flexarm.linearize(m, 10.0)
+    with pytest.raises(ValueError, match="inputs"):
+        flexarm.nlsys(m, 2.0, flexarm.Free(0.0), inputs=["F"])
+    with pytest.raises(ValueError, match="source"):
+        flexarm.linearize_along("result.csv", [0.0])
+
+
+def test_import_flexarm_does_not_import_control():
+    code = ("import flexarm, sys; print('control' in sys.modules); "
+            "flexarm.linearize(flexarm.Model(3.0, 4.0, 700.0), 2.0); print('control' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["False", "True"]
