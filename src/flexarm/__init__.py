@@ -41,6 +41,9 @@ __all__ = [
     "default_scenario",
     "run_sweep",
     "SweepResult",
+    "linearize",
+    "linearize_along",
+    "nlsys",
     "__version__",
 ]
 
@@ -55,6 +58,11 @@ def __getattr__(name):
         from .integrate.stepper import Simulator
 
         return Simulator
+    if name in ("linearize", "linearize_along", "nlsys"):
+        # python-control is imported only when a linear or nonlinear I/O model is built
+        from . import linear
+
+        return getattr(linear, name)
     if name in ("load_scenario", "run_scenario", "Scenario", "ScenarioError", "default_scenario", "run_sweep",
                 "SweepResult"):
         from . import scenario
