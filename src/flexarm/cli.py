@@ -7,6 +7,7 @@
     flexarm animate SCENARIO.toml [--out FILE.gif] [--scale S]
     flexarm campbell SCENARIO.toml [--out DIR] [--hub locked|free] [--points N] [--hz]
                      [--length-min L] [--length-max L] [--rate-min W] [--rate-max W]
+    flexarm fmu SCENARIO.toml [--out FILE.fmu]            an FMI 2.0 Co-Simulation FMU of the scenario
     flexarm bench [--quick] [--json FILE]                 the benchmark suite (repository checkout)
 
 ``run`` (and ``modes``, ``animate``, ``campbell``) on a file with a ``[sweep]`` table use its base
@@ -333,6 +334,25 @@ def cmd_modes(args) -> int:
     return EXIT_OK
 
 
+def cmd_fmu(args) -> int:
+    from .fileio import OutputDir
+    from .fmu import FmuError, build_fmu
+
+    out = Path(args.out) if args.out else Path(f"{Path(args.scenario).stem}.fmu")
+    if out.suffix.lower() != ".fmu":
+        raise _UserError(f"--out {out}: the FMU file name must end in .fmu")
+    _load(args.scenario)  # (one line for an unreadable or invalid scenario)
+    folder = OutputDir(out.parent if str(out.parent) else ".")
+    target = folder.target(out.name)
+    try:
+        build_fmu(args.scenario, target)
+    except FmuError as exc:
+        raise _UserError(str(exc)) from None
+    _say(args, f"wrote {target} (FMI 2.0 Co-Simulation; the importing side needs Python with flexarm installed)")
+    _note(args, folder.note())
+    return EXIT_OK
+
+
 def cmd_campbell(args) -> int:
     from .campbell_io import campbell_table, peak_rate, write_campbell_csv
     from .plots import plot_campbell
@@ -536,6 +556,16 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--length", type=_positive, help="free length L [m] (default: the scenario's initial length)")
     r.add_argument("--rate", type=_finite, help="hub rate [rad/s] (default: the scenario's angle rate, else 0)")
     r.set_defaults(func=cmd_modes)
+
+    r = sub.add_parser("fmu", parents=[quiet], help="export a scenario as an FMI 2.0 Co-Simulation FMU",
+                       description="Build an FMU (pythonfmu) of the scenario for co-simulation: inputs the free "
+                                   "joints' force F [N] / torque T [N m], outputs L, theta, their rates, the tip "
+                                   "deflection and the joint loads (docs/control.md, FMU export). Needs "
+                                   "pythonfmu to build (pip install \"flexarm[fmu]\") and Python with flexarm "
+                                   "where the FMU runs.")
+    r.add_argument("scenario", help="scenario TOML file")
+    r.add_argument("--out", help="output file, ending in .fmu (default <scenario>.fmu)")
+    r.set_defaults(func=cmd_fmu)
 
     r = sub.add_parser("campbell", parents=[quiet], help="Campbell diagram: frequencies vs L and vs hub rate",
                        description="Frozen-time natural frequencies of the full coupled linearized model against "

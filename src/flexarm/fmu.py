@@ -1,0 +1,220 @@
+r"""FMU export for co-simulation: one scenario as an FMI 2.0 Co-Simulation FMU (pythonfmu).
+
+:func:`build_fmu` ``(scenario_path, out_path)`` writes ``out_path`` (atomically,
+:mod:`flexarm.fileio`): an FMU whose slave, :class:`FlexarmArm`, wraps a
+:class:`flexarm.Simulator` of the scenario (its base case when it has a ``[sweep]`` table):
+
+* inputs: ``F`` [N] when the scenario's length joint is free, ``T`` [N m] when its hub is free
+  (a prescribed joint is no input); start values: the scenario's loads;
+* outputs: ``length`` [m], ``angle`` [rad], ``length_rate`` [m/s], ``angle_rate`` [rad/s],
+  ``tip_deflection`` [m] (hub frame), ``force`` [N], ``torque`` [N m] (the drive loads of
+  prescribed joints, the applied loads of free ones), ``status`` (Integer: 0 running, 1 left the
+  valid domain, -1 step failure);
+* parameters (causality parameter, variability fixed: set before initialization, they
+  rebuild the run; the scenario's checks apply): ``total_length`` [m], ``mass_per_length``
+  [kg/m], ``flexural_rigidity`` [N m^2], ``hub_inertia`` [kg m^2], ``tip_mass`` [kg],
+  ``gravity`` [m/s^2];
+* ``do_step(t, h)`` is ``sim.step(h, force=F, torque=T)`` (zero-order hold of the inputs over
+  the communication step); a run that leaves its valid domain makes the step fail.
+
+The scenario travels inside the FMU as ``resources/scenario.toml`` (normalized by
+:meth:`flexarm.scenario.Scenario.to_toml`); pythonfmu's own Python files are embedded too. The
+importing side needs a CPython (shared library, the version the FMU was built with is not
+checked) with flexarm and its dependencies importable (``pip install flexarm``): the FMU's
+binary starts the interpreter and imports ``flexarm`` from it. Build side: ``pip install
+"flexarm[fmu]"`` (pythonfmu).
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+from .fileio import atomic_path
+
+__all__ = ["build_fmu", "FmuError", "MODEL_IDENTIFIER", "PARAMETERS", "OUTPUTS"]
+
+#: the FMU's model identifier (the name of its binaries and of the slave class)
+MODEL_IDENTIFIER = "FlexarmArm"
+#: the scenario file inside the FMU's resources folder
+RESOURCE = "scenario.toml"
+#: FMU parameter -> (scenario key, unit, description)
+PARAMETERS = {
+    "total_length": ("beam.total_length", "m", "total beam length"),
+    "mass_per_length": ("beam.mass_per_length", "kg/m", "mass per unit length rho"),
+    "flexural_rigidity": ("beam.flexural_rigidity", "N m^2", "flexural rigidity EI"),
+    "hub_inertia": ("hub.inertia", "kg m^2", "hub moment of inertia Jh"),
+    "tip_mass": ("tip.mass", "kg", "tip mass"),
+    "gravity": ("environment.gravity", "m/s^2", "gravitational acceleration g"),
+}
+#: FMU output -> (unit, description)
+OUTPUTS = {
+    "length": ("m", "free length L of the beam"),
+    "angle": ("rad", "hub angle theta"),
+    "length_rate": ("m/s", "dL/dt"),
+    "angle_rate": ("rad/s", "dtheta/dt"),
+    "tip_deflection": ("m", "tip deflection u(L) in the hub frame"),
+    "force": ("N", "prismatic joint load (drive load if prescribed, applied load if free)"),
+    "torque": ("N m", "hub torque (drive torque if prescribed, applied torque if free)"),
+}
+#: Simulator keywords a scenario's simulate_kwargs may give
+_SIM_KEYS = ("q0", "q_rate0", "tip_deflection", "start", "rtol", "atol", "min_length", "max_deflection_ratio",
+             "dynamic_modes", "max_step")
+
+try:  # the slave class needs pythonfmu (embedded in every FMU it builds; optional for flexarm)
+    from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+    from pythonfmu.default_experiment import DefaultExperiment
+except ImportError:  # pragma: no cover - exercised when the fmu extra is not installed
+    Fmi2Slave = None
+
+
+class FmuError(ValueError):
+    """The FMU cannot be built (pythonfmu missing, a scenario the Simulator cannot run)."""
+
+
+def _scenario_parts(scenario):
+    """(model, (length, angle), Simulator kwargs, note) of a validated scenario's base case."""
+    sc = scenario.base()
+    length, angle = sc.drives()
+    kw = sc.simulate_kwargs()
+    sim_kw = {k: kw[k] for k in _SIM_KEYS if k in kw}
+    return sc.model(), (length, angle), sim_kw, kw
+
+
+if Fmi2Slave is not None:
+
+    class FlexarmArm(Fmi2Slave):
+        """FMI 2.0 Co-Simulation slave: a :class:`flexarm.Simulator` of the scenario in the
+        FMU's resources (see the module docstring for the variables)."""
+
+        author = "flexarm"
+        description = "flexarm: elastic beam sliding through a rotating hub (co-simulation)"
+
+        def __init__(self, **kwargs):
+            super().__init__(**kwargs)
+            from .drives import Free
+            from .scenario import load_scenario
+
+            self._Free = Free
+            self.modelName = MODEL_IDENTIFIER
+            self._scenario = load_scenario(Path(self.resources) / RESOURCE)
+            if self._scenario.title:
+                self.description = f"flexarm: {self._scenario.title}"
+            data = self._scenario.base().data
+            for name, (key, unit, text) in PARAMETERS.items():
+                section, field = key.split(".")
+                value = data.get(section, {}).get(field)
+                setattr(self, name, 0.0 if value is None else float(value))
+            self._params = {name: getattr(self, name) for name in PARAMETERS}
+            _, (length, angle), _, kw = _scenario_parts(self._scenario)
+            self._free = (isinstance(length, Free), isinstance(angle, Free))
+            self.F = float(length.load) if self._free[0] else 0.0
+            self.T = float(angle.load) if self._free[1] else 0.0
+            self._sim = None
+            self.status = 0
+            t_end = float(kw.get("t_end", 1.0))
+            self.default_experiment = DefaultExperiment(start_time=0.0, stop_time=t_end,
+                                                        step_size=kw.get("output_step"))
+            P, F, C = Fmi2Causality.parameter, Fmi2Variability.fixed, Fmi2Variability.continuous
+            for name, (key, unit, text) in PARAMETERS.items():
+                self.register_variable(Real(name, causality=P, variability=F,
+                                            description=f"{text} [{unit}] (scenario {key})"))
+            if self._free[0]:
+                self.register_variable(Real("F", causality=Fmi2Causality.input, variability=C,
+                                            description="force on the free prismatic joint [N]"))
+            if self._free[1]:
+                self.register_variable(Real("T", causality=Fmi2Causality.input, variability=C,
+                                            description="torque on the free hub [N m]"))
+            for name, (unit, text) in OUTPUTS.items():
+                self.register_variable(Real(name, causality=Fmi2Causality.output, variability=C,
+                                            description=f"{text} [{unit}]",
+                                            getter=(lambda n=name: float(getattr(self._simulator().outputs, n)))))
+            self.register_variable(Integer("status", causality=Fmi2Causality.output,
+                                           variability=Fmi2Variability.discrete,
+                                           description="0 running, 1 left the valid domain, -1 step failure",
+                                           getter=lambda: int(self._simulator().status)))
+
+        def _simulator(self):
+            """The run (built on first use, rebuilt when a parameter changed)."""
+            changed = {PARAMETERS[n][0]: getattr(self, n) for n in PARAMETERS if getattr(self, n) != self._params[n]}
+            if self._sim is None or changed:
+                from .integrate.stepper import Simulator
+
+                sc = self._scenario.base()
+                if changed:
+                    sc = sc.replace(changed)
+                    self._scenario = sc
+                    self._params = {name: getattr(self, name) for name in PARAMETERS}
+                model, (length, angle), sim_kw, _ = _scenario_parts(sc)
+                self._sim = Simulator(model, length, angle, **sim_kw)
+            return self._sim
+
+        def exit_initialization_mode(self):
+            self._simulator()
+
+        def do_step(self, current_time, step_size):
+            sim = self._simulator()
+            if sim.status != 0:
+                self.log(f"flexarm: the run has stopped at t = {sim.t:.9g} s: {sim.message}")
+                return False
+            out = sim.step(step_size, force=float(self.F) if self._free[0] else None,
+                           torque=float(self.T) if self._free[1] else None)
+            if out.status != 0:
+                self.log(f"flexarm: the run stopped at t = {sim.t:.9g} s: {sim.message}")
+                return False
+            return True
+
+        def terminate(self):
+            self._sim = None
+
+
+_SCRIPT = f"""\
+# the FMU's slave module: the class lives in the installed flexarm (flexarm.fmu)
+from flexarm.fmu import {MODEL_IDENTIFIER}  # noqa: F401
+"""
+
+
+def build_fmu(scenario_path, out_path) -> Path:
+    """Build an FMI 2.0 Co-Simulation FMU of the scenario file ``scenario_path`` and write it to
+    ``out_path`` atomically; returns ``out_path``.
+
+    Raises :class:`FmuError` when pythonfmu is missing or the scenario cannot run step-wise
+    (:class:`flexarm.Simulator`: the compiled path), :class:`flexarm.scenario.ScenarioError` for
+    an invalid scenario, OSError when a file cannot be read or written.
+    """
+    if Fmi2Slave is None:
+        raise FmuError('building an FMU needs pythonfmu: pip install "flexarm[fmu]"')
+    from pythonfmu import FmuBuilder
+
+    from .integrate.stepper import Simulator
+    from .scenario import load_scenario
+
+    out_path = Path(out_path)
+    if out_path.suffix.lower() != ".fmu":
+        raise FmuError(f"{out_path}: the FMU file name must end in .fmu")
+    sc = load_scenario(scenario_path).base()
+    model, (length, angle), sim_kw, kw = _scenario_parts(sc)
+    method = kw.get("method")
+    if method is not None and str(method).upper() != "DOP853":
+        raise FmuError(f"{scenario_path}: simulation.method = {method!r}: the FMU steps on the compiled "
+                       f"DOP853 path only (remove the key or set \"DOP853\")")
+    try:
+        Simulator(model, length, angle, **sim_kw)  # the checks (and the compile) here, not in the importer
+    except ValueError as exc:
+        raise FmuError(f"{scenario_path}: {exc}") from None
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="flexarm_fmu_") as tmp:
+        tmp = Path(tmp)
+        script = tmp / "src" / "flexarm_arm_fmu.py"
+        script.parent.mkdir()
+        script.write_text(_SCRIPT)
+        res = tmp / "res"
+        res.mkdir()
+        (res / RESOURCE).write_text(sc.to_toml(), encoding="utf-8")
+        built = tmp / "out" / f"{MODEL_IDENTIFIER}.fmu"
+        built.parent.mkdir()
+        FmuBuilder.build_FMU(script, dest=built, project_files=[res / RESOURCE],
+                             needsExecutionTool="true", canHandleVariableCommunicationStepSize="true")
+        with atomic_path(out_path) as target:
+            target.write_bytes(built.read_bytes())
+    return out_path
