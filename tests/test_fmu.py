@@ -84,14 +84,14 @@ _RUNNER = textwrap.dedent("""
         inp = np.array([(0.0, 5.0, 2.0), (args["t_end"], -5.0, -2.0)],
                        dtype=[("time", float), ("F", float), ("T", float)])
     r = fmpy.simulate_fmu(sys.argv[1], start_time=0.0, stop_time=args["t_end"], output_interval=args["dt"],
-                          input=inp, output=args["outs"] + ["status"])
+                          input=inp, output=args["outs"] + ["status"], start_values=args["params"])
     np.save(sys.argv[4], np.column_stack([r[n] for n in ["time"] + args["outs"] + ["status"]]))
 """)
 
 
-def _fmpy_run(fmu, tmp_path, ramp):
+def _fmpy_run(fmu, tmp_path, ramp, params=None):
     out = tmp_path / f"fmpy_{int(ramp)}.npy"
-    args = json.dumps(dict(ramp=ramp, t_end=T_END, dt=DT, outs=OUTS))
+    args = json.dumps(dict(ramp=ramp, t_end=T_END, dt=DT, outs=OUTS, params=params or {}))
     env = dict(__import__("os").environ)
     env["PYTHONPATH"] = str(Path(flexarm.__file__).parents[1]) + (":" + env["PYTHONPATH"] if env.get("PYTHONPATH")
                                                                    else "")
@@ -101,8 +101,10 @@ def _fmpy_run(fmu, tmp_path, ramp):
     return np.load(out)
 
 
-def _reference(ramp):
+def _reference(ramp, changes=None):
     sc = flexarm.load_scenario(SCENARIO)
+    if changes:
+        sc = sc.replace(changes)
     sim = flexarm.Simulator(sc.model(), *sc.drives(), tip_deflection=0.0)
     n = int(round(T_END / DT))
     rows = [[0.0] + [getattr(sim.outputs, k) for k in OUTS]]
@@ -114,10 +116,14 @@ def _reference(ramp):
     return np.array(rows)
 
 
-@pytest.mark.parametrize("ramp", [False, True], ids=["constant-loads", "ramped-inputs"])
-def test_fmpy_round_trip(fmu, tmp_path, ramp):
-    got = _fmpy_run(fmu, tmp_path, ramp)
-    ref = _reference(ramp)
+@pytest.mark.parametrize("ramp, params", [(False, None), (True, None), (False, {"tip_mass": 1.0, "gravity": 9.81})],
+                         ids=["constant-loads", "ramped-inputs", "parameters-set"])
+def test_fmpy_round_trip(fmu, tmp_path, ramp, params):
+    """fmpy's run of the FMU is the Simulator's run with the same inputs (and parameters set
+    through the FMU's start values: the scenario with them replaced)."""
+    got = _fmpy_run(fmu, tmp_path, ramp, params)
+    keys = {"tip_mass": "tip.mass", "gravity": "environment.gravity"}
+    ref = _reference(ramp, {keys[k]: v for k, v in (params or {}).items()})
     assert got.shape == (ref.shape[0], ref.shape[1] + 1)
     assert np.all(got[:, -1] == 0)
     np.testing.assert_allclose(got[:, 0], ref[:, 0], atol=1e-12)
@@ -150,3 +156,15 @@ def test_cli_fmu_user_errors(tmp_path, capsys):
     assert main(["fmu", str(SCENARIO), "--out", str(tmp_path / "a.txt")]) == 2
     err = capsys.readouterr().err.strip()
     assert ".fmu" in err and len(err.splitlines()) == 1
+
+
+def test_missing_pythonfmu_names_the_extra(tmp_path, monkeypatch, capsys):
+    import flexarm.fmu as fmu_mod
+    from flexarm.cli import main
+
+    monkeypatch.setattr(fmu_mod, "Fmi2Slave", None)
+    with pytest.raises(FmuError, match=r'pip install "flexarm\[fmu\]"'):
+        build_fmu(SCENARIO, tmp_path / "a.fmu")
+    assert main(["fmu", str(SCENARIO), "--out", str(tmp_path / "a.fmu")]) == 2
+    assert 'flexarm[fmu]' in capsys.readouterr().err
+    assert not (tmp_path / "a.fmu").exists()
