@@ -44,6 +44,12 @@ __all__ = [
     "linearize",
     "linearize_along",
     "nlsys",
+    "simulate_sampled",
+    "Sensor",
+    "PDTracking",
+    "StrainRateFeedback",
+    "LQR",
+    "lqr_gains",
     "__version__",
 ]
 
@@ -63,6 +69,10 @@ def __getattr__(name):
         from . import linear
 
         return getattr(linear, name)
+    if name in ("simulate_sampled", "Sensor", "PDTracking", "StrainRateFeedback", "LQR", "lqr_gains"):
+        from . import sampled  # sampled controllers and sensors in the loop (numba, control on use)
+
+        return getattr(sampled, name)
     if name in ("load_scenario", "run_scenario", "Scenario", "ScenarioError", "default_scenario", "run_sweep",
                 "SweepResult"):
         from . import scenario

@@ -70,7 +70,7 @@ import numpy as np
 from . import drives as _drives
 from .model import Model
 
-__all__ = ["linearize", "linearize_along", "nlsys", "JOINTS", "OUTPUTS"]
+__all__ = ["linearize", "linearize_along", "nlsys", "OutputMap", "JOINTS", "OUTPUTS"]
 
 #: the joint kinds of :func:`linearize`
 JOINTS = ("locked", "prescribed", "free")
@@ -106,13 +106,59 @@ class _Held(_drives.Prescribed):
         return f"_Held({self.value!r})"
 
 
+class OutputMap:
+    """The output functions g of :func:`linearize` / :func:`nlsys` (module docstring), for any
+    state of a run: ``OutputMap(model, names, section_height)(s, sdot, sddot)`` -> ndarray of the
+    named outputs, from the full coordinates s = [L, theta, q...], rates and accelerations (the
+    accelerations matter for ``tip_acceleration`` only). Used by :mod:`flexarm.sampled`'s
+    sensors, so the plant's outputs and the sensors' readings are the same formulas."""
+
+    def __init__(self, model, outputs, section_height=None):
+        from .model.modes import mode_shapes
+
+        self.k = model.n_modes
+        self.outputs = list(outputs)
+        self.h = section_height
+        eps = model.integrals.eps
+        self.phi1 = mode_shapes(eps, np.array([1.0]), 0)[:, 0]
+        self.phi2_0 = mode_shapes(eps, np.array([0.0]), 2)[:, 0]
+        self.rho, self.EI = model.mass_per_length, model.flexural_rigidity
+
+    def __call__(self, s, sd, acc):
+        """The outputs (module docstring) from the full coordinates, rates and accelerations."""
+        L, Ld, Ldd, thd, thdd = s[0], sd[0], acc[0], sd[1], acc[1]
+        q, qd, qdd = s[2:], sd[2:], acc[2:]
+        r = np.sqrt(self.rho * L)
+        a = self.phi1 @ q
+        u = a / r
+        out = []
+        names = ["L", "theta", *(f"q{i + 1}" for i in range(self.k))]
+        rates = [nm + "_rate" for nm in names]
+        for name in self.outputs:
+            if name in names:
+                out.append(s[names.index(name)])
+            elif name in rates:
+                out.append(sd[rates.index(name)])
+            elif name == "tip_deflection":
+                out.append(u)
+            elif name == "tip_velocity":
+                out.append(self.phi1 @ qd / r - 0.5 * (Ld / L) * u)
+            elif name in ("root_moment", "root_strain"):
+                M = self.EI * (self.phi2_0 @ q) / (r * L**2)
+                out.append(M if name == "root_moment" else M * (0.5 * self.h) / self.EI)
+            elif name == "tip_acceleration":
+                g = Ld / L
+                utt = (self.phi1 @ qdd - g * (self.phi1 @ qd) - 0.5 * (Ldd / L) * a + 0.75 * g * g * a) / r
+                out.append(utt + thdd * L + 2.0 * thd * Ld - thd * thd * u)
+        return np.array(out)
+
+
 class _Plant:
     """The arm as a function of (t, x, u): the right-hand side and the outputs of
     :func:`linearize` / :func:`nlsys`, on one :class:`Problem` (a frozen-time evaluator)."""
 
     def __init__(self, model, joints, kinds, loads, inputs, outputs, section_height):
         from .integrate.problem import Problem
-        from .model.modes import mode_shapes
 
         self.model, self.kinds = model, kinds
         self.joints = joints  # the two drives the Problem evaluates
@@ -131,10 +177,7 @@ class _Plant:
         self.inputs = list(inputs)
         self.outputs = list(outputs)
         self.h = section_height
-        eps = model.integrals.eps
-        self.phi1 = mode_shapes(eps, np.array([1.0]), 0)[:, 0]
-        self.phi2_0 = mode_shapes(eps, np.array([0.0]), 2)[:, 0]
-        self.rho, self.EI = model.mass_per_length, model.flexural_rigidity
+        self.output = OutputMap(model, outputs, section_height)
 
     def _y(self, x):
         y = np.zeros(2 * self.nr + 2, dtype=np.result_type(x, float))
@@ -177,34 +220,6 @@ class _Plant:
         n = self.n
         return ok, dy[self.idx].copy(), W[S * n:S * n + n].copy(), W[SD * n:SD * n + n].copy(), \
             W[ACC * n:ACC * n + n].copy()
-
-    def output(self, s, sd, acc):
-        """The outputs (module docstring) from the full coordinates, rates and accelerations."""
-        L, Ld, Ldd, thd, thdd = s[0], sd[0], acc[0], sd[1], acc[1]
-        q, qd, qdd = s[2:], sd[2:], acc[2:]
-        r = np.sqrt(self.rho * L)
-        a = self.phi1 @ q
-        u = a / r
-        out = []
-        names = ["L", "theta", *(f"q{i + 1}" for i in range(self.k))]
-        rates = [nm + "_rate" for nm in names]
-        for name in self.outputs:
-            if name in names:
-                out.append(s[names.index(name)])
-            elif name in rates:
-                out.append(sd[rates.index(name)])
-            elif name == "tip_deflection":
-                out.append(u)
-            elif name == "tip_velocity":
-                out.append(self.phi1 @ qd / r - 0.5 * (Ld / L) * u)
-            elif name in ("root_moment", "root_strain"):
-                M = self.EI * (self.phi2_0 @ q) / (r * L**2)
-                out.append(M if name == "root_moment" else M * (0.5 * self.h) / self.EI)
-            elif name == "tip_acceleration":
-                g = Ld / L
-                utt = (self.phi1 @ qdd - g * (self.phi1 @ qd) - 0.5 * (Ldd / L) * a + 0.75 * g * g * a) / r
-                out.append(utt + thdd * L + 2.0 * thd * Ld - thd * thd * u)
-        return np.array(out)
 
     def linear(self, t, x0, u0):
         """(A, B, C, D) at (t, x0, u0): A from Problem.jacobian, the rest by the complex step."""

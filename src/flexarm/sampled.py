@@ -1,0 +1,459 @@
+r"""Sampled controllers and sensors in the loop: :func:`simulate_sampled`.
+
+A run on the compiled path (:class:`flexarm.Simulator`) with a discrete-time controller: at every
+sample t_k = t_start + k Ts the sensors are read, ``controller(t_k, measurements)`` returns the
+free joints' loads (``dict(force=F, torque=T)``, a missing or None entry keeps the held value),
+and the loads are held over [t_k, t_k + Ts) (zero-order hold). The sampled loop is a separate
+function rather than a ``controller=`` option of :func:`flexarm.simulate`: ``simulate`` is one
+call of one integrator with a fixed right-hand side (both backends, events, batch), while a
+sampled loop is many short integrations on the Simulator with Python in between; keeping the two
+apart leaves ``integrate/simulate.py`` unchanged.
+
+Sensors (:class:`Sensor`; readings in SI units)
+-----------------------------------------------
+* joint encoders ``length`` [m], ``angle`` [rad], ``length_rate`` [m/s], ``angle_rate`` [rad/s];
+* ``tip_deflection`` [m], ``tip_velocity`` [m/s] (hub frame), ``root_moment`` [N m],
+  ``root_strain`` [-] (needs ``section_height`` h: eps = u''(0) h/2), ``tip_acceleration``
+  [m/s^2] (transverse, inertial frame, without gravity): the output functions of
+  :func:`flexarm.linearize` (:class:`flexarm.linear.OutputMap`, one set of formulas), the
+  accelerations of ``tip_acceleration`` from the right-hand side at the sample (exact, not
+  finite-differenced: :meth:`flexarm.integrate.Problem.evaluate` with the held loads);
+* modal coordinates ``q1..qk`` [m kg^1/2] and ``q1_rate..qk_rate``: not measurable on a real
+  arm; they give :class:`LQR` its full state without an observer.
+
+Each sensor may add seeded Gaussian noise (std ``noise``, one ``numpy.random.default_rng(seed)``
+for the run, drawn in the sensors' order at every sample) and a delay of whole samples (the
+reading at t_k is the value at t_{k-n}; before the first n samples, the value at t_start).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import drives as _drives
+from .model import Model
+from .model.checks import check_real
+from .results import SimulationResult
+
+__all__ = ["Sensor", "SENSORS", "simulate_sampled", "SampledResult", "Controller", "PDTracking",
+           "StrainRateFeedback", "Sum", "LQR", "lqr_gains", "LQRGains"]
+
+#: the sensors besides the modal coordinates q1..qk, q1_rate..qk_rate
+SENSORS = ("length", "angle", "length_rate", "angle_rate", "tip_deflection", "tip_velocity", "root_moment",
+           "root_strain", "tip_acceleration")
+_DERIVED = ("tip_deflection", "tip_velocity", "root_moment", "root_strain", "tip_acceleration")
+_JOINT_LOAD = {"length": "force", "angle": "torque"}
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """A sensor: ``name`` (:data:`SENSORS` or ``q1..``/``q1_rate..``), Gaussian noise of std
+    ``noise`` (in the reading's unit, seeded by :func:`simulate_sampled`'s ``seed``) and a
+    ``delay`` of whole samples."""
+
+    name: str
+    noise: float = 0.0
+    delay: int = 0
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not (self.name in SENSORS or _modal_index(self.name) is not None):
+            raise ValueError(f"sensor name must be one of {', '.join(SENSORS)}, q1.., q1_rate.., got {self.name!r}")
+        noise = check_real("noise", self.noise)
+        if not 0.0 <= noise < math.inf:
+            raise ValueError(f"noise must be finite and >= 0, got {self.noise!r}")
+        object.__setattr__(self, "noise", noise)
+        if isinstance(self.delay, bool) or not isinstance(self.delay, (int, np.integer)) or self.delay < 0:
+            raise ValueError(f"delay must be a whole number of samples >= 0, got {self.delay!r}")
+        object.__setattr__(self, "delay", int(self.delay))
+
+
+def _modal_index(name):
+    """(i, rate) for 'q<i>' / 'q<i>_rate' (i from 1), else None."""
+    if not name.startswith("q"):
+        return None
+    body, rate = (name[1:-5], True) if name.endswith("_rate") else (name[1:], False)
+    if not body.isdigit() or int(body) < 1:
+        return None
+    return int(body) - 1, rate
+
+
+def _sensors(sensors, model):
+    if sensors is None:
+        sensors = ("length", "angle", "length_rate", "angle_rate", "tip_deflection")
+    if isinstance(sensors, (str, Sensor)):
+        sensors = (sensors,)
+    try:
+        out = [s if isinstance(s, Sensor) else Sensor(s) for s in sensors]
+    except TypeError:
+        raise ValueError(f"sensors must be a sequence of names or Sensor, got {sensors!r}") from None
+    names = [s.name for s in out]
+    if not out or len(set(names)) != len(names):
+        raise ValueError(f"sensors must be a non-empty sequence of distinct sensors, got {names!r}")
+    for s in out:
+        m = _modal_index(s.name)
+        if m is not None and m[0] >= model.n_modes:
+            raise ValueError(f"sensors: {s.name!r} but the model has {model.n_modes} modes")
+    return out
+
+
+#: the result of :func:`simulate_sampled`: the run at the sample times (a SimulationResult),
+#: the sample times [s], the readings {name: array} (noise and delay included), the true values
+#: {name: array} (neither), the commands {"force", "torque": array} held from each sample
+SampledResult = namedtuple("SampledResult", "result t measurements truth commands")
+
+
+def simulate_sampled(model: Model, length, angle, t_end: float, *, controller, sample_time: float, sensors=None,
+                     section_height=None, seed=0, t_start: float = 0.0, **options) -> SampledResult:
+    """Simulate the arm with a sampled controller in the loop (module docstring).
+
+    Parameters
+    ----------
+    model : Model
+    length, angle : drive or number
+        As in :class:`flexarm.Simulator`: built-in prescribed profiles or :class:`flexarm.Free`
+        joints (constant initial load) for the joints the controller drives.
+    t_end : float
+        End time [s]; the last sample interval is shortened to end there.
+    controller : callable
+        ``controller(t, measurements) -> dict(force=..., torque=...)`` (measurements: a dict of
+        the sensors' readings); its ``reset()`` is called first if it has one.
+    sample_time : float
+        Ts [s] > 0.
+    sensors : sequence of str or Sensor, optional
+        Default the encoders and ``tip_deflection``.
+    section_height : float, optional
+        h [m] for ``root_strain``.
+    seed : int
+        Seed of the sensor noise.
+    t_start, **options
+        As in :class:`flexarm.Simulator` (``q0``, ``tip_deflection``, ``rtol``, ...).
+    """
+    from .integrate.stepper import Simulator
+    from .linear import OutputMap
+
+    if not isinstance(model, Model):
+        raise ValueError(f"model must be a flexarm.Model, got {type(model).__name__}")
+    if not callable(controller):
+        raise ValueError(f"controller must be callable as controller(t, measurements), got {controller!r}")
+    Ts = check_real("sample_time", sample_time)
+    if not 0.0 < Ts < math.inf:
+        raise ValueError(f"sample_time must be finite and > 0 [s], got {sample_time!r}")
+    t0 = check_real("t_start", t_start)
+    t_end = check_real("t_end", t_end)
+    if not t_end > t0:
+        raise ValueError(f"t_end must be > t_start = {t0!r} s, got {t_end!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    sens = _sensors(sensors, model)
+    names = [s.name for s in sens]
+    derived = [n for n in names if n in _DERIVED]
+    if "root_strain" in derived:
+        h = None if section_height is None else check_real("section_height", section_height)
+        if h is None or not 0.0 < h < math.inf:
+            raise ValueError(f"section_height must be given (> 0 [m]) for the root_strain sensor, "
+                             f"got {section_height!r}")
+    else:
+        h = section_height
+    omap = OutputMap(model, derived, h) if derived else None
+    need_acc = "tip_acceleration" in derived
+
+    sim = Simulator(model, length, angle, t_start=t0, **options)
+    problem = sim.problem
+    if need_acc and sim._nd < model.n_modes:
+        raise ValueError("the tip_acceleration sensor needs all modes dynamic (dynamic_modes)")
+    free = {"force": not problem.drives[0].prescribed, "torque": not problem.drives[1].prescribed}
+    rng = np.random.default_rng(int(seed))
+    if hasattr(controller, "reset"):
+        controller.reset()
+    n_samples = max(1, int(math.ceil((t_end - t0) / Ts - 1e-9)))
+
+    k = model.n_modes
+    n = k + 2
+
+    def true_values():
+        o = sim.outputs
+        vals = {"length": o.length, "angle": o.angle, "length_rate": o.length_rate, "angle_rate": o.angle_rate}
+        s, sd = sim.state
+        if omap is not None:
+            acc = np.zeros(n)
+            if need_acc:
+                y = np.r_[s, sd, 0.0, 0.0]
+                ok, W, _ = problem.evaluate(sim.t, y)
+                from .physics.state import ACC
+
+                acc = W[ACC * n:ACC * n + n].real.copy()
+            vals.update(zip(derived, (float(v) for v in omap(s, sd, acc))))
+        for name in names:
+            m = _modal_index(name)
+            if m is not None:
+                vals[name] = float(sd[2 + m[0]] if m[1] else s[2 + m[0]])
+        return [vals[nm] for nm in names]
+
+    T = [sim.t]
+    S, SD, WK, DS, F, TQ = [], [], [], [], [], []
+    truth = []
+    meas = []
+    cmd_f, cmd_t = [], []
+
+    def record():
+        s, sd = sim.state
+        S.append(s)
+        SD.append(sd)
+        WK.append(sim.work)
+        DS.append(sim.dissipated)
+        F.append(sim.outputs.force)
+        TQ.append(sim.outputs.torque)
+
+    record()
+    for i in range(n_samples + 1):
+        truth.append(true_values())
+        reading = []
+        for j, sn in enumerate(sens):
+            v = truth[max(0, i - sn.delay)][j]
+            if sn.noise > 0.0:
+                v = v + sn.noise * rng.standard_normal()
+            reading.append(v)
+        meas.append(reading)
+        if i == n_samples or sim.status != 0:
+            break
+        t = sim.t
+        u = controller(t, dict(zip(names, reading)))
+        if u is None:
+            u = {}
+        if not isinstance(u, dict) or not set(u) <= {"force", "torque"}:
+            raise ValueError(f"controller must return a dict with keys 'force' and/or 'torque', got {u!r}")
+        for key in ("force", "torque"):
+            if u.get(key) is not None and not free[key]:
+                raise ValueError(f"controller returned {key} for a prescribed joint")
+        f, tq = u.get("force"), u.get("torque")
+        f = None if f is None else float(f)
+        tq = None if tq is None else float(tq)
+        dt = Ts if i < n_samples - 1 else t_end - t
+        if dt <= 0.0:  # (round-off: the last interval vanished)
+            break
+        sim.step(dt, force=f, torque=tq)
+        cmd_f.append(float(sim.P[sim._slot[0]]) if free["force"] else math.nan)
+        cmd_t.append(float(sim.P[sim._slot[1]]) if free["torque"] else math.nan)
+        T.append(sim.t)
+        record()
+
+    steps = None
+    result = SimulationResult(model=model, t=np.array(T), s=np.array(S), sdot=np.array(SD), work=np.array(WK),
+                              dissipated=np.array(DS), force=np.array(F), torque=np.array(TQ), status=sim.status,
+                              message=sim.message, nfev=0, njev=0, nlu=0, method="DOP853", rtol=problem.rtol,
+                              atol=problem.atol, backend="fast", dynamic_modes=sim._nd, steps=steps,
+                              t_event=sim.t if sim.status == 1 else None)
+    truth = np.array(truth)[:len(T)]
+    meas = np.array(meas)[:len(T)]
+    return SampledResult(result, np.array(T), {nm: meas[:, j] for j, nm in enumerate(names)},
+                         {nm: truth[:, j] for j, nm in enumerate(names)},
+                         {"force": np.array(cmd_f), "torque": np.array(cmd_t)})
+
+
+# ------------------------------------------------------------------------ controllers
+class Controller:
+    """Base of the built-in controllers: ``c(t, measurements) -> dict``; ``a + b`` is
+    :class:`Sum` (the commands added joint by joint); ``reset()`` clears internal state."""
+
+    def reset(self):
+        pass
+
+    def __call__(self, t, m):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def __add__(self, other):
+        if not callable(other):
+            return NotImplemented
+        return Sum(self, other)
+
+
+class Sum(Controller):
+    """The sum of controllers' commands (``force`` and ``torque`` separately; None: absent)."""
+
+    def __init__(self, *parts):
+        if not parts or not all(callable(p) for p in parts):
+            raise ValueError(f"parts must be one or more controllers, got {parts!r}")
+        flat = []
+        for p in parts:
+            flat.extend(p.parts if isinstance(p, Sum) else (p,))
+        self.parts = tuple(flat)
+
+    def reset(self):
+        for p in self.parts:
+            if hasattr(p, "reset"):
+                p.reset()
+
+    def __call__(self, t, m):
+        out = {}
+        for p in self.parts:
+            for key, v in (p(t, m) or {}).items():
+                if v is not None:
+                    out[key] = out.get(key, 0.0) + v
+        return out
+
+    def __repr__(self):
+        return " + ".join(map(repr, self.parts))
+
+
+def _gain(name, value):
+    v = check_real(name, value)
+    if not 0.0 <= v < math.inf:
+        raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+    return v
+
+
+def _joint(joint):
+    if joint not in _JOINT_LOAD:
+        raise ValueError(f"joint must be 'length' or 'angle', got {joint!r}")
+    return joint
+
+
+class PDTracking(Controller):
+    """PD tracking of a reference profile by a force-driven joint.
+
+    ``load = inertia * ref_acc + kp (ref - x) + kd (ref_rate - x_rate)`` with (ref, ref_rate,
+    ref_acc) = ``reference.evaluate(t)`` (any prescribed drive, e.g. :class:`flexarm.Smooth`),
+    x, x_rate the encoders ``joint`` and ``joint + '_rate'``; ``inertia`` (an estimate [kg] or
+    [kg m^2], default 0: no feed-forward) and ``bias`` (a constant load) are optional."""
+
+    def __init__(self, joint, reference, kp, kd, inertia=0.0, bias=0.0):
+        self.joint = _joint(joint)
+        if not isinstance(reference, _drives.Prescribed):
+            raise ValueError(f"reference must be a prescribed drive (e.g. flexarm.Smooth), got {reference!r}")
+        self.reference = reference
+        self.kp, self.kd, self.inertia = _gain("kp", kp), _gain("kd", kd), _gain("inertia", inertia)
+        self.bias = check_real("bias", bias)
+        self.key = _JOINT_LOAD[joint]
+
+    def __call__(self, t, m):
+        r, rd, rdd = self.reference.evaluate(t)
+        x, xd = m[self.joint], m[self.joint + "_rate"]
+        return {self.key: self.bias + self.inertia * rdd + self.kp * (r - x) + self.kd * (rd - xd)}
+
+    def __repr__(self):
+        return f"PDTracking({self.joint!r}, {self.reference!r}, kp={self.kp}, kd={self.kd}, inertia={self.inertia})"
+
+
+class StrainRateFeedback(Controller):
+    """Root-strain-rate feedback to the hub torque: ``torque = gain * d(eps)/dt`` [N m].
+
+    The rate is the backward difference of consecutive ``root_strain`` readings (0 at the first
+    sample), low-passed by a first-order filter of corner ``cutoff`` [rad/s] (None: unfiltered;
+    the root curvature weights the higher modes by their phi''(0), which a raw difference at a
+    fast sample rate feeds back out of phase). With the paper's sign conventions a negative
+    gain [N m s] damps the first mode (the example and the tests use it). ``sensor`` may be
+    ``"root_moment"`` (gain in [m s])."""
+
+    def __init__(self, gain, sensor="root_strain", joint="angle", cutoff=None):
+        self.gain = check_real("gain", gain)
+        if sensor not in ("root_strain", "root_moment"):
+            raise ValueError(f"sensor must be 'root_strain' or 'root_moment', got {sensor!r}")
+        self.sensor = sensor
+        self.key = _JOINT_LOAD[_joint(joint)]
+        if cutoff is not None:
+            cutoff = check_real("cutoff", cutoff)
+            if not 0.0 < cutoff < math.inf:
+                raise ValueError(f"cutoff must be finite and > 0 [rad/s], got {cutoff!r}")
+        self.cutoff = cutoff
+        self.reset()
+
+    def reset(self):
+        self._prev = None
+        self._rate = 0.0
+
+    def __call__(self, t, m):
+        e = m[self.sensor]
+        if self._prev is not None and t > self._prev[0]:
+            dt = t - self._prev[0]
+            raw = (e - self._prev[1]) / dt
+            a = 1.0 if self.cutoff is None else 1.0 - math.exp(-self.cutoff * dt)
+            self._rate += a * (raw - self._rate)
+        self._prev = (t, e)
+        return {self.key: self.gain * self._rate}
+
+    def __repr__(self):
+        return f"StrainRateFeedback({self.gain}, sensor={self.sensor!r}, cutoff={self.cutoff})"
+
+
+#: :func:`lqr_gains`: K (inputs x states), the state and input names, the linear model, and the
+#: closed-loop poles
+LQRGains = namedtuple("LQRGains", "K states inputs sys poles")
+_STATE_SENSOR = {"L": "length", "theta": "angle", "L_rate": "length_rate", "theta_rate": "angle_rate"}
+
+
+def lqr_gains(model: Model, length: float, Q, R, *, hub="free", length_joint="locked", angle=0.0,
+              angle_rate=0.0) -> LQRGains:
+    """LQR gains for the named states of :func:`flexarm.linearize` (free joints' loads as inputs).
+
+    ``Q``: a dict {state name: weight} (a diagonal, others 0) or a square matrix in
+    ``sys.state_labels`` order; ``R``: a number, a dict {input name: weight} or a matrix.
+    """
+    import control
+
+    from .linear import linearize
+
+    sys = linearize(model, length, angle=angle, angle_rate=angle_rate, length_joint=length_joint, hub=hub)
+    states, inputs = list(sys.state_labels), list(sys.input_labels)
+    if not inputs:
+        raise ValueError("hub and/or length_joint must be 'free' (the LQR's inputs are their loads)")
+
+    def matrix(name, W, labels):
+        if isinstance(W, dict):
+            bad = set(W) - set(labels)
+            if bad:
+                raise ValueError(f"{name}: unknown names {sorted(bad)} (have {labels})")
+            return np.diag([float(W.get(s, 0.0)) for s in labels])
+        W = np.atleast_2d(np.asarray(W, dtype=float))
+        if W.size == 1:
+            W = W[0, 0] * np.eye(len(labels))
+        if W.shape != (len(labels), len(labels)):
+            raise ValueError(f"{name} must be {len(labels)} x {len(labels)} ({labels}), got shape {W.shape}")
+        return W
+
+    Qm, Rm = matrix("Q", Q, states), matrix("R", R, inputs)
+    K, _, E = control.lqr(sys, Qm, Rm)
+    return LQRGains(np.asarray(K), states, inputs, sys, E)
+
+
+class LQR(Controller):
+    """State feedback u = u_ff - K (x - x_ref) with the gains of :func:`lqr_gains`.
+
+    Observer-free: the full state is measured (the encoders and the modal sensors q1.., q1_rate..,
+    which :func:`simulate_sampled` reads from the simulation; a real arm needs an observer).
+    ``references``: {joint: prescribed drive} for the free joints' reference positions and rates
+    (the modal references are 0), with ``inertia`` {joint: estimate} for feed-forward."""
+
+    def __init__(self, gains: LQRGains, references=None, inertia=None):
+        if not isinstance(gains, LQRGains):
+            raise ValueError(f"gains must be an lqr_gains() result, got {gains!r}")
+        self.gains = gains
+        self.references = dict(references or {})
+        self.inertia = dict(inertia or {})
+        for j, d in self.references.items():
+            _joint(j)
+            if not isinstance(d, _drives.Prescribed):
+                raise ValueError(f"references[{j!r}] must be a prescribed drive, got {d!r}")
+        self.sensors = [_STATE_SENSOR.get(s, s) for s in gains.states]
+        self.x0 = np.asarray(gains.sys.operating_point["x"], dtype=float)
+        self.u0 = np.asarray(gains.sys.operating_point["u"], dtype=float)
+
+    def __call__(self, t, m):
+        x = np.array([m[s] for s in self.sensors]) - self.x0
+        ff = np.zeros(len(self.gains.inputs))
+        for joint, d in self.references.items():
+            r, rd, rdd = d.evaluate(t)
+            i, ir = self.sensors.index(joint), self.sensors.index(joint + "_rate")
+            x[i] -= r - self.x0[i]
+            x[ir] -= rd - self.x0[ir]
+            key = "F" if joint == "length" else "T"
+            if key in self.gains.inputs:
+                ff[self.gains.inputs.index(key)] += self.inertia.get(joint, 0.0) * rdd
+        u = self.u0 + ff - self.gains.K @ x
+        return {("force" if name == "F" else "torque"): float(v) for name, v in zip(self.gains.inputs, u)}
+
+    def __repr__(self):
+        return f"LQR(states={self.gains.states}, inputs={self.gains.inputs})"
