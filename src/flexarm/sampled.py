@@ -221,7 +221,11 @@ def simulate_sampled(model: Model, length, angle, t_end: float, *, controller, s
         if i == n_samples or sim.status != 0:
             break
         t = sim.t
-        u = controller(t, dict(zip(names, reading)))
+        try:
+            u = controller(t, dict(zip(names, reading)))
+        except KeyError as exc:
+            raise ValueError(f"controller read the measurement {exc.args[0]!r}, which is not among the sensors "
+                             f"{names}") from exc
         if u is None:
             u = {}
         if not isinstance(u, dict) or not set(u) <= {"force", "torque"}:
@@ -344,9 +348,11 @@ class StrainRateFeedback(Controller):
     The rate is the backward difference of consecutive ``root_strain`` readings (0 at the first
     sample), low-passed by a first-order filter of corner ``cutoff`` [rad/s] (None: unfiltered;
     the root curvature weights the higher modes by their phi''(0), which a raw difference at a
-    fast sample rate feeds back out of phase). With the paper's sign conventions a negative
-    gain [N m s] damps the first mode (the example and the tests use it). ``sensor`` may be
-    ``"root_moment"`` (gain in [m s])."""
+    fast sample rate feeds back out of phase). A positive gain [N m s] damps the first flexible
+    mode on a short beam with a stiff hub loop (``tests/test_sampled.py``: 1.8 m, PD 120/60, gain
+    1000-2000: residual vibration / 1.7); it is not a collocated damper, and on a long beam
+    (3.6 m) the same sign takes damping from the slow hub-beam mode (``docs/control.md``).
+    ``sensor`` may be ``"root_moment"`` (gain in [m s])."""
 
     def __init__(self, gain, sensor="root_strain", joint="angle", cutoff=None):
         self.gain = check_real("gain", gain)

@@ -1,0 +1,190 @@
+"""flexarm.sampled: sampled controllers and sensors in the loop (simulate_sampled)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import flexarm
+from flexarm.sampled import LQR, PDTracking, Sensor, StrainRateFeedback, Sum, lqr_gains, simulate_sampled
+
+MODEL = flexarm.Model(3.657, 4.015, 756.65, hub_inertia=1.0, n_modes=3)
+L0 = 1.8
+#: the rigid arm's inertia about the hub at L0: Jh + rho (L^3 + (Lt - L)^3) / 3 [kg m^2] (the beam
+#: passes through the hub: its rear part turns too)
+J = 1.0 + 4.015 * (L0**3 + (3.657 - L0)**3) / 3.0
+REF = flexarm.Smooth(0.0, math.pi / 2, 1.5)
+KP, KD = 120.0, 60.0
+
+
+def pd(inertia=J):
+    return PDTracking("angle", REF, kp=KP, kd=KD, inertia=inertia)
+
+
+def run(ctl, t_end=3.5, Ts=1e-3, **kw):
+    kw.setdefault("sensors", ["angle", "angle_rate", "tip_deflection", "root_strain"])
+    kw.setdefault("section_height", 0.05)
+    return simulate_sampled(MODEL, L0, flexarm.Free(0.0), t_end, controller=ctl, sample_time=Ts, **kw)
+
+
+def test_pd_tracks_smooth_reference():
+    r = run(pd())
+    assert r.result.success and r.result.backend == "fast"
+    err = r.result.angle - np.array([REF.evaluate(t)[0] for t in r.t])
+    # with the rigid inertia as feed-forward, the loop sees the beam's flexible root reaction as a
+    # disturbance d: its bandwidth sqrt(kp/J) = 2.6 rad/s (zeta = kd/(2 sqrt(kp J)) = 0.66) is far
+    # below the first flexible mode (19.7 rad/s), so e ~ d/kp; d is the bending part of the root
+    # moment, a few N m for this move (peak tip deflection ~ 1 cm): d/kp ~ 2.5 N m / 120 = 0.02
+    # rad (measured 8.4 mrad); settled to 2 mrad 1.5 s after the move
+    assert abs(err).max() < 0.02
+    assert abs(err[r.t > 3.0]).max() < 2e-3
+    assert r.commands["torque"].shape == (len(r.t) - 1,)
+    assert np.isnan(r.commands["force"]).all()
+
+
+def test_converges_to_continuous_free_load_first_order():
+    ff = 8.0
+
+    def law(t, s, sd):
+        x, xd, xdd = REF.evaluate(t)
+        return ff * xdd + KP * (x - s[1]) + KD * (xd - sd[1])
+
+    t_end = 1.0
+    cont = flexarm.simulate(MODEL, L0, flexarm.Free(0.0, load=law), t_end, t_eval=[t_end], rtol=1e-10, atol=1e-12)
+    assert cont.backend == "plain"
+    errs = []
+    for Ts in (4e-3, 2e-3, 1e-3):
+        r = run(pd(ff), t_end=t_end, Ts=Ts, rtol=1e-10, atol=1e-12, sensors=["angle", "angle_rate"])
+        assert r.t[-1] == pytest.approx(t_end)
+        errs.append(abs(r.result.angle[-1] - cont.angle[-1]))
+    ratios = [errs[0] / errs[1], errs[1] / errs[2]]
+    assert errs[2] < 1e-3
+    for q in ratios:  # first order: halving Ts halves the error
+        assert 1.6 < q < 2.5, (errs, ratios)
+
+
+def residual(r, after=2.0):
+    td = r.truth["tip_deflection"][r.t > after]
+    return 0.5 * (td.max() - td.min())
+
+
+def test_strain_rate_feedback_reduces_residual_vibration():
+    a = run(pd())
+    b = run(pd() + StrainRateFeedback(2000.0))
+    assert a.result.success and b.result.success
+    ratio = residual(a) / residual(b)
+    assert ratio > 1.5, ratio
+
+
+def test_sum_adds_commands():
+    s = Sum(lambda t, m: {"torque": 1.0}, lambda t, m: {"torque": 2.0, "force": None})
+    assert s(0.0, {}) == {"torque": 3.0}
+    c = pd() + StrainRateFeedback(1.0) + (lambda t, m: {"torque": 0.5})
+    assert isinstance(c, Sum) and len(c.parts) == 3
+
+
+def test_noise_reproducible_with_seed():
+    sens = [Sensor("angle", noise=1e-3), "angle_rate", Sensor("tip_deflection", noise=1e-4)]
+    a = run(pd(), t_end=0.3, sensors=sens, seed=3)
+    b = run(pd(), t_end=0.3, sensors=sens, seed=3)
+    c = run(pd(), t_end=0.3, sensors=sens, seed=4)
+    assert np.array_equal(a.measurements["angle"], b.measurements["angle"])
+    assert np.array_equal(a.result.angle, b.result.angle)
+    assert not np.array_equal(a.measurements["angle"], c.measurements["angle"])
+    dev = a.measurements["tip_deflection"] - a.truth["tip_deflection"]
+    assert 0.7e-4 < dev.std() < 1.3e-4
+
+
+def test_delay_is_exact_whole_samples():
+    n = 7
+    r = run(pd(), t_end=0.3, sensors=[Sensor("angle", delay=n), "angle_rate", Sensor("tip_deflection", delay=2)])
+    m, tr = r.measurements["angle"], r.truth["angle"]
+    assert np.array_equal(m[n:], tr[:-n])
+    assert np.all(m[:n] == tr[0])
+    assert np.array_equal(r.measurements["tip_deflection"][2:], r.truth["tip_deflection"][:-2])
+    assert np.array_equal(r.measurements["angle_rate"], r.truth["angle_rate"])
+
+
+def test_sensors_match_linear_output_map_and_state():
+    r = run(pd(), t_end=0.5, sensors=["angle", "angle_rate", "q1", "q2_rate", "root_strain", "root_moment", "tip_acceleration"])
+    res = r.result
+    assert np.array_equal(r.truth["q1"], res.q[:, 0])
+    assert np.array_equal(r.truth["q2_rate"], res.sdot[:, 3])
+    # strain = moment (h/2) / EI
+    assert np.allclose(r.truth["root_strain"], r.truth["root_moment"] * 0.025 / 756.65, rtol=1e-12, atol=0)
+    # tip acceleration: the exact value against the central difference of the transverse tip
+    # velocity in the hub frame (L locked: v_perp = u_dot + L theta_dot, v_axial = -theta_dot u;
+    # a_perp = d v_perp/dt + theta_dot v_axial)
+    u = (res.q @ _phi1()) / math.sqrt(4.015 * L0)
+    u_dot = (res.sdot[:, 2:] @ _phi1()) / math.sqrt(4.015 * L0)
+    a_fd = np.gradient(u_dot + L0 * res.angle_rate, r.t) - res.angle_rate**2 * u
+    a = r.truth["tip_acceleration"]
+    assert np.allclose(a[5:-5], a_fd[5:-5], rtol=0, atol=2e-3 * abs(a).max())
+
+
+def _phi1():
+    from flexarm.model.modes import mode_shapes
+
+    return mode_shapes(MODEL.integrals.eps, np.array([1.0]), 0)[:, 0]
+
+
+def test_lqr_gains_and_tracking():
+    g = lqr_gains(MODEL, L0, {"theta": 100.0, "theta_rate": 1.0}, 0.01)
+    assert g.states[0] == "theta" and g.inputs == ["T"] and g.K.shape == (1, 8)
+    assert np.all(np.real(g.poles) < 0)
+    ctl = LQR(g, references={"angle": REF}, inertia={"angle": 8.0})
+    sens = ["angle", "angle_rate", "q1", "q2", "q3", "q1_rate", "q2_rate", "q3_rate", "tip_deflection"]
+    r = run(ctl, sensors=sens)
+    assert r.result.success
+    assert abs(r.result.angle[-1] - math.pi / 2) < 1e-2
+
+
+@pytest.mark.parametrize("kw, word", [
+    (dict(sample_time=0.0), "sample_time"),
+    (dict(sample_time=-1e-3), "sample_time"),
+    (dict(sample_time="x"), "sample_time"),
+    (dict(controller=3), "controller"),
+    (dict(sensors=["angle", "nope"]), "sensor name"),
+    (dict(sensors=["angle", "angle"]), "sensors"),
+    (dict(sensors=["q9"]), "sensors"),
+    (dict(sensors=["root_strain"], section_height=None), "section_height"),
+    (dict(seed=-1), "seed"),
+    (dict(t_end=0.0), "t_end"),
+    (dict(sensors=["angle"]), "angle_rate"),
+])
+def test_bad_arguments(kw, word):
+    args = dict(controller=pd(), sample_time=1e-3, t_end=0.1)
+    args.update(kw)
+    t_end = args.pop("t_end")
+    with pytest.raises(ValueError, match=word):
+        simulate_sampled(MODEL, L0, flexarm.Free(0.0), t_end, **args)
+
+
+def test_bad_controller_parts():
+    with pytest.raises(ValueError, match="delay"):
+        Sensor("angle", delay=-1)
+    with pytest.raises(ValueError, match="delay"):
+        Sensor("angle", delay=1.5)
+    with pytest.raises(ValueError, match="noise"):
+        Sensor("angle", noise=-1.0)
+    with pytest.raises(ValueError, match="joint"):
+        PDTracking("elbow", REF, 1.0, 1.0)
+    with pytest.raises(ValueError, match="reference"):
+        PDTracking("angle", 3.0, 1.0, 1.0)
+    with pytest.raises(ValueError, match="kp"):
+        PDTracking("angle", REF, -1.0, 1.0)
+    with pytest.raises(ValueError, match="cutoff"):
+        StrainRateFeedback(1.0, cutoff=0.0)
+    with pytest.raises(ValueError, match="Q"):
+        lqr_gains(MODEL, L0, {"nope": 1.0}, 1.0)
+    with pytest.raises(ValueError, match="force"):  # the length joint is prescribed (locked at L0)
+        simulate_sampled(MODEL, L0, flexarm.Free(0.0), 0.1, controller=lambda t, m: {"force": 1.0},
+                         sample_time=1e-2)
+    with pytest.raises(ValueError, match="controller"):
+        simulate_sampled(MODEL, L0, flexarm.Free(0.0), 0.1, controller=lambda t, m: {"torq": 1.0},
+                         sample_time=1e-2)
+
+
+def test_lazy_exports():
+    assert flexarm.simulate_sampled is simulate_sampled
+    assert flexarm.PDTracking is PDTracking and flexarm.lqr_gains is lqr_gains
