@@ -201,3 +201,28 @@ def test_result_table_summary_and_files(model, tmp_path):
     r.to_csv(path)
     assert path.read_text().splitlines()[0].startswith("t,length") and oct(path.stat().st_mode & 0o777) != "0o600"
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left
+
+
+def test_a_built_in_profile_as_a_load_stays_on_the_compiled_path(model):
+    """Issue 10 §3: a time-varying force/torque given as a built-in profile (its position value
+    is the load) runs compiled and equals the same load as a Python callable on the plain path."""
+    from flexarm.drives import Sinusoid
+
+    hub = flexarm.Model(**PAPER_BEAM, n_modes=3, hub_inertia=1.0)
+    A, f = 2.0, 1.5
+    prof = Free(0.0, 0.0, load=Sinusoid(0.0, A, f))
+    call = Free(0.0, 0.0, load=lambda t: A * math.sin(2 * math.pi * f * t))
+    kw = dict(tip_deflection=-0.002, output_step=0.01, rtol=1e-10, atol=1e-13)
+    a = flexarm.simulate(hub, ConstantRate(1.8, 0.2), prof, 1.5, **kw)
+    b = flexarm.simulate(hub, ConstantRate(1.8, 0.2), call, 1.5, **kw)
+    assert a.backend == "fast" and a.backend_reason is None and b.backend == "plain" and a.status == b.status == 0
+    np.testing.assert_allclose(a.torque, A * np.sin(2 * np.pi * f * a.t), rtol=0, atol=1e-12)
+    amp = np.max(np.abs(b.tip_deflection))
+    np.testing.assert_allclose(a.tip_deflection, b.tip_deflection, rtol=0, atol=1e-6 * amp)
+    np.testing.assert_allclose(a.angle, b.angle, rtol=0, atol=1e-8)
+    h = a.jacobi_integral
+    np.testing.assert_allclose(h - h[0], a.work, rtol=0, atol=1e-7 * np.max(np.abs(a.work)))
+    # the Simulator holds an input on top of the profile
+    sim = flexarm.Simulator(hub, ConstantRate(1.8, 0.2), prof, tip_deflection=-0.002)
+    out = sim.step(0.25, torque=1.0)
+    assert out.torque == pytest.approx(1.0 + A * math.sin(2 * math.pi * f * 0.25), abs=1e-12)

@@ -250,13 +250,15 @@ class Free(Drive):
     rate : float, default 0
         Initial rate [m/s or rad/s].
     load : float or callable, default 0
-        Applied force F [N] (prismatic) or torque T [N m] (revolute): a constant, ``load(t)``
-        or ``load(t, s, sdot)``.
+        Applied force F [N] (prismatic) or torque T [N m] (revolute): a constant, a built-in
+        profile (its position value is the load: ``Free(0.0, load=Sinusoid(0.0, 2.0, 1.5))`` is
+        T = 2 sin(3 pi t) N m; ``Smooth`` a smooth step, ``ConstantRate`` a ramp), which keeps the
+        run on the compiled path, or a callable ``load(t)`` or ``load(t, s, sdot)`` (plain path).
 
     Attributes
     ----------
-    load_kind : {"constant", "time", "state"}
-        Which of the three forms ``load`` has (a constant load runs on the compiled path).
+    load_kind : {"constant", "profile", "time", "state"}
+        Which form ``load`` has (a constant or a profile load runs on the compiled path).
     """
 
     prescribed = False
@@ -264,7 +266,10 @@ class Free(Drive):
     def __init__(self, initial: float, rate: float = 0.0, load: float | Callable = 0.0):
         self.initial = _real("initial", initial)
         self.rate = _real("rate", rate)
-        if callable(load):
+        if isinstance(load, Prescribed) and load.code() is not None:
+            self.load_kind = "profile"  # a built-in profile's position: compiled like the profile
+            self.load = load
+        elif callable(load):
             try:
                 n = len(inspect.signature(load).parameters)
             except (TypeError, ValueError):
@@ -276,15 +281,24 @@ class Free(Drive):
             self.load_kind = "constant"
 
     def code(self):
-        """(FREE, (initial, rate, load, 0, 0)) for a constant load; None for a load callable."""
+        """(FREE, (initial, rate, load, 0, 0)) for a constant load (load 0 with a load profile,
+        :meth:`load_code`); None for a load callable."""
+        if self.load_kind == "profile":
+            return FREE, (self.initial, self.rate, 0.0, 0.0, 0.0)
         if self.load_kind != "constant":
             return None
         return FREE, (self.initial, self.rate, self.load, 0.0, 0.0)
+
+    def load_code(self):
+        """(kind, params) of a built-in load profile (:func:`profile`), or None."""
+        return self.load.code() if self.load_kind == "profile" else None
 
     def value(self, t, s, sdot) -> float:
         """The applied load at time t [N or N m]."""
         if self.load_kind == "constant":
             return self.load
+        if self.load_kind == "profile":
+            return self.load.evaluate(t)[0]
         if self.load_kind == "time":
             return float(self.load(t))
         return float(self.load(t, s, sdot))

@@ -305,6 +305,10 @@ class Problem:
                 code = (USER_PRESCRIBED if d.prescribed else USER_FREE, (0.0,) * 5)
             P[o] = code[0]
             P[o + 1:o + 6] = code[1]
+            load_code = d.load_code() if isinstance(d, _drives.Free) else None
+            if load_code is not None:  # a free joint's built-in load profile
+                P[o + _terms.LOAD_KIND] = load_code[0]
+                P[o + _terms.LOAD_KIND + 1:o + _terms.LOAD_KIND + 6] = load_code[1]
         self.P = P
         self._W = None
         self.left_domain = False  # set by rhs() at a state outside the definite domain

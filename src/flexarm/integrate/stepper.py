@@ -141,8 +141,8 @@ class Simulator:
         self._h = 0.0  # the first step selects its initial step size with the inputs it holds
         self._grid = (p.t0, 0.0, 0)  # (anchor, dt, count): t = anchor + count * dt without drift
         for j, d in enumerate(p.drives):
-            if self._slot[j] is not None:
-                self.P[self._slot[j]] = d.load
+            if self._slot[j] is not None:  # the held input adds to a load profile, if any
+                self.P[self._slot[j]] = d.load if d.load_kind == "constant" else 0.0
         self.status, self.message = 0, MSG_SUCCESS
         self._record_here()
         self._q_prev[:] = self._row[2:self._n]

@@ -15,7 +15,8 @@ Layout (``k`` = n_modes; all offsets are module constants or :func:`offsets`):
     beta_K [s], ``DAMPED`` 0/1. Then the per-run slots, which a model leaves at neutral
     values and :class:`flexarm.integrate.Problem` fills in its own copy: ``LMIN`` [m], ``RATIO``
     [-], ``ND`` dynamic modes, ``QSTOL`` quasi-static tolerance [-], ``LFLOOR`` [m], and per
-    joint ``DRIVE0``/``DRIVE1`` + (kind, p0..p4) of the drive (:func:`flexarm.drives.profile`).
+    joint ``DRIVE0``/``DRIVE1`` + (kind, p0..p4) of the drive (:func:`flexarm.drives.profile`),
+    then (load kind, l0..l4) of a free joint's load profile (kind -1: the constant load alone).
 ``P[NS + (m k + j) k + i]``, m = ``MAT_M .. MAT_H``
     the transposed modal matrices M, S, N, P, H of eqs 30-39 (element (i, j) of the matrix
     at (m, j, i): the kernel's products run down contiguous memory).
@@ -35,10 +36,11 @@ __all__ = ["build_terms", "offsets", "NS", "N_MATS", "N_VECS"]
 K, RHO, LT, ME, JH, MB, EI, G, PTIP, CF, CP, AX, GA, GT, BK, DAMPED = range(16)
 # per-run slots (integrate.Problem)
 LMIN, RATIO, ND, QSTOL, LFLOOR = range(16, 21)
-DRIVE0 = 21          # length joint: kind, then 5 parameters
-DRIVE1 = 27          # angle joint: kind, then 5 parameters
-DRIVE_SLOTS = 6
-NS = 33
+DRIVE0 = 21          # length joint: kind, 5 parameters, load-profile kind (-1: none), 5 parameters
+DRIVE1 = 33          # angle joint: the same
+DRIVE_SLOTS = 12
+LOAD_KIND = 6        # offset of a free joint's load-profile kind within its drive slots
+NS = 45
 # modal matrices (transposed) and vectors
 MAT_M, MAT_S, MAT_N, MAT_P, MAT_H = range(5)
 N_MATS = 5
@@ -74,6 +76,7 @@ def build_terms(model) -> np.ndarray:
     P[DAMPED] = 1.0 if model.damped else 0.0
     # neutral run slots: all modes dynamic, no limits (a Problem sets its own)
     P[LMIN], P[RATIO], P[ND], P[QSTOL], P[LFLOOR] = 0.0, np.inf, k, 1e-11, 1e-6 * model.total_length
+    P[DRIVE0 + LOAD_KIND] = P[DRIVE1 + LOAD_KIND] = -1.0  # no load profile
     P[om:ov] = np.stack([I.M.T, I.S.T, I.N.T, I.P.T, I.H.T]).ravel()
     P[ov:oz] = np.stack([I.d, I.tip, I.tip_slope, I.c, I.a, I.eps**2]).ravel()
     P[oz:] = np.asarray(model.modal_damping, dtype=float)

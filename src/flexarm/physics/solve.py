@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import drives as _drives
-from ..model.terms import (AX, CF, CP, DAMPED, DRIVE0, DRIVE_SLOTS, GA, K, LFLOOR, MAT_H, MAT_M, MAT_N, MAT_P,
+from ..model.terms import (AX, CF, CP, DAMPED, DRIVE0, DRIVE_SLOTS, GA, K, LFLOOR, LOAD_KIND, MAT_H, MAT_M, MAT_N, MAT_P,
                            MAT_S, ME, ND, PTIP, QSTOL, RHO, VEC_SLOPE, VEC_TIP)
 from ..model.terms import G as GRAV
 from .jit import KERNEL, njit
@@ -80,7 +80,11 @@ def ode_rhs(t, y, dy, P, W):
         kind = int(P[o])
         xi = xs + (X_IN0 if jnt == 0 else X_IN1)
         if kind == FREE:
-            W[xs + X_Q0 + jnt] = P[o + 3]  # parameters (initial, rate, load)
+            load = P[o + 3]  # parameters (initial, rate, load), plus a load profile if any
+            lk = int(P[o + LOAD_KIND])
+            if lk >= 0:
+                load += profile(lk, P, o + LOAD_KIND + 1, t)[0]
+            W[xs + X_Q0 + jnt] = load
         elif kind == USER_FREE:
             W[xs + X_Q0 + jnt] = W[xi + 3]
         elif kind == USER_PRESCRIBED:
