@@ -163,7 +163,7 @@ def simulate_sampled(model: Model, length, angle, t_end: float, *, controller, s
 
     sim = Simulator(model, length, angle, t_start=t0, **options)
     problem = sim.problem
-    if need_acc and sim._nd < model.n_modes:
+    if need_acc and sim.dynamic_modes < model.n_modes:
         raise ValueError("the tip_acceleration sensor needs all modes dynamic (dynamic_modes)")
     free = {"force": not problem.drives[0].prescribed, "torque": not problem.drives[1].prescribed}
     rng = np.random.default_rng(int(seed))
@@ -240,8 +240,9 @@ def simulate_sampled(model: Model, length, angle, t_end: float, *, controller, s
         if dt <= 0.0:  # (round-off: the last interval vanished)
             break
         sim.step(dt, force=f, torque=tq)
-        cmd_f.append(float(sim.P[sim._slot[0]]) if free["force"] else math.nan)
-        cmd_t.append(float(sim.P[sim._slot[1]]) if free["torque"] else math.nan)
+        held_f, held_t = sim.held_inputs
+        cmd_f.append(held_f if free["force"] else math.nan)
+        cmd_t.append(held_t if free["torque"] else math.nan)
         T.append(sim.t)
         record()
 
@@ -249,7 +250,7 @@ def simulate_sampled(model: Model, length, angle, t_end: float, *, controller, s
     result = SimulationResult(model=model, t=np.array(T), s=np.array(S), sdot=np.array(SD), work=np.array(WK),
                               dissipated=np.array(DS), force=np.array(F), torque=np.array(TQ), status=sim.status,
                               message=sim.message, nfev=0, njev=0, nlu=0, method="DOP853", rtol=problem.rtol,
-                              atol=problem.atol, backend="fast", dynamic_modes=sim._nd, steps=steps,
+                              atol=problem.atol, backend="fast", dynamic_modes=sim.dynamic_modes, steps=steps,
                               t_event=sim.t if sim.status == 1 else None)
     truth = np.array(truth)[:len(T)]
     meas = np.array(meas)[:len(T)]

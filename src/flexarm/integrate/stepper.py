@@ -133,6 +133,17 @@ class Simulator:
         self._reset_to_initial()
         self._initial = self.snapshot()
 
+    # ---------------------------------------------------------------- public views
+    @property
+    def dynamic_modes(self) -> int:
+        """Modes integrated dynamically (the others are quasi-static)."""
+        return self._nd
+
+    @property
+    def held_inputs(self) -> tuple:
+        """(force [N], torque [N m]) held over the next step (None for a prescribed joint)."""
+        return tuple(None if o is None else float(self.P[o]) for o in self._slot)
+
     # ---------------------------------------------------------------- state
     def _reset_to_initial(self):
         p = self.problem
