@@ -251,7 +251,8 @@ def simulate_sampled(model: Model, length, angle, t_end: float, *, controller, s
                               dissipated=np.array(DS), force=np.array(F), torque=np.array(TQ), status=sim.status,
                               message=sim.message, nfev=0, njev=0, nlu=0, method="DOP853", rtol=problem.rtol,
                               atol=problem.atol, backend="fast", dynamic_modes=sim.dynamic_modes, steps=steps,
-                              t_event=sim.t if sim.status == 1 else None)
+                              t_event=sim.t if sim.status == 1 else None,
+                              start=getattr(problem, "start", None))
     truth = np.array(truth)[:len(T)]
     meas = np.array(meas)[:len(T)]
     return SampledResult(result, np.array(T), {nm: meas[:, j] for j, nm in enumerate(names)},
