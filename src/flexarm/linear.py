@@ -132,8 +132,9 @@ class OutputMap:
         a = self.phi1 @ q
         u = a / r
         out = []
-        names = ["L", "theta", *(f"q{i + 1}" for i in range(self.k))]
-        rates = [nm + "_rate" for nm in names]
+        from .physics.state import coordinate_names, rate_names
+
+        names, rates = coordinate_names(self.k), rate_names(self.k)
         for name in self.outputs:
             if name in names:
                 out.append(s[names.index(name)])
@@ -171,9 +172,10 @@ class _Plant:
         self.free = [j for j in (0, 1) if kinds[j] == "free"]
         self.dof = np.array(self.free + list(range(2, k + 2)), dtype=int)
         self.idx = np.r_[self.dof, self.nr + self.dof]
-        names = ["L", "theta", *(f"q{i + 1}" for i in range(k))]
-        self.states = [names[j] for j in self.dof] + [
-            (_JOINT_NAMES[j][1] if j < 2 else f"q{j - 1}_rate") for j in self.dof]
+        from .physics.state import coordinate_names, rate_names
+
+        names, rates = coordinate_names(k), rate_names(k)
+        self.states = [names[j] for j in self.dof] + [rates[j] for j in self.dof]
         self.inputs = list(inputs)
         self.outputs = list(outputs)
         self.h = section_height
@@ -252,8 +254,9 @@ def _check_outputs(outputs, k, section_height):
         outputs = list(outputs)
     except TypeError:
         raise ValueError(f"outputs must be a sequence of output names, got {outputs!r}") from None
-    names = ["L", "theta", *(f"q{i + 1}" for i in range(k))]
-    allowed = [*OUTPUTS, *names, *(nm + "_rate" for nm in names)]
+    from .physics.state import coordinate_names, rate_names
+
+    allowed = [*OUTPUTS, *coordinate_names(k), *rate_names(k)]
     for o in outputs:
         if o not in allowed:
             raise ValueError(f"outputs: unknown output {o!r}; choose from {allowed}")

@@ -53,6 +53,7 @@ def coordinate_names(k: int) -> list[str]:
 
 
 def rate_names(k: int) -> list[str]:
+    """Labels of sdot: ``L_rate`` [m/s], ``theta_rate`` [rad/s], ``q1_rate``.. [m kg^1/2/s]."""
     return ["L_rate", "theta_rate", *(f"q{i + 1}_rate" for i in range(k))]
 
 
