@@ -434,3 +434,27 @@ def test_physics_keys_round_trip():
     sc = load_scenario(raw)
     again = load_scenario(tomllib.loads(sc.to_toml()))
     assert again.data == sc.data and again.model().gravity_axial is False
+
+
+def test_free_joint_load_as_a_profile_table():
+    """Issue 10 §3: a scenario file can give a free joint's load as a built-in profile (today
+    `free` took only a constant); the run stays compiled and the file round-trips."""
+    import copy as _copy
+
+    from pathlib import Path
+
+    data = _copy.deepcopy(load_scenario(Path(__file__).parent.parent / "scenarios" / "force_driven.toml").data)
+    data["motion"]["angle"]["torque"] = {"profile": "sinusoid", "initial": 0.0, "amplitude": 2.0, "frequency": 1.5}
+    sc = load_scenario(data)
+    angle = sc.drives()[1]
+    assert angle.load_kind == "profile" and angle.load == drives.Sinusoid(0.0, 2.0, 1.5)
+    res = sc.run(t_end=0.4)
+    assert res.backend == "fast" and res.status == 0
+    np.testing.assert_allclose(res.torque, 2.0 * np.sin(3.0 * np.pi * res.t), rtol=0, atol=1e-12)
+    assert Scenario.from_toml(sc.to_toml()) == sc
+    data["motion"]["angle"]["torque"] = {"profile": "sinusoid", "initial": 0.0, "amplitud": 2.0, "frequency": 1.5}
+    with pytest.raises(ScenarioError, match="motion.angle.torque.amplitud"):
+        load_scenario(data)
+    data["motion"]["angle"]["torque"] = {"profile": "free", "initial": 0.0}
+    with pytest.raises(ScenarioError, match="motion.angle.torque.profile"):
+        load_scenario(data)

@@ -15,10 +15,8 @@ import time
 import warnings
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-import flexarm
 from flexarm.cli import EXIT_EARLY_STOP, EXIT_INPUT, EXIT_INTERNAL, EXIT_OK, main
 from flexarm.scenario import FlexarmWarning, ScenarioError, Scenario, load_scenario, run_sweep
 

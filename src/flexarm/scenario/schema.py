@@ -182,8 +182,12 @@ PROFILES: dict[str, dict[str, Field]] = {
 }
 JOINT_INFO = {
     # joint: (description, position unit, rate unit, load key, load unit, load doc)
-    "length": ("prismatic joint, coordinate L", "m", "m/s", "force", "N", "applied force F"),
-    "angle": ("revolute joint, coordinate theta", "rad", "rad/s", "torque", "N m", "applied torque T"),
+    "length": ("prismatic joint, coordinate L", "m", "m/s", "force", "N",
+               "applied force F: a number, or a profile table (its position value is the force, e.g. "
+               "{ profile = \"smooth\", initial = 0, final = 5, duration = 1 }; compiled)"),
+    "angle": ("revolute joint, coordinate theta", "rad", "rad/s", "torque", "N m",
+              "applied torque T: a number, or a profile table (its position value is the torque, e.g. "
+              "{ profile = \"sinusoid\", initial = 0, amplitude = 2, frequency = 1.5 }; compiled)"),
 }
 DRIVE_CLASSES = {
     "constant": _drives.Constant,

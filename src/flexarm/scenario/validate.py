@@ -412,8 +412,27 @@ class Validator:
         out = {"profile": profile}
         out.update(self.fields(prefix, table, spec, joint))
         if profile == "free":
-            out[load_key] = (self.number(f"{prefix}.{load_key}", table[load_key], "", load_unit)
-                             if load_key in table else 0.0)
+            load = table.get(load_key, 0.0)
+            if isinstance(load, Mapping):
+                out[load_key] = self.load_profile(f"{prefix}.{load_key}", load, load_unit)
+            else:
+                out[load_key] = self.number(f"{prefix}.{load_key}", load, "", load_unit)
+        return out
+
+    def load_profile(self, prefix, raw: Mapping, unit: str) -> dict:
+        """A free joint's load given as a built-in profile table (its position value is the load
+        [N or N m]: ``torque = { profile = "sinusoid", initial = 0.0, amplitude = 2.0,
+        frequency = 1.5 }``), which keeps the run on the compiled path."""
+        names = tuple(k for k in PROFILES if k != "free")
+        if "profile" not in raw:
+            hint = self.misspelt("profile", raw, ())
+            raise self.error(f"{prefix}.profile", f"missing required key (one of {', '.join(map(repr, names))})"
+                                                  f"{hint}")
+        profile = self.value(f"{prefix}.profile", Field("choice", choices=names), raw["profile"])
+        spec = PROFILES[profile]
+        self.unknown(prefix, raw, ["profile", *spec])
+        out = {"profile": profile}
+        out.update(self.fields(prefix, raw, spec, None))
         return out
 
     def drive(self, joint, spec: dict):
@@ -424,7 +443,12 @@ class Validator:
             if spec["profile"] == "free":
                 load_key = JOINT_INFO[joint][3]
                 mapping["load"] = f"{prefix}.{load_key}"
-                return _drives.Free(initial=params["initial"], rate=params["rate"], load=params[load_key])
+                load = params[load_key]
+                if isinstance(load, Mapping):  # a built-in profile as the load
+                    lp = {k: v for k, v in load.items() if k != "profile"}
+                    mapping.update({name: f"{prefix}.{load_key}.{name}" for name in lp})
+                    load = DRIVE_CLASSES[load["profile"]](**lp)
+                return _drives.Free(initial=params["initial"], rate=params["rate"], load=load)
             return DRIVE_CLASSES[spec["profile"]](**params)
         except ValueError as exc:
             raise self.from_value_error(exc, mapping, prefix) from exc
