@@ -69,13 +69,10 @@ def distances(t, y, P):
 
 
 def event_values(problem, t, y) -> np.ndarray:
-    """:func:`distances` for the plain path (a user length profile is evaluated in Python)."""
-    if problem.length.code() is None and problem.length.prescribed:
-        L = problem.length.evaluate(t)[0]
-        yy = np.array(y, dtype=float)
-        yy[0] = L
-        P = problem.P.copy()
-        P[DRIVE0] = FREE_KIND  # take L from y
-        return np.array(distances(float(t), yy, P))
-    return np.array(distances(float(t), np.ascontiguousarray(y, dtype=float), problem.P))
+    """:func:`distances` for the plain path: a user length profile (kind USER_PRESCRIBED, which
+    :func:`distances` reads from y) is evaluated in Python into y's L."""
+    y = np.array(y, dtype=float)
+    if problem.length.prescribed and problem.length.code() is None:
+        y[0] = problem.length.evaluate(t)[0]
+    return np.array(distances(float(t), y, problem.P))
 

@@ -424,7 +424,7 @@ class Problem:
             return np.full(dy.size, np.nan)
         if not np.all(np.isfinite(dy)):
             self.nonfinite = True  # a drive, a load or a parameter gave NaN or inf
-        return dy.copy()
+        return dy  # a new array of evaluate()'s
 
     def valid(self, t, y) -> bool:
         """Whether the solved block of Mt is positive definite at (t, y) (and the quasi-static

@@ -379,15 +379,18 @@ class Validator:
             out[joint] = self.joint(joint, motion[joint])
         return out
 
-    def joint(self, joint, raw) -> dict:
-        prefix = f"motion.{joint}"
-        table = self.table(prefix, raw)
-        names = tuple(PROFILES)
+    def profile_choice(self, prefix, table: Mapping, names: tuple) -> str:
+        """The table's ``profile`` key, one of ``names`` (a missing key names a likely misspelling)."""
         if "profile" not in table:
             hint = self.misspelt("profile", table, ())
             raise self.error(f"{prefix}.profile", f"missing required key (one of {', '.join(map(repr, names))})"
                                                   f"{hint}")
-        profile = self.value(f"{prefix}.profile", Field("choice", choices=names), table["profile"])
+        return self.value(f"{prefix}.profile", Field("choice", choices=names), table["profile"])
+
+    def joint(self, joint, raw) -> dict:
+        prefix = f"motion.{joint}"
+        table = self.table(prefix, raw)
+        profile = self.profile_choice(prefix, table, tuple(PROFILES))
         spec = PROFILES[profile]
         desc, _, _, load_key, load_unit, load_doc = JOINT_INFO[joint]
         other_joint = "angle" if joint == "length" else "length"
@@ -423,12 +426,7 @@ class Validator:
         """A free joint's load given as a built-in profile table (its position value is the load
         [N or N m]: ``torque = { profile = "sinusoid", initial = 0.0, amplitude = 2.0,
         frequency = 1.5 }``), which keeps the run on the compiled path."""
-        names = tuple(k for k in PROFILES if k != "free")
-        if "profile" not in raw:
-            hint = self.misspelt("profile", raw, ())
-            raise self.error(f"{prefix}.profile", f"missing required key (one of {', '.join(map(repr, names))})"
-                                                  f"{hint}")
-        profile = self.value(f"{prefix}.profile", Field("choice", choices=names), raw["profile"])
+        profile = self.profile_choice(prefix, raw, tuple(k for k in PROFILES if k != "free"))
         spec = PROFILES[profile]
         self.unknown(prefix, raw, ["profile", *spec])
         out = {"profile": profile}
