@@ -31,7 +31,7 @@ except ImportError:  # pragma: no cover - exercised only without numba
 #: side by side: a run owns its workspace)
 KERNEL = dict(cache=True, error_model="numpy", nogil=True)
 
-__all__ = ["njit", "prange", "AVAILABLE", "KERNEL", "invalidate_stale_cache", "KERNEL_SOURCES"]
+__all__ = ["njit", "prange", "AVAILABLE", "KERNEL", "invalidate_stale_cache", "kernel_digest", "KERNEL_SOURCES"]
 
 _PACKAGE = Path(__file__).resolve().parent.parent
 #: the files whose functions are compiled into one another (relative to the package)
@@ -40,20 +40,30 @@ KERNEL_SOURCES = ("drives.py", "model/terms.py", "physics/state.py", "physics/eo
 _STAMP = "flexarm-kernel.sha256"
 
 
-def invalidate_stale_cache(package: Path = _PACKAGE) -> bool:
-    """Remove flexarm's cached machine code (``*.nbi``/``*.nbc`` next to the sources) if any
-    kernel source changed since it was compiled; True if something was removed. Best effort:
-    a read-only installation is left alone (numba then caches elsewhere and this guard cannot
-    help, but installed files do not change)."""
+def kernel_digest(package: Path = _PACKAGE) -> str | None:
+    """The SHA-256 (hex) of every kernel source file (:data:`KERNEL_SOURCES`), None when one
+    cannot be read: the version of the compiled equations (the cache guard below, and the
+    identity of a study store, :mod:`flexarm.scenario.store`)."""
     digest = hashlib.sha256()
     for name in KERNEL_SOURCES:
         try:
             digest.update((package / name).read_bytes())
         except OSError:
-            return False
+            return None
+    return digest.hexdigest()
+
+
+def invalidate_stale_cache(package: Path = _PACKAGE) -> bool:
+    """Remove flexarm's cached machine code (``*.nbi``/``*.nbc`` next to the sources) if any
+    kernel source changed since it was compiled; True if something was removed. Best effort:
+    a read-only installation is left alone (numba then caches elsewhere and this guard cannot
+    help, but installed files do not change)."""
+    digest = kernel_digest(package)
+    if digest is None:
+        return False
     stamp = package / "__pycache__" / _STAMP
     try:
-        if stamp.read_text() == digest.hexdigest():
+        if stamp.read_text() == digest:
             return False
     except OSError:
         pass
@@ -63,7 +73,7 @@ def invalidate_stale_cache(package: Path = _PACKAGE) -> bool:
             cached.unlink()
             removed = True
         stamp.parent.mkdir(exist_ok=True)
-        stamp.write_text(digest.hexdigest())
+        stamp.write_text(digest)
     except OSError:
         return removed
     return removed

@@ -25,7 +25,7 @@ from .schema import ScenarioError, covers, key_unit
 from .scenario import load_scenario, split_overrides
 from .tomlio import format_value
 
-__all__ = ["SweepResult", "run_sweep"]
+__all__ = ["SweepResult", "run_sweep", "chunk_rows", "run_chunk", "default_chunk_size", "CHUNK_BYTES"]
 
 
 class SweepResult:
@@ -68,30 +68,43 @@ class SweepResult:
                "max_abs_force", "max_abs_torque", "final_length", "nfev")
 
     def __init__(self, scenario, params, scenarios, results, backend, reason, wall_time, *, interrupted=False,
-                 n_planned=None):
+                 n_planned=None, rows=None, store=None):
         self.scenario = scenario
         sweep = scenario.sweep or {"mode": "grid"}
         self.mode = sweep["mode"]
         self.keys = [k for k in sweep if k != "mode"]
-        n = len(results)
-        self.params, self.scenarios, self.results = list(params)[:n], list(scenarios)[:n], results
+        if rows is None:  # (the rows of the results given, cases 0..n-1)
+            rows = chunk_rows(0, results)
+        self.rows = rows
+        cases = [int(i) for i in rows["case"]]
+        params, scenarios = list(params), list(scenarios)
+        self.params = [params[i] for i in cases]
+        self.scenarios = [scenarios[i] for i in cases] if scenarios else []
+        self.results = results
         self.backend, self.reason, self.wall_time = backend, reason, wall_time
         self.interrupted = bool(interrupted)
         self.n_planned = len(params) if n_planned is None else n_planned
+        self.store = store
 
     def __len__(self):
-        return len(self.results)
+        return len(self.rows["case"])
+
+    def _kept(self):
+        if self.results is None:
+            raise ValueError("this sweep kept no SimulationResult (a study with a store or on Dask keeps its "
+                             "table only): run_sweep(..., keep_results=True) keeps them")
+        return self.results
 
     def __iter__(self):
-        return iter(zip(self.params, self.results))
+        return iter(zip(self.params, self._kept()))
 
     def __getitem__(self, i):
-        return self.params[i], self.results[i]
+        return self.params[i], self._kept()[i]
 
     @property
     def stopped(self) -> list[int]:
-        """Indices of the cases that stopped early (status != 0)."""
-        return [i for i, r in enumerate(self.results) if r.status != 0]
+        """Indices (rows of :meth:`table`) of the cases that stopped early (status != 0)."""
+        return [int(i) for i in np.flatnonzero(np.asarray(self.rows["status"]) != 0)]
 
     @property
     def success(self) -> bool:
@@ -103,21 +116,15 @@ class SweepResult:
         ``final_time`` [s], ``max_abs_tip_deflection`` [m] (max |u(L, t)| over the output
         grid), ``final_tip_deflection`` [m], ``max_abs_force`` [N] (prismatic joint),
         ``max_abs_torque`` [N m] (revolute joint), ``final_length`` [m] and ``nfev``. A case that
-        stopped early gives the values up to its stop (NaN if it has no output point)."""
-        def peak(x):
-            return float(np.max(np.abs(x))) if len(x) else math.nan
-
-        def last(x):
-            return float(x[-1]) if len(x) else math.nan
-
+        stopped early gives the values up to its stop (NaN if it has no output point). Read from
+        :attr:`rows` (:func:`chunk_rows` of each chunk, or the study store)."""
         rows = []
-        for i, (params, res) in enumerate(self):
-            tip = res.tip_deflection
-            row = {"case": i, **params}
-            row.update(status=res.status, message=res.message, final_time=last(res.t),
-                       max_abs_tip_deflection=peak(tip), final_tip_deflection=last(tip),
-                       max_abs_force=peak(res.force), max_abs_torque=peak(res.torque),
-                       final_length=last(res.length), nfev=res.nfev)
+        cols = self.rows
+        for j, params in enumerate(self.params):
+            row = {"case": int(cols["case"][j]), **params}
+            for name in self.COLUMNS:
+                v = cols[name][j]
+                row[name] = str(v) if name == "message" else (int(v) if name in ("status", "nfev") else float(v))
             rows.append(row)
         return rows
 
@@ -177,7 +184,33 @@ class SweepResult:
                 f"stopped={len(self.stopped)})")
 
 
-def run_sweep(scenario, *, batch=None, on_case=None, **overrides) -> SweepResult:
+def chunk_rows(lo: int, results) -> dict:
+    """The table columns of a chunk of finished cases (``lo``, ``lo + 1``, ...): ``case`` and
+    :attr:`SweepResult.COLUMNS`, each a 1-D array (``message`` an object array of str); the rows
+    a study store keeps (:mod:`flexarm.scenario.store`)."""
+    def peak(x):
+        return float(np.max(np.abs(x))) if len(x) else math.nan
+
+    def last(x):
+        return float(x[-1]) if len(x) else math.nan
+
+    n = len(results)
+    out = {"case": np.arange(lo, lo + n, dtype=np.int64),
+           "status": np.array([r.status for r in results], dtype=np.int64),
+           "message": np.array([str(r.message) for r in results], dtype=object)}
+    tips = [r.tip_deflection for r in results]
+    out["final_time"] = np.array([last(r.t) for r in results], dtype=float)
+    out["max_abs_tip_deflection"] = np.array([peak(t) for t in tips], dtype=float)
+    out["final_tip_deflection"] = np.array([last(t) for t in tips], dtype=float)
+    out["max_abs_force"] = np.array([peak(r.force) for r in results], dtype=float)
+    out["max_abs_torque"] = np.array([peak(r.torque) for r in results], dtype=float)
+    out["final_length"] = np.array([last(r.length) for r in results], dtype=float)
+    out["nfev"] = np.array([r.nfev for r in results], dtype=np.int64)
+    return out
+
+
+def run_sweep(scenario, *, batch=None, on_case=None, store=None, resume=False, dask=None, chunk_size=None,
+              on_chunk=None, keep_results=None, **overrides) -> SweepResult:
     """Run every case of a scenario's ``[sweep]`` table.
 
     Parameters
@@ -190,7 +223,32 @@ def run_sweep(scenario, *, batch=None, on_case=None, **overrides) -> SweepResult
         path) when every case allows it, else a loop over :meth:`Scenario.run`. True: the
         batch or a ValueError saying why not. False: the loop.
     on_case : callable, optional
-        Called as ``on_case(i, n_cases)`` when case ``i`` is done (for a progress bar).
+        Called as ``on_case(i, n_cases)`` when case ``i`` is done (for a progress bar; the
+        cases of a chunk together, when the chunk is done).
+    store : str or Path, optional
+        A study store (:mod:`flexarm.scenario.store`, a Zarr v3 folder): every chunk's table
+        rows are written to it as the chunk completes (its completion recorded after its rows),
+        and the result's table is read back from it. Without ``resume`` the path must not exist.
+    resume : bool, default False
+        With ``store``: continue the study in it, skipping the chunks already complete (a study
+        stopped at any moment -- Ctrl-C, ``kill -9``, a worker lost -- loses at most the chunks
+        in flight); refused (:class:`~flexarm.scenario.store.StoreError`) when the store holds
+        another study. The result equals an uninterrupted run's, every case exactly once.
+    dask : int, str or distributed.Client, optional
+        Run the chunks on Dask (:class:`~flexarm.scenario.distributed.DaskRunner`): N starts a
+        ``LocalCluster`` of N worker processes, a string is a scheduler address, a Client is
+        used as it is. Each chunk is one compiled batch on one worker; the numbers equal the
+        local run's bitwise (every case is integrated on its own, whatever the chunk).
+    chunk_size : int, optional
+        Cases per chunk (default :func:`default_chunk_size`; a resumed store keeps its own).
+    on_chunk : callable, optional
+        Called as ``on_chunk(done, n_cases)`` after every chunk (``done``: cases complete so far,
+        including those found in a resumed store) and once before the first chunk.
+    keep_results : bool, optional
+        Keep every case's :class:`~flexarm.SimulationResult` (time series) in
+        :attr:`SweepResult.results`. Default: True without ``store`` and ``dask``, False with
+        either (memory then stays bounded by one chunk per process, whatever the number of cases;
+        :attr:`SweepResult.rows` holds the table).
     **overrides
         As in :meth:`Scenario.run`, applied to the base case before the sweep (``t_end=0.3``,
         ``**{"tip.mass": 1.0}``, ...; a swept key cannot be overridden), or keywords of
@@ -244,43 +302,145 @@ def run_sweep(scenario, *, batch=None, on_case=None, **overrides) -> SweepResult
         try:
             check_initial_state(case.model(), *case.drives(), **_initial_kwargs(case, t_start))
         except ValueError as exc:
-            raise _case_failure(i, params[i], exc, sc) from exc
+            raise _case_failure(i, params[i], exc, str(sc.source) if sc.source else None) from exc
     if batch is False:
         reason = "batch=False"
     else:
         reason = _batch_obstacle(scenarios, passthrough)
     if batch is True and reason is not None:
         raise ValueError(f"run_sweep(batch=True): the cases cannot run as one batch: {reason}")
-    results: list = []
+    backend = "batch" if reason is None else "loop"
+    step = _shared_output_step(scenarios, t_start) if reason is None else None
+    keep = (store is None and dask is None) if keep_results is None else bool(keep_results)
+    size = chunk_size
+    if size is None:
+        workers = dask if isinstance(dask, int) and not isinstance(dask, bool) else (2 if dask is not None else 1)
+        size = default_chunk_size(n, workers, scenarios[0], t_start, step)
+    elif isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
+        raise ValueError(f"chunk_size must be an integer >= 1, got {size!r}")
+    st = None
+    if store is not None:
+        from .store import StudyStore, study_identity
+
+        run_kw = {**passthrough, "backend": backend}
+        st = StudyStore.open(store, identity=study_identity(sc.data, run_kw, SweepResult.COLUMNS), n_cases=n,
+                             chunk_size=int(size), columns=SweepResult.COLUMNS, resume=resume, keys=_swept_keys(sc),
+                             description=sc.title)
+        size = st.chunk_size
+    elif resume:
+        raise ValueError("run_sweep(resume=True) needs store=PATH (the study store to resume)")
+    bounds = [(lo, min(lo + size, n)) for lo in range(0, n, size)]
+    done = st.complete_chunks() if st is not None else set()
+    todo = [j for j in range(len(bounds)) if j not in done]
+    n_done = sum(bounds[j][1] - bounds[j][0] for j in done)
+    rows_of, results_of = {}, {}
     interrupted = False
+    source = str(sc.source) if sc.source else None
+    if on_chunk is not None:
+        on_chunk(n_done, n)
+
+    def tasks():
+        for j in todo:
+            lo, hi = bounds[j]
+            yield j, (lo, params[lo:hi], scenarios[lo:hi], passthrough, t_start, step, backend, keep, source)
+
     try:
-        if reason is None:
-            backend = "batch"
-            step = _shared_output_step(scenarios, t_start)
-            for lo in range(0, n, _chunk_size(n)):
-                chunk = scenarios[lo:lo + _chunk_size(n)]
-                done = _run_batch(chunk, passthrough, t_start, step)
-                results.extend(done)
-                if on_case is not None:
-                    for i in range(lo, lo + len(done)):
-                        on_case(i, n)
-                if any(r.status == 2 for r in done):
-                    interrupted = True
-                    break
+        if dask is None:
+            finished = ((j, run_chunk(*args)) for j, args in tasks())
+            runner = None
         else:
-            backend = "loop"
-            for i in range(n):
-                res = _run_case(i, params[i], scenarios[i], passthrough, sc)
-                results.append(res)
+            from .distributed import DaskRunner
+
+            runner = DaskRunner(dask, warmup=(run_chunk, (0, params[:1], scenarios[:1], passthrough, t_start,
+                                                            step, backend, False, source)))
+            runner.__enter__()
+            finished = runner.run(run_chunk, list(tasks()))
+        try:
+            for j, (rows, res) in finished:
+                lo, hi = bounds[j]
+                partial = len(rows["case"]) < hi - lo or bool(np.any(rows["status"] == 2))
+                if st is not None and not partial:
+                    st.write_chunk(j, rows)  # (a chunk cut short by Ctrl-C is not complete: redone on resume)
+                if st is None or keep:
+                    rows_of[j] = rows
+                if keep:
+                    results_of[j] = res
+                n_done += len(rows["case"])
                 if on_case is not None:
-                    on_case(i, n)
-                if res.status == 2:  # the run saw Ctrl-C: it kept its rows; the sweep stops here
+                    for i in rows["case"]:
+                        on_case(int(i), n)
+                if partial:
                     interrupted = True
                     break
+                if on_chunk is not None:
+                    on_chunk(n_done, n)
+        finally:
+            if runner is not None:
+                runner.__exit__(None, None, None)
     except KeyboardInterrupt:
         interrupted = True
+    if st is not None and not keep:
+        complete = sorted(st.complete_chunks()) if interrupted else None
+        rows = st.read() if complete is None else st.read_chunks(complete)
+        results = None
+    else:
+        order = sorted(rows_of)
+        rows = _concat_rows([rows_of[j] for j in order])
+        results = [r for j in order for r in results_of[j]] if keep else None
     return SweepResult(sc, params, scenarios, results, backend, reason, time.perf_counter() - wall0,
-                       interrupted=interrupted, n_planned=n)
+                       interrupted=interrupted, n_planned=n, rows=rows, store=st)
+
+
+def _swept_keys(sc) -> list:
+    """The swept keys of a scenario's ``[sweep]`` table (in order)."""
+    return [k for k in (sc.sweep or {}) if k != "mode"]
+
+
+def _concat_rows(parts: list) -> dict:
+    names = ["case", *SweepResult.COLUMNS]
+    if not parts:
+        return {name: np.empty(0, dtype=object if name == "message" else float) for name in names}
+    return {name: np.concatenate([p[name] for p in parts]) for name in names}
+
+
+#: the memory a chunk may take for its output rows [bytes] (the batch's arrays and the results)
+CHUNK_BYTES = 64 * 2 ** 20
+
+
+def default_chunk_size(n: int, workers: int = 1, case=None, t_start: float = 0.0, step=None) -> int:
+    """Cases per chunk: about 8 chunks per worker (Ctrl-C is seen between chunks and loses at most
+    the current one; the workers stay busy to the end), at least 16 cases (the cores stay busy),
+    and at most what keeps a chunk's output rows within :data:`CHUNK_BYTES` (estimated from
+    ``case``: its output rows x 2 (state, rates, work, loads) x 8 bytes, twice)."""
+    size = max(16, math.ceil(n / (8 * max(1, workers))))
+    if case is not None:
+        kw = case.simulate_kwargs()
+        step = kw.get("output_step", step)
+        if step:
+            rows = (kw["t_end"] - t_start) / step + 2
+            per_case = rows * (2 * (case.model().n_modes + 2) + 4) * 8 * 2
+            size = min(size, max(1, int(CHUNK_BYTES // per_case)))
+    return max(1, min(size, n))
+
+
+def run_chunk(lo, params, cases, passthrough, t_start, step, backend, keep, source):
+    """Run one chunk of cases (``lo`` the index of its first): one :func:`flexarm.simulate_batch`
+    call (``backend == "batch"``) or :meth:`Scenario.run` case after case (``"loop"``; Ctrl-C
+    stops it and returns the cases finished: fewer rows than cases tell the caller). Returns ``(rows, results)``: :func:`chunk_rows` and the results
+    (None unless ``keep``). Module level: a Dask task pickles it by reference."""
+    if backend == "batch":
+        results = _run_batch(cases, passthrough, t_start, step)
+    else:
+        results = []
+        try:
+            for i, case in enumerate(cases):
+                res = _run_case(lo + i, params[i], case, passthrough, source)
+                results.append(res)
+                if res.status == 2:
+                    break
+        except KeyboardInterrupt:  # between two cases: the chunk so far (shorter: the sweep stops)
+            pass
+    return chunk_rows(lo, results), (results if keep else None)
 
 
 # ----------------------------------------------------------------------------- the batch
@@ -326,12 +486,6 @@ def _batch_obstacle(cases: list, passthrough: dict) -> str | None:
     return None
 
 
-def _chunk_size(n: int) -> int:
-    """Cases per :func:`flexarm.simulate_batch` call: about 8 chunks (Ctrl-C is seen between
-    them and loses at most the current one), at least 16 cases (the cores stay busy)."""
-    return max(16, math.ceil(n / 8))
-
-
 def _shared_output_step(cases: list, t_start: float) -> float:
     """The output step every chunk of the batch shares: simulate_batch's own default over all
     cases ((max t_end - t_start)/output_points) unless the scenarios give one."""
@@ -370,16 +524,17 @@ def _run_batch(cases: list, passthrough: dict, t_start: float, step=None) -> lis
 
 
 # ----------------------------------------------------------------------------- the loop
-def _run_case(i, params, case, passthrough, sweep) -> SimulationResult:
+def _run_case(i, params, case, passthrough, source) -> SimulationResult:
     try:
         return case.run(**passthrough)
     except ScenarioError:
         raise
     except ValueError as exc:
-        raise _case_failure(i, params, exc, sweep) from exc
+        raise _case_failure(i, params, exc, source) from exc
 
 
-def _case_failure(i, params, exc: ValueError, sweep) -> ScenarioError:
-    """A case that :func:`flexarm.simulate` rejects, as a ScenarioError naming the case."""
+def _case_failure(i, params, exc: ValueError, source) -> ScenarioError:
+    """A case that :func:`flexarm.simulate` rejects, as a ScenarioError naming the case (and
+    the file, ``source``)."""
     where = ", ".join(f"{k} = {format_value(v)}" for k, v in params.items())
-    return ScenarioError("sweep", f"case {i} ({where}): {exc}", str(sweep.source) if sweep.source else None)
+    return ScenarioError("sweep", f"case {i} ({where}): {exc}", source)
