@@ -3,6 +3,7 @@
     flexarm reproduce [fig2 ... fig7 | all] [--out DIR]   the paper's Figures 2-7 (default: all)
     flexarm run SCENARIO.toml [--out DIR]                 one scenario: CSV, PNG, summary
     flexarm sweep SCENARIO.toml [--out DIR] [--series]    every case of its [sweep] table: CSV, PNG
+                  [--store PATH] [--resume] [--dask N | --scheduler ADDRESS] [--chunk-size N]
     flexarm modes SCENARIO.toml [--length L] [--rate W]   frozen-time natural frequencies
     flexarm animate SCENARIO.toml [--out FILE.gif] [--scale S]
     flexarm campbell SCENARIO.toml [--out DIR] [--hub locked|free] [--points N] [--hz]
@@ -16,7 +17,12 @@ runs the cases (:func:`flexarm.scenario.run_sweep`: one parallel compiled batch 
 allow it) and writes ``<name>_sweep.csv`` (one row per case: the swept values, status and the
 extremes) and ``<name>_sweep.png`` (max |tip deflection| against the first swept key, a line
 per value of the others); with ``--series`` also ``<name>_case<i>.csv``, the time series of
-case i (0-based, the rows of the table). Exit code 1 if any case stopped early.
+case i (0-based, the rows of the table). Exit code 1 if any case stopped early. ``--store PATH``
+writes every chunk's rows to a Zarr study store as it completes; ``--resume`` continues such a
+study (``--store`` or ``<out>/<name>_sweep.zarr``), a store of another study is refused (exit
+2); ``--dask N`` runs the chunks on a Dask ``LocalCluster`` of N worker processes,
+``--scheduler ADDRESS`` on an existing cluster (the dashboard address is printed); the bar
+advances per chunk (docs/studies-scale.md).
 
 Exit codes: 0 success; 1 the simulation stopped early (left its valid domain, failed or was
 interrupted by Ctrl-C or SIGTERM: the data computed so far are still written); 2 invalid input
@@ -225,18 +231,42 @@ def cmd_sweep(args) -> int:
     out = _outdir(args)
     csv_path, png_path = out.target(f"{stem}_sweep.csv"), out.target(f"{stem}_sweep.{args.format}")
     n = len(sc.cases())
+    store = args.store
+    if args.resume and store is None:  # the default store of a resumable study
+        store = str(out.path / f"{stem}_sweep.zarr")
     bar = None
     if not args.quiet and sys.stderr.isatty():
         from tqdm import tqdm
 
         bar = tqdm(total=n, desc=stem, unit="case", leave=False)
+
+    def on_chunk(done, total):  # per chunk, with tqdm's rate and ETA
+        if bar is not None:
+            bar.update(done - bar.n)
+
+    runner = None
     try:
-        sweep = run_sweep(sc, on_case=(lambda i, total: bar.update(1)) if bar else None)
+        dask = args.dask if args.dask is not None else args.scheduler
+        if dask is not None:
+            from .scenario.distributed import DaskRunner
+
+            runner = DaskRunner(dask).__enter__()
+            link = runner.dashboard_link
+            _say(args, f"dask: {runner.n_workers} workers" + (f", dashboard {link}" if link else ""))
+            dask = runner.client
+        sweep = run_sweep(sc, on_chunk=on_chunk, store=store, resume=args.resume, dask=dask,
+                          chunk_size=args.chunk_size, keep_results=True if args.series else None)
     except ScenarioError as exc:
         raise _UserError(str(exc)) from None
+    except OSError as exc:
+        if runner is not None and not isinstance(exc, FileNotFoundError):  # e.g. no scheduler at the address
+            raise _UserError(f"dask: {exc}") from None
+        raise
     finally:
         if bar is not None:
             bar.close()
+        if runner is not None:
+            runner.__exit__(None, None, None)
     csv = sweep.to_csv(csv_path)  # first: an interruption while drawing keeps the table
     series = []
     try:
@@ -257,8 +287,13 @@ def cmd_sweep(args) -> int:
     if series:
         _say(args, f"wrote {len(series)} time series {series[0]} .. {series[-1].name}")
     _note(args, out.note())
+    if store is not None:
+        _say(args, f"store {store}: {len(sweep)} of {n} cases")
     if sweep.interrupted:
-        print(f"flexarm: sweep interrupted: {len(sweep)} of {n} cases finished, written to {csv}", file=sys.stderr)
+        again = (f"; `flexarm sweep {clean(args.scenario)} --store {clean(store)} --resume` continues it"
+                 if store is not None else "")
+        print(f"flexarm: sweep interrupted: {len(sweep)} of {n} cases finished, written to {csv}{again}",
+              file=sys.stderr)
         return EXIT_EARLY_STOP
     stopped = sweep.stopped
     if stopped:
@@ -546,6 +581,18 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario", help="scenario TOML file with a [sweep] table")
     r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
     r.add_argument("--series", action="store_true", help="also write <name>_case<i>.csv, each case's time series")
+    r.add_argument("--store", metavar="PATH", default=None,
+                   help="write each chunk's table rows to this Zarr folder as it completes (resumable)")
+    r.add_argument("--resume", action="store_true",
+                   help="continue the study in --store PATH (default <out>/<name>_sweep.zarr), skipping its "
+                        "complete chunks; creates the store when missing")
+    where = r.add_mutually_exclusive_group()
+    where.add_argument("--dask", metavar="N", type=_ranged(1, 1024, integer=True), default=None,
+                       help="run the chunks on a Dask LocalCluster of N worker processes")
+    where.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                       help="run the chunks on an existing Dask cluster (e.g. tcp://host:8786)")
+    r.add_argument("--chunk-size", metavar="N", type=_ranged(1, 10 ** 9, integer=True), default=None,
+                   help="cases per chunk (default: about 8 chunks per worker, bounded by memory)")
     _figure_options(r, "figure")
     r.set_defaults(func=cmd_sweep)
 

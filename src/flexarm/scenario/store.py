@@ -37,6 +37,7 @@ refused (:class:`StoreError`): it would mix the results of two studies or two co
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
@@ -111,13 +112,13 @@ def _version() -> str:
         return "unknown"
 
 
+@contextlib.contextmanager
 def _quiet():
     """Zarr warns that variable-length strings are not in the v3 specification yet (they are
     read back by zarr-python and xarray): silenced around the store's own reads and writes."""
-    ctx = warnings.catch_warnings()
-    ctx.__enter__()
-    warnings.filterwarnings("ignore", message=".*(specification|not part of the Zarr).*")
-    return ctx
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*(specification|not part of the Zarr).*")
+        yield
 
 
 def _crc(rows: dict, names) -> int:
