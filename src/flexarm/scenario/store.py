@@ -215,7 +215,8 @@ class StudyStore:
                     "keys": list(keys), "description": description}
             group = zarr.open_group(path, mode="w")
             n_chunks = max(1, math.ceil(n_cases / chunk_size))
-            group.create_array(_DONE, shape=(n_chunks,), chunks=(1,), dtype="uint64", fill_value=0)
+            group.create_array(_DONE, shape=(n_chunks,), chunks=(1,), dtype="uint64", fill_value=0,
+                               dimension_names=("chunk",))
             group.create_array("case", shape=(n_cases,), chunks=(chunk_size,), dtype="int64", fill_value=-1,
                                dimension_names=("case",))
             group.attrs[_ATTR] = info  # last: a store without it is not a flexarm store (refused, not reused)

@@ -1,0 +1,190 @@
+"""The chunked study store (flexarm.scenario.store) and resume: run_sweep(store=, resume=).
+
+Small studies (24 cases in chunks of 4, t_end 0.3 s). The reference is always an independent
+run: the in-memory sweep without a store (no store code on its path) and, for the values, the
+cases run one by one with Scenario.run. An interruption is simulated by Ctrl-C from the chunk
+callback and by SIGKILL of a subprocess in the middle of a study.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flexarm.scenario import load_scenario, run_sweep
+from flexarm.scenario.store import StoreError, StudyStore
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+BASE = {
+    "title": "store test",
+    "beam": {"total_length": 3.657, "mass_per_length": 4.015, "flexural_rigidity": 756.65},
+    "model": {"n_modes": 3, "variant": "paper"},
+    "motion": {"length": {"profile": "constant_rate", "initial": 1.8, "rate": 0.5},
+               "angle": {"profile": "constant", "initial": 0.0}},
+    "initial": {"tip_deflection": -0.005},
+    "simulation": {"t_end": 0.3, "output_step": 0.005},
+    "sweep": {"tip.mass": [0.05 * i for i in range(24)]},
+}
+COLS = ("case", "status", "message", "final_time", "max_abs_tip_deflection", "final_tip_deflection",
+        "max_abs_force", "max_abs_torque", "final_length", "nfev")
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario(copy.deepcopy(BASE))
+
+
+@pytest.fixture(scope="module")
+def reference(scenario):
+    """The uninterrupted in-memory sweep (no store on its path)."""
+    ref = run_sweep(scenario, chunk_size=4)
+    assert ref.results is not None and len(ref) == 24
+    return ref
+
+
+def assert_same_rows(rows, ref_rows):
+    for name in COLS:
+        a, b = np.asarray(rows[name]), np.asarray(ref_rows[name])
+        if a.dtype.kind == "O" or b.dtype.kind == "O":
+            assert list(map(str, a)) == list(map(str, b)), name
+        else:
+            np.testing.assert_array_equal(a, b, err_msg=name)
+
+
+def test_store_run_equals_the_in_memory_run_and_single_runs(scenario, reference, tmp_path):
+    sw = run_sweep(scenario, chunk_size=4, store=tmp_path / "s.zarr")
+    assert sw.results is None and sw.store is not None  # constant memory: the table only
+    np.testing.assert_array_equal(sw.rows["case"], np.arange(24))  # every case exactly once
+    assert_same_rows(sw.rows, reference.rows)
+    # the values against an independent route: each case run on its own (Scenario.run)
+    for i in (0, 13, 23):
+        res = scenario.cases()[i][1].run()
+        assert sw.rows["max_abs_tip_deflection"][i] == pytest.approx(np.max(np.abs(res.tip_deflection)), rel=1e-7)
+        assert sw.rows["final_length"][i] == pytest.approx(res.length[-1], rel=1e-12)
+    # the store is a labelled table as it is
+    import xarray as xr
+
+    ds = xr.open_zarr(tmp_path / "s.zarr", consolidated=False)
+    np.testing.assert_array_equal(ds["max_abs_tip_deflection"].values, reference.rows["max_abs_tip_deflection"])
+    assert ds["max_abs_tip_deflection"].dims == ("case",)
+
+
+def test_chunking_changes_no_bit(scenario, reference, tmp_path):
+    for size in (1, 7, 24):
+        assert_same_rows(run_sweep(scenario, chunk_size=size).rows, reference.rows)
+
+
+def test_interrupt_then_resume_equals_the_uninterrupted_run(scenario, reference, tmp_path):
+    path = tmp_path / "s.zarr"
+
+    def stop_after_two_chunks(done, total):
+        if done >= 8:
+            raise KeyboardInterrupt
+
+    part = run_sweep(scenario, chunk_size=4, store=path, on_chunk=stop_after_two_chunks)
+    assert part.interrupted and len(part) == 8 and part.n_planned == 24
+    assert "INTERRUPTED after 8 of 24" in part.summary()
+    np.testing.assert_array_equal(part.rows["case"], np.arange(8))
+    seen = []
+    again = run_sweep(scenario, store=path, resume=True, on_chunk=lambda d, n: seen.append(d))
+    assert seen[0] == 8  # the two complete chunks were skipped
+    assert not again.interrupted and len(again) == 24
+    np.testing.assert_array_equal(again.rows["case"], np.arange(24))
+    assert_same_rows(again.rows, reference.rows)
+    assert [p["tip.mass"] for p in again.params] == [p["tip.mass"] for p in reference.params]
+
+
+def test_a_study_killed_with_sigkill_resumes_to_the_same_table(scenario, reference, tmp_path):
+    path = tmp_path / "k.zarr"
+    script = tmp_path / "run.py"
+    script.write_text(
+        "import copy, sys, time\n"
+        "sys.path.insert(0, %r)\n"
+        "from test_study_store import BASE\n"
+        "from flexarm.scenario import load_scenario, run_sweep\n"
+        "run_sweep(load_scenario(copy.deepcopy(BASE)), chunk_size=4, store=%r,\n"
+        "          on_chunk=lambda d, n: time.sleep(0.4))\n" % (str(Path(__file__).parent), str(path)))
+    env = dict(os.environ, PYTHONPATH=str(SRC))
+    proc = subprocess.Popen([sys.executable, str(script)], env=env)
+    deadline = time.monotonic() + 60
+    import zarr
+
+    while time.monotonic() < deadline:  # kill -9 once two chunks are marked complete
+        time.sleep(0.05)
+        try:
+            marks = zarr.open_group(path, mode="r")["chunk_done"][:]
+        except Exception:
+            continue
+        if np.count_nonzero(marks) >= 2:
+            proc.send_signal(signal.SIGKILL)
+            break
+    proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL, "the study ended before it was killed"
+    done_before = np.count_nonzero(zarr.open_group(path, mode="r")["chunk_done"][:])
+    assert 2 <= done_before < 6
+    again = run_sweep(scenario, store=path, resume=True)
+    np.testing.assert_array_equal(again.rows["case"], np.arange(24))
+    assert_same_rows(again.rows, reference.rows)
+
+
+def test_resuming_another_study_is_refused(scenario, tmp_path):
+    path = tmp_path / "s.zarr"
+    run_sweep(scenario, chunk_size=4, store=path)
+    other = copy.deepcopy(BASE)
+    other["sweep"] = {"tip.mass": [0.05 * i + 0.01 for i in range(24)]}  # same size, other cases
+    with pytest.raises(StoreError, match="holds another study"):
+        run_sweep(load_scenario(other), store=path, resume=True)
+    with pytest.raises(StoreError, match="holds another study"):
+        run_sweep(scenario, store=path, resume=True, max_step=0.01)  # other run keywords
+    with pytest.raises(StoreError, match="exists: resume it"):
+        run_sweep(scenario, store=path)  # without resume: never overwritten
+    (tmp_path / "junk").mkdir()
+    (tmp_path / "junk" / "file.txt").write_text("not a store")
+    with pytest.raises(StoreError, match="not a flexarm study store"):
+        run_sweep(scenario, store=tmp_path / "junk", resume=True)
+    with pytest.raises(ValueError, match="needs store"):
+        run_sweep(scenario, resume=True)
+
+
+def test_a_damaged_or_partial_chunk_is_redone(scenario, reference, tmp_path):
+    import zarr
+
+    path = tmp_path / "s.zarr"
+    run_sweep(scenario, chunk_size=4, store=path)
+    g = zarr.open_group(path, mode="r+")
+    # chunk 1: rows changed behind the store's back, its mark left: the CRC no longer matches
+    g["max_abs_tip_deflection"][4:8] = 1.0
+    # chunk 3: a partial write (one column written, the mark never set)
+    g["chunk_done"][3] = 0
+    g["final_length"][12:14] = -1.0
+    # chunk 4: its data object damaged (garbage bytes in the column's Zarr chunk file)
+    (path / "max_abs_force" / "c" / "4").write_bytes(b"\x00garbage")
+    store = StudyStore.open(path, identity=g.attrs["flexarm_study"]["identity"], n_cases=24, chunk_size=4,
+                            columns=COLS[1:], resume=True)
+    assert store.complete_chunks() == {0, 2, 5}
+    again = run_sweep(scenario, store=path, resume=True)
+    assert_same_rows(again.rows, reference.rows)
+    assert StudyStore.open(path, identity=store.identity, n_cases=24, chunk_size=4, columns=COLS[1:],
+                           resume=True).complete_chunks() == set(range(6))
+
+
+def test_write_chunk_checks_its_rows(tmp_path):
+    st = StudyStore.open(tmp_path / "s.zarr", identity="x" * 64, n_cases=10, chunk_size=4, columns=["a"])
+    assert st.n_chunks == 3 and st.bounds(2) == (8, 10)
+    with pytest.raises(ValueError, match="expected cases 4..7"):
+        st.write_chunk(1, {"case": np.arange(4), "a": np.zeros(4)})
+    with pytest.raises(ValueError, match="missing columns"):
+        st.write_chunk(2, {"case": np.arange(8, 10)})
+    st.write_chunk(2, {"case": np.arange(8, 10), "a": np.array([1.5, 2.5])})
+    assert st.complete_chunks() == {2}
+    with pytest.raises(ValueError, match="2 of 3 chunks not done"):
+        st.read()
+    np.testing.assert_array_equal(st.read_chunks([2])["a"], [1.5, 2.5])
