@@ -1,0 +1,113 @@
+"""A study on Dask (flexarm.scenario.distributed): a real LocalCluster of 2 worker processes.
+
+The reference is the local run (the compiled batch in this process, no Dask on its path): the
+Dask run must equal it bit for bit (every case is integrated on its own, whatever worker and
+chunk), with and without a store; a worker killed by the test in the middle of a study loses its
+chunk in flight, which the scheduler reruns: the study completes, every case exactly once.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+
+distributed = pytest.importorskip("distributed")
+
+from flexarm.scenario import load_scenario, run_sweep  # noqa: E402
+from flexarm.scenario.distributed import DaskRunner, worker_threads  # noqa: E402
+
+from test_study_store import BASE, assert_same_rows  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def client():
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
+                                       silence_logs=40, env={"NUMBA_NUM_THREADS": "1"})
+    c = distributed.Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario(copy.deepcopy(BASE))
+
+
+@pytest.fixture(scope="module")
+def reference(scenario):
+    return run_sweep(scenario, chunk_size=4)
+
+
+def test_dask_equals_the_local_run_bitwise(client, scenario, reference, tmp_path):
+    done = []
+    sw = run_sweep(scenario, chunk_size=4, dask=client, store=tmp_path / "d.zarr",
+                   on_chunk=lambda d, n: done.append(d))
+    assert done == [0, 4, 8, 12, 16, 20, 24]  # the bar advances per chunk
+    np.testing.assert_array_equal(sw.rows["case"], np.arange(24))
+    assert_same_rows(sw.rows, reference.rows)
+    kept = run_sweep(scenario, chunk_size=5, dask=client, keep_results=True)  # no store, time series back
+    assert_same_rows(kept.rows, reference.rows)
+    for a, b in zip(kept.results, reference.results):
+        np.testing.assert_array_equal(a.s, b.s)
+
+
+def test_worker_threads_keep_workers_times_threads_within_the_cores():
+    assert worker_threads(2, cores=2) == 1 and worker_threads(1, cores=2) == 2
+    assert worker_threads(3, cores=8) == 2 and worker_threads(16, cores=4) == 1
+
+
+def test_runner_rejects_a_bad_spec():
+    with pytest.raises(ValueError, match="must be >= 1"):
+        DaskRunner(0)
+    with pytest.raises(ValueError, match="number of workers"):
+        DaskRunner(True)
+
+
+def _slow_chunks(log_path):
+    """On a worker: every chunk (not the one-case warm-up) logs its start and end and takes
+    >= 0.4 s (a window for the kill)."""
+    import flexarm.scenario.sweep as sweep
+
+    real = getattr(sweep, "_real_run_chunk", sweep.run_chunk)
+    sweep._real_run_chunk = real
+
+    def slow(lo, params, *args):
+        if len(params) == 1:  # the warm-up
+            return real(lo, params, *args)
+        with open(log_path, "a") as fh:
+            fh.write(f"start {lo} {os.getpid()}\n")
+        time.sleep(0.4)
+        out = real(lo, params, *args)
+        with open(log_path, "a") as fh:
+            fh.write(f"end {lo} {os.getpid()}\n")
+        return out
+
+    sweep.run_chunk = slow  # (a Dask task names the function by module and name: this one now)
+    return os.getpid()
+
+
+def test_a_worker_killed_mid_study_loses_nothing(client, scenario, reference, tmp_path):
+    log = tmp_path / "log.txt"
+    pids = client.run(_slow_chunks, str(log))
+    killed = []
+
+    def kill_one_worker(done, total):
+        if done >= 4 and not killed:  # after the first chunk: kill the worker that started a chunk last
+            last = [line.split() for line in log.read_text().splitlines() if line.startswith("start")][-1]
+            os.kill(int(last[2]), signal.SIGKILL)
+            killed.append((int(last[1]), int(last[2])))
+
+    sw = run_sweep(scenario, chunk_size=4, dask=client, store=tmp_path / "k.zarr", on_chunk=kill_one_worker)
+    assert killed and killed[0][1] in pids.values()
+    lo, pid = killed[0]
+    lines = log.read_text().splitlines()
+    assert f"start {lo} {pid}" in lines and f"end {lo} {pid}" not in lines  # it died with the chunk in flight
+    np.testing.assert_array_equal(sw.rows["case"], np.arange(24))  # every case exactly once
+    assert_same_rows(sw.rows, reference.rows)
+    assert pid not in client.run(os.getpid).values()
