@@ -188,3 +188,23 @@ def test_write_chunk_checks_its_rows(tmp_path):
     with pytest.raises(ValueError, match="2 of 3 chunks not done"):
         st.read()
     np.testing.assert_array_equal(st.read_chunks([2])["a"], [1.5, 2.5])
+
+
+def test_a_case_table_is_the_same_study_built_chunk_by_chunk(scenario, reference, tmp_path):
+    from flexarm.scenario.casetable import CaseTable
+
+    masses = np.array(BASE["sweep"]["tip.mass"])
+    table = CaseTable(scenario.base(), {"tip.mass": masses})
+    built = []
+    real = table.chunk
+    table.chunk = lambda lo, hi: (built.append((lo, hi)), real(lo, hi))[1]
+    sw = run_sweep(table, chunk_size=4, store=tmp_path / "t.zarr")
+    assert (4, 8) in built and all(hi - lo <= 16 for lo, hi in built)  # never more than a chunk at a time
+    assert_same_rows(sw.rows, reference.rows)  # = the [sweep] table's zip of the same values
+    assert [p["tip.mass"] for p in sw.params] == list(masses) and sw.scenarios == []
+    bad = masses.copy()
+    bad[9] = -1.0
+    with pytest.raises(ValueError, match="case 9"):
+        run_sweep(CaseTable(scenario.base(), {"tip.mass": bad}), chunk_size=4)
+    with pytest.raises(ValueError, match="one length"):
+        CaseTable(scenario.base(), {"tip.mass": masses, "hub.inertia": [1.0, 2.0]})

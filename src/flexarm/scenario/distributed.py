@@ -122,21 +122,38 @@ class DaskRunner:
     def n_workers(self) -> int:
         return len(self.client.scheduler_info(n_workers=-1)["workers"])
 
-    def run(self, fn, tasks):
-        """Submit ``fn(*args)`` for every ``(key, args)`` of ``tasks``; yield ``(key, result)``
-        as each completes (any order). A task's exception is raised here (after the scheduler's
-        own reruns of tasks lost with a worker)."""
+    def run(self, fn, tasks, window: int | None = None):
+        """Submit ``fn(*args)`` for every ``(key, args)`` of the iterable ``tasks``; yield
+        ``(key, result)`` as each completes (any order). At most ``window`` tasks are submitted
+        and not yet collected (default 2 per worker + 2): ``tasks`` is consumed as results come
+        back, so a lazy iterable keeps the client's memory to a few chunks. A task's exception is
+        raised here (after the scheduler's own reruns of tasks lost with a worker)."""
         from distributed import as_completed
 
+        window = max(1, window or 2 * max(1, self.n_workers) + 2)
+        it = iter(tasks)
         keyed = {}
-        for key, args in tasks:
-            fut = self.client.submit(_call, fn, self._threads, args, pure=False)
-            keyed[fut.key] = key
-            self._futures.append(fut)
-        for fut in as_completed(self._futures):
+        pending = as_completed()
+
+        def submit_next() -> bool:
+            for key, args in it:
+                fut = self.client.submit(_call, fn, self._threads, args, pure=False)
+                keyed[fut.key] = key
+                self._futures.append(fut)
+                pending.add(fut)
+                return True
+            return False
+
+        for _ in range(window):
+            if not submit_next():
+                break
+        for fut in pending:
             result = fut.result()
-            yield keyed[fut.key], result
+            key = keyed.pop(fut.key)
+            self._futures.remove(fut)
             fut.release()
+            submit_next()
+            yield key, result
 
     def __exit__(self, *exc):
         if self._futures and self.client is not None:

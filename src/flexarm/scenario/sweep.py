@@ -282,8 +282,13 @@ def run_sweep(scenario, *, batch=None, on_case=None, store=None, resume=False, d
         An invalid override, or a case that :func:`flexarm.simulate` rejects before
         integrating (key ``sweep``, the message names the case and its values).
     """
-    sc = load_scenario(scenario)
+    from .casetable import CaseTable
+
+    lazy = isinstance(scenario, CaseTable)
+    sc = scenario if lazy else load_scenario(scenario)
     changes, passthrough = split_overrides(overrides)
+    if changes and lazy:
+        raise ValueError(f"run_sweep(CaseTable): scenario keys ({', '.join(changes)}) go into the table's base")
     if changes:
         swept = [k for k in (sc.sweep or {}) if k != "mode"]
         for key in changes:
@@ -293,29 +298,34 @@ def run_sweep(scenario, *, batch=None, on_case=None, store=None, resume=False, d
                                         str(sc.source) if sc.source else None)
         sc = sc.replace(changes)
     wall0 = time.perf_counter()
-    cases = sc.cases()
-    params = [p for p, _ in cases]
-    scenarios = [c for _, c in cases]
-    n = len(cases)
     t_start = float(passthrough.get("t_start", 0.0))
-    for i, case in enumerate(scenarios):  # simulate's own checks, before anything is integrated
-        try:
-            check_initial_state(case.model(), *case.drives(), **_initial_kwargs(case, t_start))
-        except ValueError as exc:
-            raise _case_failure(i, params[i], exc, str(sc.source) if sc.source else None) from exc
+    source = str(sc.source) if sc.source else None
+    if lazy:  # built and checked chunk by chunk (_lazy_chunk); the rules from the first cases
+        n = len(sc)
+        params, scenarios = [], []
+        probe = sc.chunk(0, min(n, 16))[1]
+    else:
+        cases = sc.cases()
+        params = [p for p, _ in cases]
+        scenarios = [c for _, c in cases]
+        n = len(cases)
+        _check_initial(0, params, scenarios, t_start, source)
+        probe = scenarios
     if batch is False:
         reason = "batch=False"
     else:
-        reason = _batch_obstacle(scenarios, passthrough)
+        reason = _batch_obstacle(probe, passthrough)
     if batch is True and reason is not None:
         raise ValueError(f"run_sweep(batch=True): the cases cannot run as one batch: {reason}")
     backend = "batch" if reason is None else "loop"
-    step = _shared_output_step(scenarios, t_start) if reason is None else None
+    step = None
+    if reason is None:
+        step = _shared_output_step(scenarios, t_start) if not lazy else _table_output_step(sc, t_start)
     keep = (store is None and dask is None) if keep_results is None else bool(keep_results)
     size = chunk_size
     if size is None:
         workers = dask if isinstance(dask, int) and not isinstance(dask, bool) else (2 if dask is not None else 1)
-        size = default_chunk_size(n, workers, scenarios[0], t_start, step)
+        size = default_chunk_size(n, workers, probe[0], t_start, step)
     elif isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
         raise ValueError(f"chunk_size must be an integer >= 1, got {size!r}")
     st = None
@@ -335,14 +345,17 @@ def run_sweep(scenario, *, batch=None, on_case=None, store=None, resume=False, d
     n_done = sum(bounds[j][1] - bounds[j][0] for j in done)
     rows_of, results_of = {}, {}
     interrupted = False
-    source = str(sc.source) if sc.source else None
     if on_chunk is not None:
         on_chunk(n_done, n)
 
-    def tasks():
+    def tasks():  # (lazily: a CaseTable's chunk is built when it is submitted)
         for j in todo:
             lo, hi = bounds[j]
-            yield j, (lo, params[lo:hi], scenarios[lo:hi], passthrough, t_start, step, backend, keep, source)
+            if lazy:
+                ps, cs = _lazy_chunk(sc, lo, hi, passthrough, t_start, backend, source)
+            else:
+                ps, cs = params[lo:hi], scenarios[lo:hi]
+            yield j, (lo, ps, cs, passthrough, t_start, step, backend, keep, source)
 
     try:
         if dask is None:
@@ -351,10 +364,10 @@ def run_sweep(scenario, *, batch=None, on_case=None, store=None, resume=False, d
         else:
             from .distributed import DaskRunner
 
-            runner = DaskRunner(dask, warmup=(run_chunk, (0, params[:1], scenarios[:1], passthrough, t_start,
-                                                            step, backend, False, source)))
+            runner = DaskRunner(dask, warmup=(run_chunk, (0, [{}], probe[:1], passthrough, t_start, step, backend,
+                                                            False, source)))
             runner.__enter__()
-            finished = runner.run(run_chunk, list(tasks()))
+            finished = runner.run(run_chunk, tasks())
         try:
             for j, (rows, res) in finished:
                 lo, hi = bounds[j]
@@ -387,8 +400,40 @@ def run_sweep(scenario, *, batch=None, on_case=None, store=None, resume=False, d
         order = sorted(rows_of)
         rows = _concat_rows([rows_of[j] for j in order])
         results = [r for j in order for r in results_of[j]] if keep else None
+    if lazy:  # the params of the rows only; no scenario is kept
+        params = {int(i): sc.params(int(i)) for i in rows["case"]}
+        params = [params.get(i) for i in range(n)]
     return SweepResult(sc, params, scenarios, results, backend, reason, time.perf_counter() - wall0,
                        interrupted=interrupted, n_planned=n, rows=rows, store=st)
+
+
+def _check_initial(lo, params, scenarios, t_start, source):
+    """simulate's own checks of every case's initial state, before anything is integrated."""
+    for i, case in enumerate(scenarios):
+        try:
+            check_initial_state(case.model(), *case.drives(), **_initial_kwargs(case, t_start))
+        except ValueError as exc:
+            raise _case_failure(lo + i, params[i], exc, source) from exc
+
+
+def _lazy_chunk(table, lo, hi, passthrough, t_start, backend, source):
+    """A CaseTable's cases lo..hi-1, validated and checked as the eager cases are at the start."""
+    params, cases = table.chunk(lo, hi)
+    _check_initial(lo, params, cases, t_start, source)
+    if backend == "batch":
+        why = _batch_obstacle(cases, passthrough)
+        if why is not None:
+            raise ScenarioError("sweep", f"cases {lo}..{hi - 1} cannot run in the batch of the first cases: {why} "
+                                         f"(run_sweep(..., batch=False) runs them one by one)", source)
+    return params, cases
+
+
+def _table_output_step(table, t_start: float) -> float:
+    """:func:`_shared_output_step` of a CaseTable (its largest t_end from the column, not the cases)."""
+    kw = table.base.simulate_kwargs()
+    if kw.get("output_step") is not None and "simulation.output_step" not in table.keys:
+        return kw["output_step"]
+    return (table.max_t_end() - t_start) / DEFAULTS["output_points"]
 
 
 def _swept_keys(sc) -> list:
