@@ -132,7 +132,7 @@ class OutputMap:
         a = self.phi1 @ q
         u = a / r
         out = []
-        from .physics.state import coordinate_names, rate_names
+        from .physics.state import coordinate_names, rate_names, root_moment
 
         names, rates = coordinate_names(self.k), rate_names(self.k)
         for name in self.outputs:
@@ -145,7 +145,7 @@ class OutputMap:
             elif name == "tip_velocity":
                 out.append(self.phi1 @ qd / r - 0.5 * (Ld / L) * u)
             elif name in ("root_moment", "root_strain"):
-                M = self.EI * (self.phi2_0 @ q) / (r * L**2)
+                M = root_moment(self.EI, self.rho, self.phi2_0, L, q)
                 out.append(M if name == "root_moment" else M * (0.5 * self.h) / self.EI)
             elif name == "tip_acceleration":
                 g = Ld / L

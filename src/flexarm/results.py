@@ -141,6 +141,19 @@ class SimulationResult:
 
         return tip_deflection_rows(self.model.terms, self.s) if len(self.t) else np.empty(0)
 
+    @property
+    def root_moment(self):
+        """Root bending moment M(0, t) = EI u''(0, t) [N m] on the output grid
+        (:func:`flexarm.physics.state.root_moment`, the formula of the control output
+        ``root_moment`` of :mod:`flexarm.linear`)."""
+        from .model.modes import mode_shapes
+        from .physics.state import root_moment
+
+        if not len(self.t):
+            return np.empty(0)
+        phi2_0 = mode_shapes(self.model.integrals.eps, np.array([0.0]), 2)[:, 0]
+        return root_moment(self.model.flexural_rigidity, self.model.mass_per_length, phi2_0, self.length, self.q)
+
     def deflection(self, x, index=None):
         """Deflection u(x, t) on the free part [m] (eq 3), ``x`` in m from the hub.
 

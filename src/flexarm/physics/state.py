@@ -28,7 +28,7 @@ from ..model.terms import RHO, VEC_TIP
 from .jit import KERNEL, njit
 
 __all__ = ["coordinate_names", "rate_names", "workspace", "as_params", "reduce_state", "tip_deflection",
-           "tip_deflection_rows", "ode_size"]
+           "tip_deflection_rows", "root_moment", "ode_size"]
 
 #: :func:`flexarm.model.terms.offsets`, compiled: (matrices, vectors, damping ratios, size) of P
 offsets = njit(**KERNEL)(_terms.offsets)
@@ -103,6 +103,19 @@ def _tip_rows(P, S_rows, out):
     k = int(P[0])
     for r in range(S_rows.shape[0]):
         out[r] = tip_deflection(P, S_rows[r, 0], S_rows[r], 2, k)
+
+
+def root_moment(EI, rho, phi2_0, L, q):
+    """Root bending moment M(0) = EI u''(0) = EI phi''(0).q / (sqrt(rho L) L^2) [N m] (eq 3
+    differentiated twice in x = xi L, with the mass-normalized Y_i = phi_i(xi)/sqrt(rho L)).
+
+    ``EI`` [N m^2], ``rho`` [kg/m], ``phi2_0`` the k values phi_i''(0) (d^2/dxi^2, from
+    :func:`flexarm.model.modes.mode_shapes` at xi = 0), ``L`` [m] a scalar or an (m,) array, ``q``
+    (k,) or (m, k) [m kg^1/2]. The one place this formula is written (the output map of
+    :mod:`flexarm.linear`, the sensors and :attr:`flexarm.SimulationResult.root_moment` call it)."""
+    q = np.asarray(q)
+    L = np.asarray(L) if np.ndim(L) else L
+    return EI * (q @ phi2_0) / (np.sqrt(rho * L) * L**2)
 
 
 def tip_deflection_rows(P, S_rows) -> np.ndarray:

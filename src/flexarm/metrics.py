@@ -1,0 +1,416 @@
+r"""Per-case metrics of a study: small documented functions of a :class:`flexarm.SimulationResult`.
+
+Every metric has a name, an SI unit and a one-line definition in the registry :data:`METRICS`
+(name -> :class:`Metric`); the sweep table (:meth:`flexarm.scenario.SweepResult.table`), its
+CSV, the attributes of :meth:`~flexarm.scenario.SweepResult.to_xarray` and docs/studies.md all
+read that one table. :func:`evaluate` is THE place metrics are computed for a set of finished
+runs (a sweep, a chunk of a distributed study):
+
+    evaluate(results, names=None, *, window_start=None, drives=None, settling_band=None)
+        -> {name: 1-D float array, one value per result}
+
+Definitions (u(t) = u(L, t) the transverse tip deflection in the hub frame, eq 3 at x = L; all
+maxima and RMS values over the output grid of the run):
+
+* ``max_abs_tip_deflection`` [m]: max |u|.
+* ``rms_tip_deflection`` [m]: sqrt( (1/T) int u^2 dt ) over the whole run (trapezoidal rule on
+  the output grid, T = t_last - t_first).
+* ``final_tip_deflection`` [m], ``final_length`` [m], ``final_angle`` [rad], ``final_time`` [s]:
+  the final state (last output row).
+* ``max_abs_force`` [N], ``max_abs_torque`` [N m]: peak |F| on the prismatic and |T| on the
+  revolute joint.
+* ``max_abs_root_moment`` [N m]: peak |M(0, t)|, M(0) = EI u''(0) = EI phi''(0).q/(sqrt(rho L)
+  L^2) (:func:`flexarm.physics.state.root_moment`; includes the static part, e.g. the sag).
+* ``energy_dissipated`` [J]: the energy taken by the modal damping over the run (the state D).
+* Residual vibration, over the **window** from ``t_w`` to the end of the run, ``t_w`` the end of
+  the last drive's motion (:func:`motion_end`) or a given time:
+
+  - ``residual_vibration`` [m]: half peak-to-peak of u in the window, (max u - min u)/2.
+  - ``residual_amplitude`` [m]: the modal-energy amplitude at t_w. At the first output row at
+    or after t_w the joints are frozen (L, theta, hub rate Omega of that row) and the modal
+    equations linearized there, M q'' + K q = 0 (:func:`flexarm.analysis.linearized_modal_matrices`;
+    the gyroscopic part is dropped, zero with L' = 0 in the planar model). With the
+    M-orthonormal eigenvectors v_j (K v_j = w_j^2 M v_j) and the deviation from the static
+    equilibrium q* of that state (:func:`flexarm.analysis.static_equilibrium`: the sag under
+    gravity), eta_j = v_j^T M (q - q*), eta_j' = v_j^T M q', the energy of mode j is
+    E_j = eta_j'^2/2 + w_j^2 eta_j^2/2 and its amplitude a_j = sqrt(2 E_j)/w_j. The tip
+    amplitude is sum_j |phi(1).v_j| a_j / sqrt(rho L): for one mode exactly the amplitude of the
+    free vibration that follows, for several the largest tip excursion their free vibration can
+    reach (the phases aligned) -- an upper bound of ``residual_vibration`` of an undamped frozen
+    beam, read from one state instead of a window of samples.
+  - ``settling_time`` [s]: the time after t_w until |u - u*| stays within the band, u* the tip
+    deflection of the static equilibrium at the final state (0 without gravity); the band is
+    ``settling_band`` [m], by default 2 % of max |u - u*| in the window. NaN when the run ends
+    outside the band (not settled); 0 when it never leaves the band.
+
+A run that stopped early gives the values of the rows it has (NaN without rows; the window
+metrics NaN when no output row lies in the window).
+
+**Custom metrics**: any callable ``f(result) -> float`` (named by its ``__name__``, unit from an
+attribute ``f.unit`` if it has one) or a :class:`Metric`, in ``names`` here or in
+``run_sweep(..., metrics=[...])``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from . import drives as _drives
+
+__all__ = ["Metric", "METRICS", "DEFAULT_METRICS", "WINDOW_METRICS", "evaluate", "resolve", "motion_end",
+           "case_motion_end", "units", "metric_table_markdown"]
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One per-case metric: ``function(result, options) -> float`` with ``options`` a
+    :class:`Options` (window start, settling band); ``window`` says whether it needs the window
+    start."""
+
+    name: str
+    unit: str
+    description: str
+    function: Callable
+    window: bool = False
+
+
+@dataclass(frozen=True)
+class Options:
+    """What a metric may need besides the result: the window start t_w [s] (or None) and the
+    settling band [m] (or None: 2 % of the peak deviation)."""
+
+    window_start: float | None = None
+    settling_band: float | None = None
+
+
+# ----------------------------------------------------------------------------- motion end
+def motion_end(drive) -> float | None:
+    """The time [s] after which a drive no longer changes its motion, or None when it never
+    stops: ``Constant`` 0; ``ConstantRate`` 0 with rate 0 (else None: it never stops);
+    ``Smooth`` start + duration; ``SpinUp`` its duration (steady rotation after it);
+    ``Sinusoid`` 0 with amplitude 0, else None (periodic); a free joint, a user profile:
+    None (its motion is an output, give an explicit time)."""
+    if isinstance(drive, (int, float)) and not isinstance(drive, bool):
+        return 0.0  # a number is a locked joint
+    if isinstance(drive, _drives.Constant):
+        return 0.0
+    if isinstance(drive, _drives.ConstantRate):
+        return 0.0 if drive.rate == 0.0 else None
+    if isinstance(drive, _drives.Smooth):
+        return drive.start + drive.duration
+    if isinstance(drive, _drives.SpinUp):
+        return drive.duration
+    if isinstance(drive, _drives.Sinusoid):
+        return 0.0 if drive.amplitude == 0.0 else None
+    return None
+
+
+def case_motion_end(length_drive, angle_drive) -> float | None:
+    """The end of the last drive's motion [s] (:func:`motion_end` of both joints), or None when
+    either never stops."""
+    ends = [motion_end(length_drive), motion_end(angle_drive)]
+    return None if any(e is None for e in ends) else max(ends)
+
+
+# ----------------------------------------------------------------------------- the metrics
+def _peak(x) -> float:
+    return float(np.max(np.abs(x))) if len(x) else math.nan
+
+
+def _last(x) -> float:
+    return float(x[-1]) if len(x) else math.nan
+
+
+def max_abs_tip_deflection(res, opts=None) -> float:
+    """max |u(L, t)| [m] over the output grid."""
+    return _peak(res.tip_deflection)
+
+
+def rms_tip_deflection(res, opts=None) -> float:
+    """sqrt((1/T) int u(L, t)^2 dt) [m] over the run (trapezoidal rule on the output grid)."""
+    t, u = res.t, res.tip_deflection
+    if len(t) == 0:
+        return math.nan
+    if len(t) == 1 or t[-1] == t[0]:
+        return float(abs(u[-1]))
+    return float(math.sqrt(np.trapezoid(u * u, t) / (t[-1] - t[0])))
+
+
+def final_tip_deflection(res, opts=None) -> float:
+    """u(L) [m] at the last output row."""
+    return _last(res.tip_deflection)
+
+
+def max_abs_force(res, opts=None) -> float:
+    """max |F| [N] on the prismatic joint."""
+    return _peak(res.force)
+
+
+def max_abs_torque(res, opts=None) -> float:
+    """max |T| [N m] on the revolute joint."""
+    return _peak(res.torque)
+
+
+def max_abs_root_moment(res, opts=None) -> float:
+    """max |EI u''(0, t)| [N m] (:attr:`flexarm.SimulationResult.root_moment`)."""
+    return _peak(res.root_moment)
+
+
+def energy_dissipated(res, opts=None) -> float:
+    """Energy dissipated by the modal damping over the run [J]."""
+    return _last(res.dissipated)
+
+
+def final_length(res, opts=None) -> float:
+    """Free length L [m] at the last output row."""
+    return _last(res.length)
+
+
+def final_angle(res, opts=None) -> float:
+    """Hub angle theta [rad] at the last output row."""
+    return _last(res.angle)
+
+
+def final_time(res, opts=None) -> float:
+    """Time of the last output row [s] (t_end, or the stop of a run cut short)."""
+    return _last(res.t)
+
+
+def _window_rows(res, t_w: float) -> np.ndarray:
+    """Indices of the output rows in the window t >= t_w (to round-off of t_w)."""
+    tol = 1e-9 * max(abs(t_w), 1.0)
+    return np.nonzero(res.t >= t_w - tol)[0]
+
+
+def residual_vibration(res, opts: Options) -> float:
+    """Half peak-to-peak (max u - min u)/2 [m] of the tip deflection over the window."""
+    rows = _window_rows(res, opts.window_start)
+    if len(rows) < 2:
+        return math.nan
+    u = res.tip_deflection[rows]
+    return float(0.5 * (u.max() - u.min()))
+
+
+def _static_tip(res, row: int) -> float:
+    """Tip deflection [m] of the static equilibrium at the joints of output ``row`` (the
+    reference of the settling band)."""
+    from .analysis import static_equilibrium
+    from .physics.state import tip_deflection_rows
+
+    L, theta, omega = res.length[row], res.angle[row], res.angle_rate[row]
+    q_star = static_equilibrium(res.model, L, theta, omega)
+    return float(tip_deflection_rows(res.model.terms, np.r_[L, theta, q_star][None, :])[0])
+
+
+def residual_amplitude(res, opts: Options) -> float:
+    """Modal-energy amplitude of the tip [m] at the window start (module docstring):
+    sum_j |phi(1).v_j| sqrt(2 E_j)/w_j / sqrt(rho L), the frozen-time modes at the first output
+    row in the window, energies of the deviation from the static equilibrium. NaN when the frozen
+    modal stiffness is not positive definite (a buckled beam)."""
+    import scipy.linalg
+
+    from .analysis import linearized_modal_matrices, static_equilibrium
+
+    rows = _window_rows(res, opts.window_start)
+    if len(rows) == 0:
+        return math.nan
+    i = rows[0]
+    model = res.model
+    L, theta, omega = float(res.length[i]), float(res.angle[i]), float(res.angle_rate[i])
+    try:
+        q_star = static_equilibrium(model, L, theta, omega)
+    except ValueError:
+        return math.nan
+    M, _, K = linearized_modal_matrices(model, L, omega, theta)
+    w2, V = scipy.linalg.eigh(0.5 * (K + K.T), 0.5 * (M + M.T))  # V^T M V = I
+    if np.any(w2 <= 0.0):
+        return math.nan
+    w = np.sqrt(w2)
+    eta = V.T @ M @ (res.q[i] - q_star)
+    eta_rate = V.T @ M @ res.q_rate[i]
+    a = np.sqrt(eta**2 + (eta_rate / w) ** 2)  # = sqrt(2 E_j)/w_j
+    tip = np.abs(model.integrals.tip @ V) / math.sqrt(model.mass_per_length * L)
+    return float(tip @ a)
+
+
+def settling_time(res, opts: Options) -> float:
+    """Time [s] after the window start until |u - u*| stays within the band (module
+    docstring); NaN when the run ends outside the band."""
+    rows = _window_rows(res, opts.window_start)
+    if len(rows) == 0:
+        return math.nan
+    try:
+        ref = _static_tip(res, len(res.t) - 1)
+    except ValueError:
+        return math.nan
+    dev = np.abs(res.tip_deflection[rows] - ref)
+    band = opts.settling_band
+    if band is None:
+        band = 0.02 * float(dev.max())
+    outside = np.nonzero(dev > band)[0]
+    if len(outside) == 0:
+        return 0.0
+    last = outside[-1]
+    if last == len(rows) - 1:
+        return math.nan
+    return float(res.t[rows[last + 1]] - opts.window_start)
+
+
+_M = Metric
+#: the registry: name -> Metric (the order of the sweep table's columns)
+METRICS: dict[str, Metric] = {m.name: m for m in (
+    _M("final_time", "s", "time of the last output row (t_end, or the stop of a run cut short)", final_time),
+    _M("max_abs_tip_deflection", "m", "max |u(L, t)|, the transverse tip deflection in the hub frame",
+       max_abs_tip_deflection),
+    _M("rms_tip_deflection", "m", "RMS of u(L, t) over the run (trapezoidal, time-weighted)", rms_tip_deflection),
+    _M("final_tip_deflection", "m", "u(L) at the last output row", final_tip_deflection),
+    _M("max_abs_force", "N", "peak |F| on the prismatic joint", max_abs_force),
+    _M("max_abs_torque", "N m", "peak |T| on the revolute joint", max_abs_torque),
+    _M("max_abs_root_moment", "N m", "peak |EI u''(0, t)|, the root bending moment (static part included)",
+       max_abs_root_moment),
+    _M("energy_dissipated", "J", "energy dissipated by the modal damping over the run", energy_dissipated),
+    _M("final_length", "m", "free length L at the last output row", final_length),
+    _M("final_angle", "rad", "hub angle theta at the last output row", final_angle),
+    _M("residual_vibration", "m", "half peak-to-peak of u(L, t) from the window start (the end of the last "
+                                  "drive's motion, or a given time) to the end of the run", residual_vibration,
+       window=True),
+    _M("residual_amplitude", "m", "modal-energy tip amplitude at the window start: sum_j |phi(1).v_j| "
+                                  "sqrt(2 E_j)/w_j / sqrt(rho L), frozen-time modes, about the static equilibrium",
+       residual_amplitude, window=True),
+    _M("settling_time", "s", "time after the window start until |u - u*| stays within the band (default 2 % of "
+                             "its peak in the window; u* the static tip deflection); NaN: not settled",
+       settling_time, window=True),
+)}
+#: the metrics that need the window start
+WINDOW_METRICS = tuple(name for name, m in METRICS.items() if m.window)
+#: the metrics every sweep table has (the window metrics join when every case has a window)
+DEFAULT_METRICS = tuple(name for name, m in METRICS.items() if not m.window)
+
+
+def resolve(names=None) -> list[Metric]:
+    """The :class:`Metric` of each entry of ``names``: a registry name, a :class:`Metric` or a
+    callable ``f(result) -> float`` (custom metric: name ``f.__name__``, unit ``f.unit`` or
+    ''). ``None``: :data:`DEFAULT_METRICS`. ValueError for an unknown name or a repeated one."""
+    if names is None:
+        names = DEFAULT_METRICS
+    if isinstance(names, (str, Metric)) or callable(names):
+        names = [names]
+    out: list[Metric] = []
+    for entry in names:
+        if isinstance(entry, Metric):
+            metric = entry
+        elif isinstance(entry, str):
+            if entry not in METRICS:
+                import difflib
+
+                close = difflib.get_close_matches(entry, METRICS, n=1)
+                hint = f"did you mean {close[0]!r}? " if close else ""
+                raise ValueError(f"metrics: unknown metric {entry!r} ({hint}known: {', '.join(METRICS)})")
+            metric = METRICS[entry]
+        elif callable(entry):
+            name = getattr(entry, "__name__", None)
+            if not name or name == "<lambda>":
+                raise ValueError("metrics: a custom metric needs a name: a def'd function or "
+                                 "Metric(name, unit, description, lambda result, options: ...)")
+            metric = Metric(name, str(getattr(entry, "unit", "")), (entry.__doc__ or "custom metric").strip()
+                            .split("\n")[0], _custom(entry))
+        else:
+            raise ValueError(f"metrics: expected a metric name, a Metric or a callable, got {entry!r}")
+        if any(m.name == metric.name for m in out):
+            raise ValueError(f"metrics: {metric.name!r} given twice")
+        out.append(metric)
+    return out
+
+
+def _custom(f):
+    def function(res, opts):
+        return f(res)
+
+    return function
+
+
+def evaluate(results, names=None, *, window_start=None, drives=None, settling_band=None) -> dict:
+    """The metrics of finished runs: ``{name: float array (len(results),)}``.
+
+    Parameters
+    ----------
+    results : sequence of SimulationResult
+    names : sequence, optional
+        Registry names, :class:`Metric` objects or callables (:func:`resolve`); default
+        :data:`DEFAULT_METRICS`, plus :data:`WINDOW_METRICS` when every case has a window start.
+    window_start : float or sequence of float/None, optional
+        t_w [s] of every case, or per case; default :func:`case_motion_end` of ``drives``.
+    drives : sequence of (length_drive, angle_drive), optional
+        Per case, for the default window start.
+    settling_band : float, optional
+        The band of ``settling_time`` [m] (default 2 % of the peak deviation in the window).
+
+    Raises
+    ------
+    ValueError
+        An unknown metric; a window metric asked for a case without a window start (the message
+        names the case and why); a custom metric that fails or does not return a real number
+        (naming the metric and the case).
+    """
+    results = list(results)
+    n = len(results)
+    if window_start is None or np.ndim(window_start) == 0:
+        starts = [window_start] * n
+    else:
+        starts = list(window_start)
+        if len(starts) != n:
+            raise ValueError(f"metrics: window_start has {len(starts)} entries for {n} results")
+    if drives is not None:
+        drives = list(drives)
+        if len(drives) != n:
+            raise ValueError(f"metrics: drives has {len(drives)} entries for {n} results")
+        starts = [s if s is not None else case_motion_end(*d) for s, d in zip(starts, drives)]
+    starts = [None if s is None else float(s) for s in starts]
+    if settling_band is not None and not (math.isfinite(settling_band) and settling_band > 0):
+        raise ValueError(f"metrics: settling_band must be a finite number > 0 [m], got {settling_band!r}")
+    if names is None:
+        names = list(DEFAULT_METRICS) + (list(WINDOW_METRICS) if all(s is not None for s in starts) else [])
+    metrics = resolve(names)
+    out = {}
+    for metric in metrics:
+        values = np.full(n, math.nan)
+        for i, res in enumerate(results):
+            if metric.window and starts[i] is None:
+                raise ValueError(f"metrics: {metric.name!r} needs a window start and case {i} has none "
+                                 f"({_no_end_reason(drives[i] if drives is not None else None)}): give "
+                                 f"window_start (a time [s])")
+            if not len(res.t):
+                continue
+            try:
+                value = metric.function(res, Options(starts[i], settling_band))
+                values[i] = float(value)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"metrics: {metric.name!r} failed on case {i}: {exc}") from exc
+        out[metric.name] = values
+    return out
+
+
+def _no_end_reason(pair) -> str:
+    if pair is None:
+        return "no drives given"
+    for joint, drive in zip(("motion.length", "motion.angle"), pair):
+        if motion_end(drive) is None:
+            return f"{joint} ({type(drive).__name__}) never stops moving"
+    return "no motion end"  # pragma: no cover
+
+
+def units(names=None) -> dict:
+    """name -> unit of the resolved ``names``."""
+    return {m.name: m.unit for m in resolve(names)}
+
+
+def metric_table_markdown() -> str:
+    """The registry as a Markdown table (docs/studies.md)."""
+    lines = ["| metric | unit | definition |", "|---|---|---|"]
+    for m in METRICS.values():
+        lines.append(f"| `{m.name}` | {m.unit or '-'} | {m.description} |")
+    return "\n".join(lines)
