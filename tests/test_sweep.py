@@ -300,10 +300,19 @@ def test_table_csv_and_container():
 
 def test_plot_writes_a_png(tmp_path):
     sw = run_sweep(swept({"motion.length.rate": [0.2, 0.5], "tip.mass": [0.0, 1.0, 2.0]}), t_end=0.05)
-    fig = sw.plot(tmp_path / "s.png")
+    fig = sw.plot(tmp_path / "s.png", kind="lines")
     assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     ax = fig.axes[0]
     assert len(ax.lines) == 3 and ax.get_xlabel() == "motion.length.rate [m/s]"
+    # by default a grid of two numeric axes is a heat map: one cell per case, a colour bar
+    fig = sw.plot(tmp_path / "h.png")
+    ax = fig.axes[0]
+    (mesh,) = ax.collections
+    assert mesh.get_array().size == 6 and len(fig.axes) == 2  # the colour bar's axes
+    assert ax.get_xlabel() == "motion.length.rate [m/s]" and ax.get_ylabel() == "tip.mass [kg]"
+    values = np.asarray(mesh.get_array()).reshape(3, 2)  # rows: tip.mass, columns: rate
+    expect = np.array(sw.values["max_abs_tip_deflection"]).reshape(2, 3).T * 1e3
+    np.testing.assert_allclose(values, expect)
     # a categorical first key
     sw = run_sweep(swept({"model.variant": ["paper", "consistent"]}), t_end=0.05)
     sw.plot(tmp_path / "c.png")

@@ -2,7 +2,9 @@
 
 Figures: :func:`plot_result` (one simulation), :func:`plot_paper_figure` (one of the paper's
 figures), :func:`plot_frequencies` (frequencies against a parameter), :func:`plot_sweep` (the
-cases of a sweep), :func:`plot_campbell` (a Campbell table) and :func:`animate` (GIF/MP4).
+cases of a sweep as lines), :func:`plot_study` (the figure that fits a study: a heat map of a 2-D
+grid, lines, or a histogram with the empirical CDF; drawn by :func:`draw_heatmap` and
+:func:`draw_distribution`, which take ``ax`` and return their artists), :func:`plot_campbell` (a Campbell table) and :func:`animate` (GIF/MP4).
 
 Conventions: matplotlib is imported inside the functions, so ``import flexarm`` and ``flexarm
 --help`` never pay for it. A figure written to a file is a plain
@@ -36,8 +38,8 @@ except ImportError:  # loaded by its path (the figure helper of flexarm.plot_wor
 #: the file formats the figures are written in (by the path's suffix)
 FORMATS = ("png", "pdf", "svg")
 
-__all__ = ["plot_result", "plot_paper_figure", "plot_frequencies", "plot_sweep", "plot_campbell", "animate",
-           "new_figure", "save_figure"]
+__all__ = ["plot_result", "plot_paper_figure", "plot_frequencies", "plot_sweep", "plot_study", "draw_heatmap",
+           "draw_distribution", "plot_campbell", "animate", "new_figure", "save_figure"]
 
 
 def new_figure(path, figsize):
@@ -188,14 +190,24 @@ def plot_frequencies(x, freqs, reference=None, xlabel="", path=None, title=None,
     return save_figure(fig, path, 100 if dpi is None else dpi)
 
 
-def plot_sweep(sweep, ax=None, path=None, title=None, *, dpi=None):
-    """The cases of a sweep (:class:`flexarm.scenario.SweepResult`): max |tip deflection| [mm]
-    against the first swept key, one line per value of the other keys (grid; a single line for
-    zip), the cases that stopped early marked with a red cross. Non-numeric values of the first
-    key (strings, tables) are placed side by side with their TOML text as tick labels. Returns
-    the figure (``ax``'s when given); writes it to ``path`` when given."""
+def _metric_scale(sweep, metric):
+    """(factor, label) of a metric on an axis: metres shown in mm."""
+    unit = sweep.metric_unit(metric) if hasattr(sweep, "metric_unit") else "m"
+    if unit == "m":
+        return 1e3, f"{metric} [mm]"
+    return 1.0, f"{metric} [{unit}]" if unit else metric
+
+
+def plot_sweep(sweep, ax=None, path=None, title=None, *, dpi=None, metric="max_abs_tip_deflection"):
+    """The cases of a sweep (:class:`flexarm.scenario.SweepResult`): ``metric`` (default max |tip
+    deflection|; metres shown in mm) against the first swept key, one line per value of the
+    other keys (grid; a single line for zip), the cases that stopped early marked with a red
+    cross. Non-numeric values of the first key (strings, tables) are placed side by side with
+    their TOML text as tick labels. Returns the figure (``ax``'s when given); writes it to
+    ``path`` when given."""
     fig, ax, own = _target(ax, path, (7.0, 4.5))
-    peak = [r["max_abs_tip_deflection"] * 1e3 for r in sweep.table()]
+    factor, ylabel = _metric_scale(sweep, metric)
+    peak = [r[metric] * factor for r in sweep.table()]
     fmt = sweep.format_value
     if not sweep.keys:
         xkey, xs = "case", list(range(len(sweep)))
@@ -226,12 +238,136 @@ def plot_sweep(sweep, ax=None, path=None, title=None, *, dpi=None):
                 label="stopped early")
     unit = sweep.unit(xkey) if sweep.keys else ""
     ax.set_xlabel(f"{xkey} [{unit}]" if unit else xkey)
-    ax.set_ylabel("max |tip deflection| [mm]")
+    ax.set_ylabel("max |tip deflection| [mm]" if metric == "max_abs_tip_deflection" else ylabel)
     ax.grid(alpha=0.3)
     if any(groups) or stopped:
         ax.legend(fontsize=7)
     name = title or sweep.scenario.title or "flexarm sweep"
     ax.set_title(f"{name}\n{len(sweep)} cases ({sweep.mode}), backend {sweep.backend}", fontsize=9)
+    if own:
+        fig.tight_layout()
+    return save_figure(fig, path, 100 if dpi is None else dpi)
+
+
+def _edges(x):
+    """Cell edges around sorted centres x (midpoints; half a spacing beyond the ends)."""
+    x = np.asarray(x, dtype=float)
+    if len(x) == 1:
+        return np.array([x[0] - 0.5, x[0] + 0.5])
+    mid = 0.5 * (x[1:] + x[:-1])
+    return np.r_[x[0] - (mid[0] - x[0]), mid, x[-1] + (x[-1] - mid[-1])]
+
+
+def draw_heatmap(ax, x, y, z, *, xlabel="", ylabel="", zlabel="", annotate=True, stopped=None):
+    """A heat map of z[i, j] over the grid x[i] (horizontal) x y[j] (vertical) on ``ax``
+    (``pcolormesh``, cells centred on the values, a colour bar labelled ``zlabel``); each cell's
+    value written in it when ``annotate`` and the grid has at most 120 cells; ``stopped`` a
+    boolean (len(x), len(y)) mask of cases marked with a red cross. Returns the artists
+    ``[mesh, colorbar, *texts, *markers]``."""
+    x, y, z = np.asarray(x, float), np.asarray(y, float), np.asarray(z, float)
+    ox, oy = np.argsort(x), np.argsort(y)
+    x, y, z = x[ox], y[oy], z[np.ix_(ox, oy)]
+    mesh = ax.pcolormesh(_edges(x), _edges(y), z.T, shading="flat", cmap="viridis")
+    cbar = ax.figure.colorbar(mesh, ax=ax)
+    cbar.set_label(zlabel)
+    artists = [mesh, cbar]
+    if annotate and z.size <= 120:
+        finite = z[np.isfinite(z)]
+        mid = 0.5 * (finite.min() + finite.max()) if finite.size else 0.0
+        for i in range(len(x)):
+            for j in range(len(y)):
+                if np.isfinite(z[i, j]):
+                    artists.append(ax.text(x[i], y[j], f"{z[i, j]:.3g}", ha="center", va="center", fontsize=7,
+                                           color="black" if z[i, j] > mid else "white"))
+    if stopped is not None:
+        mask = np.asarray(stopped, bool)[np.ix_(ox, oy)]
+        ii, jj = np.nonzero(mask)
+        if len(ii):
+            artists.extend(ax.plot(x[ii], y[jj], "x", color="red", ms=10, mew=2, label="stopped early"))
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    return artists
+
+
+def draw_distribution(ax, values, *, label="", percentiles=(50, 95, 99)):
+    """The distribution of ``values`` (NaN dropped) on ``ax``: a histogram (counts, left axis)
+    and the empirical CDF (a step curve on a twin axis, 0..1), with a vertical line and label at
+    each of ``percentiles`` (linear interpolation between order statistics,
+    :func:`numpy.percentile`). Returns the artists ``[bars, ecdf_line, *percentile_lines]``; the
+    twin axis is ``artists[1].axes``."""
+    v = np.asarray(values, float)
+    v = np.sort(v[np.isfinite(v)])
+    n = len(v)
+    bins = int(np.clip(np.sqrt(max(n, 1)), 5, 60))
+    _, _, bars = ax.hist(v, bins=bins, color="C0", alpha=0.6, label=f"histogram ({n} cases)")
+    ax.set_xlabel(label)
+    ax.set_ylabel("cases")
+    ax2 = ax.twinx()
+    (ecdf,) = ax2.step(v, np.arange(1, n + 1) / max(n, 1), where="post", color="C1", lw=1.5,
+                       label="empirical CDF")
+    ax2.set_ylim(0, 1.02)
+    ax2.set_ylabel("empirical CDF")
+    artists = [bars, ecdf]
+    for k, p in enumerate(percentiles):
+        if not n:
+            break
+        x = float(np.percentile(v, p))
+        line = ax.axvline(x, color=f"C{k + 2}", ls="--", lw=1.2, label=f"P{p:g} = {x:.4g}")
+        artists.append(line)
+    ax.legend(handles=[bars, ecdf, *artists[2:]], fontsize=7, loc="center right")
+    ax.grid(alpha=0.3)
+    return artists
+
+
+def plot_study(sweep, metric, ax=None, path=None, title=None, *, dpi=None, kind=None):
+    """The figure that fits a study (:class:`flexarm.scenario.SweepResult`) for one metric:
+    ``"heatmap"`` (:func:`draw_heatmap`) for a grid of two numeric axes; ``"lines"``
+    (:func:`plot_sweep`) for one axis or more than two; ``"distribution"``
+    (:func:`draw_distribution`) for zip and sample studies. ``kind`` overrides the choice.
+    Metres are shown in mm. Returns the figure (``ax``'s when given); writes it to ``path``."""
+    layout = sweep.layout
+    if kind is None:
+        if sweep.mode in ("zip", "sample") and len(sweep) > 1:
+            kind = "distribution"
+        elif sweep.mode == "grid" and len(layout.axes) == 2 and len(sweep) == sweep.n_planned and all(
+                all(_is_real(p[a[0]]) for p in sweep.params) for a in layout.axes):
+            kind = "heatmap"
+        else:
+            kind = "lines"
+    if kind not in ("heatmap", "lines", "distribution"):
+        raise ValueError(f"plot_study: kind must be 'heatmap', 'lines' or 'distribution', got {kind!r}")
+    factor, zlabel = _metric_scale(sweep, metric)
+    name = title or sweep.scenario.title or "flexarm study"
+    if kind == "lines":
+        return plot_sweep(sweep, ax=ax, path=path, title=title, dpi=dpi, metric=metric)
+    fig, ax, own = _target(ax, path, (7.5, 5.0))
+    values = np.asarray(sweep.values[metric], float) * factor
+    if kind == "heatmap":
+        if sweep.mode != "grid" or len(layout.axes) != 2 or len(sweep) != sweep.n_planned:
+            raise ValueError("plot_study: a heat map needs a complete grid of two axes")
+        (k0,), (k1,) = layout.axes[0][:1], layout.axes[1][:1]
+        n0, n1 = layout.shape
+        x = [float(sweep.params[i * n1][k0]) for i in range(n0)]
+        y = [float(sweep.params[j][k1]) for j in range(n1)]
+
+        def label(axis):
+            unit = sweep.unit(axis[0])
+            names = " = ".join(axis)
+            return f"{names} [{unit}]" if unit else names
+
+        stopped = np.zeros((n0, n1), bool)
+        for i in sweep.stopped:
+            stopped[i // n1, i % n1] = True
+        draw_heatmap(ax, x, y, values.reshape(n0, n1), xlabel=label(layout.axes[0]), ylabel=label(layout.axes[1]),
+                     zlabel=zlabel, stopped=stopped if stopped.any() else None)
+        worst = int(np.nanargmax(values)) if np.isfinite(values).any() else None
+        sub = (f"max {values[worst]:.4g} at {k0} = {x[worst // n1]:g}, {k1} = {y[worst % n1]:g}"
+               if worst is not None else "")
+        ax.set_title(f"{name}\n{metric}: {len(sweep)} cases, {sub}", fontsize=9)
+    else:
+        draw_distribution(ax, values, label=zlabel)
+        how = f"{sweep.mode}" + (f", {layout.method}, seed {layout.seed}" if sweep.mode == "sample" else "")
+        ax.set_title(f"{name}\n{metric}: {len(sweep)} cases ({how}), {len(sweep.stopped)} stopped early", fontsize=9)
     if own:
         fig.tight_layout()
     return save_figure(fig, path, 100 if dpi is None else dpi)

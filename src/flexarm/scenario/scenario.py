@@ -19,6 +19,7 @@ import math
 import os
 import warnings
 from collections.abc import Mapping
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
@@ -33,6 +34,7 @@ from .schema import (
     JOINTS,
     PROFILES,
     RUN_ALIASES,
+    SWEEP_SETTING_DOCS,
     Field,
     ScenarioError,
     comments,
@@ -45,7 +47,7 @@ from .tomlio import dump_toml, format_value, parse_toml
 from .validate import Validator
 
 __all__ = ["Scenario", "load_scenario", "run_scenario", "default_scenario", "split_overrides", "plain_value",
-           "SWEEP_MODES", "MAX_SWEEP_CASES"]
+           "SWEEP_MODES", "MAX_SWEEP_CASES", "SWEEP_SETTINGS", "SweepLayout"]
 
 
 # ----------------------------------------------------------------------------- Scenario
@@ -86,17 +88,17 @@ class Scenario:
             sweep = data["sweep"]
             data = {k: v for k, v in data.items() if k != "sweep"}
         self._data, self._model, self._drives = Validator(context).run(data)
-        self._base, self._cases = self, None
+        self._base, self._cases, self._layout = self, None, None
         if sweep is not None:
             base = Scenario._validated(copy.deepcopy(self._data), self._model, self._drives, self._source)
-            self._data["sweep"], self._cases = _build_sweep(sweep, base, context)
+            self._data["sweep"], self._cases, self._layout = _build_sweep(sweep, base, context)
             self._base = base
 
     @classmethod
     def _validated(cls, data, model, drives, source) -> "Scenario":
         obj = cls.__new__(cls)
         obj._source, obj._data, obj._model, obj._drives = source, data, model, drives
-        obj._base, obj._cases = obj, None
+        obj._base, obj._cases, obj._layout = obj, None, None
         return obj
 
     # ---- construction
@@ -133,15 +135,24 @@ class Scenario:
         """The base case: this scenario without its ``[sweep]`` table (itself if it has none)."""
         return self._base
 
+    def sweep_layout(self) -> "SweepLayout | None":
+        """The structure of the ``[sweep]`` table (:class:`SweepLayout`: mode, keys, grid axes and
+        their sizes, derived keys, metric settings, the design of a sample), or None."""
+        return self._layout
+
     def cases(self) -> list[tuple[dict, "Scenario"]]:
         """The cases of the ``[sweep]`` table: a list of ``(params, scenario)``.
 
-        ``params`` maps each swept dotted key (in the order of the table) to the case's value,
-        normalized as in :attr:`data` (e.g. ``{"motion.length.rate": 0.1, "tip.mass": 1.0}``);
-        ``scenario`` is the validated case (``base().replace(**params)``, without a sweep).
-        Order: ``mode = "grid"`` as :func:`itertools.product` over the keys in the order given
-        (the last key varies fastest); ``mode = "zip"`` the i-th value of every key. Without a
-        ``[sweep]`` table, one case: ``[({}, self)]``.
+        ``params`` maps each swept (or sampled) dotted key, in the order of the table, then each
+        derived key to the case's value, normalized as in :attr:`data` (e.g.
+        ``{"motion.length.rate": 0.1, "tip.mass": 1.0}``); ``scenario`` is the validated case
+        (``base().replace(**params)``, without a sweep). Order: ``mode = "grid"`` as
+        :func:`itertools.product` over the axes (each key one axis, the keys of a ``link`` group
+        one axis together, in the order of the table; the last axis varies fastest); ``mode =
+        "zip"`` the i-th value of every key; ``mode = "sample"`` the i-th point of the design
+        (:mod:`flexarm.scenario.design`). Derived keys (``[sweep.derived]``, expressions of
+        :mod:`flexarm.scenario.expr`) are evaluated per case after the swept values, in order.
+        Without a ``[sweep]`` table, one case: ``[({}, self)]``.
         """
         if self._cases is None:
             return [({}, self)]
@@ -376,9 +387,36 @@ def default_scenario() -> Scenario:
 
 # ----------------------------------------------------------------------------- [sweep] expansion
 #: the values of ``[sweep] mode``
-SWEEP_MODES = ("grid", "zip")
+SWEEP_MODES = ("grid", "zip", "sample")
 #: the largest number of cases a ``[sweep]`` table may make (each case is validated on loading)
 MAX_SWEEP_CASES = 10_000
+#: the names of ``[sweep]`` that are settings, not swept keys (documented in the schema)
+SWEEP_SETTINGS = tuple(SWEEP_SETTING_DOCS)
+
+
+@dataclass(frozen=True)
+class SweepLayout:
+    """The structure of a ``[sweep]`` table (:meth:`Scenario.sweep_layout`).
+
+    ``mode`` "grid" | "zip" | "sample"; ``keys`` the swept (or sampled) dotted keys in the order
+    of the table; ``axes`` the grid axes, each a tuple of keys that move together (one key, or a
+    ``link`` group), in the order of :func:`itertools.product` (the last fastest) -- for "zip"
+    and "sample" one axis ``case`` holding every key; ``shape`` the number of values per axis;
+    ``derived`` the derived keys (``[sweep.derived]``, in order); ``metrics``, ``window_start``
+    [s], ``settling_band`` [m] the study's metric settings (None: the defaults of
+    :func:`flexarm.metrics.evaluate`); ``method``, ``n``, ``seed`` the design of a sample."""
+
+    mode: str
+    keys: tuple
+    axes: tuple
+    shape: tuple
+    derived: tuple = ()
+    metrics: tuple | None = None
+    window_start: float | None = None
+    settling_band: float | None = None
+    method: str | None = None
+    n: int | None = None
+    seed: int | None = None
 
 
 def _lookup(data: dict, key: str, default):
@@ -391,100 +429,267 @@ def _lookup(data: dict, key: str, default):
     return copy.deepcopy(node)
 
 
-def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list]:
+def _number_lookup(data: dict):
+    """The lookup of an expression's dotted keys in a normalized case (``<key>_deg`` in degrees)."""
+    missing = object()
+
+    def lookup(key):
+        deg = key.endswith(DEG_SUFFIX) and key.startswith("motion.")
+        value = _lookup(data, key[: -len(DEG_SUFFIX)] if deg else key, missing)
+        if value is missing:
+            raise ValueError(f"{key} has no value in this case")
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{key} is not a number in this case ({format_value(value)})")
+        return math.degrees(value) if deg else float(value)
+
+    return lookup
+
+
+def _flatten(raw: Mapping, error, *, leaf=lambda v: False) -> dict:
+    """dotted key -> value of a table whose unquoted dotted keys TOML made nested tables."""
+    out: dict = {}
+
+    def walk(prefix, table):
+        for k, v in table.items():
+            if not isinstance(k, str):
+                raise error(join_key("sweep", prefix), f"keys must be strings, got {k!r}")
+            key = join_key(prefix, k)
+            if isinstance(v, Mapping) and not leaf(v):
+                walk(key, v)
+            else:
+                out[key] = v
+
+    walk("", raw)
+    return out
+
+
+def _check_key(key, known, error, where):
+    if key not in known:
+        close = difflib.get_close_matches(key, known, n=1)
+        hint = (f"did you mean {close[0]!r}?" if close else
+                "expected a dotted scenario key such as 'motion.length.rate' or 'tip.mass'")
+        raise error(where, f"unknown scenario key ({hint})")
+
+
+def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list, SweepLayout]:
     """Validate a raw ``[sweep]`` table against the validated base case; returns the normalized
-    table and the list of (params, case scenario)."""
+    table, the list of (params, case scenario) and the :class:`SweepLayout`."""
+    from .. import metrics as _metrics
+    from . import design, expr
 
     def error(key, reason):
         return ScenarioError(key, reason, context)
 
     if not isinstance(raw, Mapping):
         raise error("sweep", f"expected a table, got {describe(raw)}")
-    mode = Validator(context).value("sweep.mode", Field("choice", choices=SWEEP_MODES), raw.get("mode", "grid"))
-    swept: dict = {}
-
-    def flatten(prefix, table):
-        for k, v in table.items():
-            if not isinstance(k, str):
-                raise error(join_key("sweep", prefix), f"keys must be strings, got {k!r}")
-            key = join_key(prefix, k)
-            if isinstance(v, Mapping):  # an unquoted dotted key (tip.mass = [...]) is a nested table in TOML
-                flatten(key, v)
-            else:
-                swept[key] = v
-
-    flatten("", {k: v for k, v in raw.items() if k != "mode"})
-    if not swept:
-        raise error("sweep", 'names no key to sweep (add e.g. "tip.mass" = [0.0, 1.0] to [sweep])')
+    check = Validator(context)
+    mode = check.value("sweep.mode", Field("choice", choices=SWEEP_MODES), raw.get("mode", "grid"))
     known = scenario_keys()
-    for key, values in swept.items():
-        if key not in known:
-            close = difflib.get_close_matches(key, known, n=1)
-            hint = (f"did you mean {close[0]!r}?" if close else
-                    "expected a dotted scenario key such as 'motion.length.rate' or 'tip.mass'")
-            raise error(f"sweep.{key}", f"unknown scenario key ({hint})")
-        if isinstance(values, np.ndarray):
-            values = values.tolist()
-        if not isinstance(values, (list, tuple)) or len(values) == 0:
-            raise error(f"sweep.{key}", f"must be a non-empty array of values, got {describe(values)}")
-        for j, v in enumerate(values):
-            if v is None:
-                raise error(f"sweep.{key}[{j}]", "expected a value, got None")
-        swept[key] = [plain_value(v) for v in values]
+    table: dict = {"mode": mode}
+
+    # settings shared by every mode: the study's metrics
+    names = None
+    if "metrics" in raw:
+        names = raw["metrics"]
+        if not isinstance(names, (list, tuple)) or not names or not all(isinstance(m, str) for m in names):
+            raise error("sweep.metrics", f"expected a non-empty array of metric names, got {describe(names)}")
+        try:
+            _metrics.resolve(list(names))
+        except ValueError as exc:
+            raise error("sweep.metrics", str(exc).removeprefix("metrics: ")) from None
+        names = tuple(names)
+    window = None if "window_start" not in raw else check.number("sweep.window_start", raw["window_start"],
+                                                                 "nonnegative", "s")
+    band = None if "settling_band" not in raw else check.number("sweep.settling_band", raw["settling_band"],
+                                                                "positive", "m")
+
+    # derived keys: checked expressions
+    derived: dict = {}
+    if "derived" in raw:
+        if not isinstance(raw["derived"], Mapping):
+            raise error("sweep.derived", f"expected a table of key = \"expression\", got {describe(raw['derived'])}")
+        for key, text in _flatten(raw["derived"], error).items():
+            where = f"sweep.derived.{key}"
+            _check_key(key, known, error, where)
+            try:
+                derived[key] = expr.parse(text, known)
+            except ValueError as exc:
+                raise error(where, str(exc)) from None
+
+    is_dist = (lambda v: "dist" in v) if mode == "sample" else (lambda v: False)
+    swept = _flatten({k: v for k, v in raw.items() if k not in SWEEP_SETTINGS}, error, leaf=is_dist)
+    if mode != "sample":
+        for name in ("method", "n", "seed"):
+            if name in raw:
+                raise error(f"sweep.{name}", f"belongs to mode = \"sample\" (mode is {mode!r})")
+    if mode != "grid" and "link" in raw:
+        raise error("sweep.link", f"links keys into one grid axis: mode = \"grid\" only (mode is {mode!r})")
+    if not swept and not (mode == "sample" and derived):
+        raise error("sweep", 'names no key to sweep (add e.g. "tip.mass" = [0.0, 1.0] to [sweep])')
+    for key in swept:
+        _check_key(key, known, error, f"sweep.{key}")
+        if key.endswith(".dist") and mode != "sample":
+            raise error(f"sweep.{key}", "a distribution needs mode = \"sample\"")
     keys = list(swept)
-    for a in keys:
-        for b in keys:
+    for a in [*keys, *derived]:
+        for b in [*keys, *derived]:
             if b.startswith(a + "."):
                 raise error(f"sweep.{b}", f"overlaps sweep.{a}: sweep a table or its keys, not both")
-    sizes = [len(swept[k]) for k in keys]
-    if mode == "zip":
-        if len(set(sizes)) > 1:
-            lengths = ", ".join(f"{k}: {n}" for k, n in zip(keys, sizes))
-            raise error("sweep", f"zip needs arrays of equal lengths, got {lengths}")
-        n_cases = sizes[0]
-        combos = ((i,) * len(keys) for i in range(n_cases))
+    for key in derived:
+        if key in swept:
+            raise error(f"sweep.derived.{key}", "is swept as well: a key is either swept or derived")
+
+    if mode == "sample":
+        method = check.value("sweep.method", Field("choice", choices=design.METHODS), raw.get("method", "lhs"))
+        if "n" not in raw:
+            raise error("sweep.n", "missing: the number of cases of the sample")
+        n_cases = check.value("sweep.n", Field("integer", lo=1, hi=MAX_SWEEP_CASES), raw["n"])
+        seed = check.value("sweep.seed", Field("integer", lo=0, hi=2**63 - 1), raw.get("seed", 0))
+        specs = {}
+        for key, spec in swept.items():
+            try:
+                specs[key] = design.check_distribution(spec)
+            except ValueError as exc:
+                raise error(f"sweep.{key}", str(exc)) from None
+        columns = design.sample(specs, method, n_cases, seed) if specs else {}
+        table.update(method=method, n=n_cases, seed=seed)
+        table.update(specs)
+        axes, shape = ((tuple(keys),), (n_cases,))
+        combos = [{k: float(columns[k][i]) for k in keys} for i in range(n_cases)]
+        positions = [None] * n_cases
     else:
-        n_cases = math.prod(sizes)
-        combos = itertools.product(*(range(n) for n in sizes))
-    if n_cases > MAX_SWEEP_CASES:
-        shape = " x ".join(map(str, sizes))
-        raise error("sweep", f"{n_cases} cases (grid {shape}); at most {MAX_SWEEP_CASES}: split the sweep")
-    normalized = [[None] * n for n in sizes]
+        method = seed = None
+        for key, values in swept.items():
+            if isinstance(values, np.ndarray):
+                values = values.tolist()
+            if not isinstance(values, (list, tuple)) or len(values) == 0:
+                raise error(f"sweep.{key}", f"must be a non-empty array of values, got {describe(values)}")
+            for j, v in enumerate(values):
+                if v is None:
+                    raise error(f"sweep.{key}[{j}]", "expected a value, got None")
+            swept[key] = [plain_value(v) for v in values]
+        sizes = {k: len(swept[k]) for k in keys}
+        if mode == "zip":
+            if len(set(sizes.values())) > 1:
+                lengths = ", ".join(f"{k}: {n}" for k, n in sizes.items())
+                raise error("sweep", f"zip needs arrays of equal lengths, got {lengths}")
+            axes = (tuple(keys),)
+        else:
+            groups = raw.get("link", [])
+            if not isinstance(groups, (list, tuple)) or not all(
+                    isinstance(g, (list, tuple)) and len(g) >= 2 and all(isinstance(k, str) for k in g) for g in groups):
+                raise error("sweep.link", "expected an array of groups of swept keys, e.g. link = "
+                                          "[[\"motion.length.duration\", \"motion.angle.duration\"]]")
+            group_of: dict = {}
+            for gi, group in enumerate(groups):
+                for k in group:
+                    if k not in swept:
+                        raise error(f"sweep.link[{gi}]", f"{k!r} is not a swept key of this table")
+                    if k in group_of:
+                        raise error(f"sweep.link[{gi}]", f"{k!r} is linked twice (each key in one group)")
+                    group_of[k] = gi
+                lens = {k: sizes[k] for k in group}
+                if len(set(lens.values())) > 1:
+                    raise error(f"sweep.link[{gi}]", "linked keys need arrays of equal lengths, got "
+                                                     + ", ".join(f"{k}: {n}" for k, n in lens.items()))
+            axes_list, seen_groups = [], set()
+            for k in keys:  # axes in the order of each group's first key in the table
+                gi = group_of.get(k)
+                if gi is None:
+                    axes_list.append((k,))
+                elif gi not in seen_groups:
+                    seen_groups.add(gi)
+                    axes_list.append(tuple(kk for kk in keys if group_of.get(kk) == gi))
+            axes = tuple(axes_list)
+            if groups:
+                table["link"] = [list(g) for g in groups]
+        shape = tuple(sizes[a[0]] for a in axes)
+        n_cases = math.prod(shape) if mode == "grid" else shape[0]
+        if n_cases > MAX_SWEEP_CASES:
+            what = f"grid {' x '.join(map(str, shape))}" if mode == "grid" else "zip"
+            raise error("sweep", f"{n_cases} cases ({what}); at most {MAX_SWEEP_CASES}: split the sweep")
+        if mode == "grid":
+            positions = list(itertools.product(*(range(s) for s in shape)))
+        else:
+            positions = [(i,) for i in range(n_cases)]
+        combos = [{k: swept[k][pos[ai]] for ai, axis in enumerate(axes) for k in axis} for pos in positions]
+    if derived:
+        table["derived"] = {k: e.text for k, e in derived.items()}
+    if names is not None:
+        table["metrics"] = list(names)
+    if window is not None:
+        table["window_start"] = window
+    if band is not None:
+        table["settling_band"] = band
+
+    normalized = {k: [None] * len(swept[k]) for k in keys} if mode != "sample" else None
+    index_of = {k: ai for ai, axis in enumerate(axes) for k in axis}
     cases = []
     seen: dict = {}
-    for ci, idx in enumerate(combos):
-        changes = {k: swept[k][idx[j]] for j, k in enumerate(keys)}
-        try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
+    for ci, changes in enumerate(combos):
+        pos = positions[ci]
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
                 case = base.replace(changes)
-        except ScenarioError as exc:
-            raise _case_error(exc, keys, idx, ci, changes, context) from None
+            except ScenarioError as exc:
+                raise _case_error(exc, keys, pos, index_of, ci, changes, context, mode) from None
+            values = {}
+            for key, e in derived.items():  # in order: a derived key sees the ones before it
+                where = f"sweep.derived.{key}"
+                try:
+                    values[key] = e.evaluate(_number_lookup(case._data),
+                                             lambda c=case: _metrics.case_motion_end(*c.drives()))
+                except ValueError as exc:
+                    raise error(where, f"{exc} (case {ci}: {_where(changes)})") from None
+                try:
+                    case = case.replace({key: values[key]})
+                except ScenarioError as exc:
+                    reason = exc.reason if exc.reason is not None else str(exc)
+                    detail = reason if exc.key == key else f"{exc.key}: {reason}"
+                    raise error(where, f"= {values[key]!r}: {detail} (case {ci}: {_where(changes)})") from None
         for w in caught:  # one warning per key, naming the first case (not one per case)
             text = str(w.message)
             seen.setdefault(text.split(":", 1)[0], (ci, text, w.category))
         params = {}
-        for j, k in enumerate(keys):
+        for k in keys:
             params[k] = _lookup(case._data, k, changes[k])
-            if normalized[j][idx[j]] is None:
-                normalized[j][idx[j]] = params[k]
+            if normalized is not None:
+                j = pos[index_of[k]]
+                if normalized[k][j] is None:
+                    normalized[k][j] = params[k]
+        for k in derived:
+            params[k] = _lookup(case._data, k, values[k])
         cases.append((params, case))
     for ci, text, category in seen.values():
         warnings.warn(f"sweep case {ci}: {text}", category, stacklevel=4)
-    table = {"mode": mode}
-    table.update({k: normalized[j] for j, k in enumerate(keys)})
-    return table, cases
+    if normalized is not None:
+        body = {"mode": mode, **{k: normalized[k] for k in keys}}
+        body.update({k: v for k, v in table.items() if k != "mode"})
+        table = body
+    else:
+        table = {"mode": mode, "method": table["method"], "n": table["n"], "seed": table["seed"],
+                 **{k: v for k, v in table.items() if k not in ("mode", "method", "n", "seed")}}
+    layout = SweepLayout(mode, tuple(keys), tuple(axes), tuple(shape), tuple(derived), names, window, band,
+                         method, n_cases if mode == "sample" else None, seed)
+    return table, cases, layout
 
 
-def _case_error(exc: ScenarioError, keys, idx, ci, changes, context) -> ScenarioError:
+def _where(changes) -> str:
+    return ", ".join(f"{k} = {format_value(v)}" for k, v in changes.items())
+
+
+def _case_error(exc: ScenarioError, keys, pos, index_of, ci, changes, context, mode) -> ScenarioError:
     """A case's validation error, keyed by the swept value at fault when there is one."""
-    where = ", ".join(f"{k} = {format_value(v)}" for k, v in changes.items())
+    where = _where(changes)
     reason = exc.reason if exc.reason is not None else str(exc)
-    for j, k in enumerate(keys):
+    for k in keys:
         if covers(k, exc.key):
             text = reason if exc.key == k else f"{exc.key}: {reason}"
+            if mode == "sample":
+                return ScenarioError(f"sweep.{k}", f"case {ci}: {text} ({where})", context)
             if len(keys) > 1:
                 text += f" (case {ci}: {where})"
-            return ScenarioError(f"sweep.{k}[{idx[j]}]", text, context)
+            return ScenarioError(f"sweep.{k}[{pos[index_of[k]]}]", text, context)
     what = f"{exc.key}: {reason}" if exc.key else reason
     return ScenarioError("sweep", f"case {ci} ({where}): {what}", context)

@@ -22,7 +22,7 @@ from ..physics.equilibrium import START_OPTIONS
 __all__ = [
     "ScenarioError", "FlexarmWarning", "LIMITS", "DEG_SUFFIX", "angle_unit", "reference_markdown", "Field", "TABLES", "TOP_SCALARS", "REQUIRED_TABLES", "JOINTS", "PROFILES", "JOINT_INFO",
     "DRIVE_CLASSES", "MODEL_KEYS", "RUN_ALIASES", "field_unit", "key_unit", "comments", "scenario_keys",
-    "join_key", "covers", "is_real", "describe",
+    "join_key", "covers", "is_real", "describe", "SWEEP_SETTING_DOCS",
 ]
 
 
@@ -292,12 +292,29 @@ def comments(data: dict) -> dict[str, str]:
         out[f"motion.{joint}.profile"] = desc
     sweep = data.get("sweep")
     if isinstance(sweep, dict):
-        out["sweep.mode"] = "\"grid\" (every combination, last key fastest) or \"zip\" (element-wise)"
-        for key in sweep:
-            if key != "mode":
+        out.update({f"sweep.{k}": v for k, v in SWEEP_SETTING_DOCS.items()})
+        for key, value in sweep.items():
+            if key not in SWEEP_SETTING_DOCS:
                 unit = key_unit(key, data)
-                out[f"sweep.{key}"] = f"[{unit}] swept" if unit else "swept"
+                what = "sampled" if isinstance(value, dict) else "swept"
+                out[f"sweep.{key}"] = f"[{unit}] {what}" if unit else what
     return out
+
+
+#: the settings of a ``[sweep]`` table (every other key in it is a swept dotted key) and their docs
+SWEEP_SETTING_DOCS = {
+    "mode": "\"grid\" (every combination, last axis fastest), \"zip\" (element-wise) or \"sample\" "
+            "(a design of experiments over distributions)",
+    "link": "grid: groups of swept keys that move together as one axis (equal-length arrays)",
+    "derived": "a table of key = \"expression\" evaluated per case (numbers, + - * / **, dotted keys, "
+               "motion_end, min, max, abs, sqrt, pi)",
+    "method": "sample: \"random\", \"lhs\" (Latin hypercube) or \"sobol\" (scrambled)",
+    "n": "sample: the number of cases",
+    "seed": "sample: the seed of the design (the same seed gives the same cases; default 0)",
+    "metrics": "the metrics of the sweep table (flexarm.metrics names; default: all that apply)",
+    "window_start": "[s] start of the residual-vibration window (default: the end of the last drive's motion)",
+    "settling_band": "[m] band of settling_time (default 2 % of the peak deviation after the window start)",
+}
 
 
 def key_unit(key: str, data: dict) -> str:

@@ -1,12 +1,15 @@
 """Running the cases of a scenario's ``[sweep]`` table: :func:`run_sweep` and its
-:class:`SweepResult` (the per-case table, CSV, figure and summary).
+:class:`SweepResult` (the per-case table of metrics, CSV, pandas, xarray / netCDF / Zarr,
+figure and summary).
 
 The cases (:meth:`flexarm.scenario.Scenario.cases`) run in one parallel compiled call of
 :func:`flexarm.simulate_batch` when they allow it (the batch prechecks:
 :func:`_batch_obstacle`), else one :meth:`~flexarm.scenario.Scenario.run` after the other.
 Every case's initial state is checked first (:func:`flexarm.integrate.check_initial_state`),
-so a bad case fails before anything is integrated. The figure is drawn by
-:func:`flexarm.plots.plot_sweep`.
+so a bad case fails before anything is integrated. The metrics of each chunk of finished
+cases are computed by :func:`evaluate_chunk` (:func:`flexarm.metrics.evaluate`, the one place),
+after which a chunk's time series may be dropped (``keep_results``). The figure is drawn by
+:func:`flexarm.plots.plot_study`.
 """
 
 from __future__ import annotations
@@ -18,14 +21,16 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import metrics as _metrics
 from ..fileio import atomic_path
+from ..metrics import DEFAULT_METRICS
 from ..results import SimulationResult
 from ..integrate.problem import DEFAULTS, check_initial_state, compiled_path_obstacle
-from .schema import ScenarioError, covers, key_unit
-from .scenario import load_scenario, split_overrides
+from .schema import ScenarioError, covers, is_real, key_unit
+from .scenario import SweepLayout, load_scenario, split_overrides
 from .tomlio import format_value
 
-__all__ = ["SweepResult", "run_sweep"]
+__all__ = ["SweepResult", "run_sweep", "study_metric_names", "evaluate_chunk", "KEEP_RESULTS_UP_TO"]
 
 
 class SweepResult:
@@ -35,16 +40,27 @@ class SweepResult:
     ----------
     scenario : Scenario
         The swept scenario (with its ``[sweep]`` table).
+    layout : SweepLayout
+        The structure of the table (:meth:`Scenario.sweep_layout`): mode, grid axes, derived keys.
     keys : list of str
-        The swept dotted keys, in the order of the table.
+        The swept (or sampled) dotted keys, in the order of the table.
+    derived : list of str
+        The derived keys (``[sweep.derived]``).
     mode : str
-        ``"grid"`` or ``"zip"``.
+        ``"grid"``, ``"zip"`` or ``"sample"``.
     params : list of dict
-        Per case, swept key -> value (the order of :meth:`Scenario.cases`).
+        Per case, swept and derived key -> value (the order of :meth:`Scenario.cases`).
     scenarios : list of Scenario
         Per case, the validated case scenario.
-    results : list of SimulationResult
-        Per case, the simulation.
+    results : list of SimulationResult (or None)
+        Per case, the simulation; None entries when the time series were not kept
+        (``run_sweep(keep_results=False)``, the default above :data:`KEEP_RESULTS_UP_TO` cases).
+    metrics : list of flexarm.metrics.Metric
+        The metrics of the table (name, unit, definition).
+    values : dict
+        metric name -> (n,) float array, one value per case (:func:`flexarm.metrics.evaluate`).
+    status, nfev : (n,) int arrays;  messages : list of str
+        Per case, the run's status (0 reached t_end), function evaluations and message.
     backend : str
         ``"batch"`` (one call of :func:`flexarm.simulate_batch`, the cases in parallel on the
         compiled path) or ``"loop"`` (:meth:`Scenario.run` case after case).
@@ -63,21 +79,29 @@ class SweepResult:
     ``sweep[i]``.
     """
 
-    #: the per-case columns of :meth:`table` after the case index and the swept keys
-    COLUMNS = ("status", "message", "final_time", "max_abs_tip_deflection", "final_tip_deflection",
-               "max_abs_force", "max_abs_torque", "final_length", "nfev")
+    #: the per-case columns of :meth:`table` besides the metrics (before and after them)
+    HEAD, TAIL = ("status", "message"), ("nfev",)
+    #: the columns of a table with the default metrics (:data:`flexarm.metrics.DEFAULT_METRICS`)
+    COLUMNS = (*HEAD, *DEFAULT_METRICS, *TAIL)
 
     def __init__(self, scenario, params, scenarios, results, backend, reason, wall_time, *, interrupted=False,
-                 n_planned=None):
+                 n_planned=None, metrics=None, values=None, status=None, messages=None, nfev=None):
         self.scenario = scenario
-        sweep = scenario.sweep or {"mode": "grid"}
-        self.mode = sweep["mode"]
-        self.keys = [k for k in sweep if k != "mode"]
+        self.layout = scenario.sweep_layout() or SweepLayout("grid", (), (), ())
+        self.mode = self.layout.mode
+        self.keys, self.derived = list(self.layout.keys), list(self.layout.derived)
         n = len(results)
-        self.params, self.scenarios, self.results = list(params)[:n], list(scenarios)[:n], results
+        self.params, self.scenarios, self.results = list(params)[:n], list(scenarios)[:n], list(results)
         self.backend, self.reason, self.wall_time = backend, reason, wall_time
         self.interrupted = bool(interrupted)
         self.n_planned = len(params) if n_planned is None else n_planned
+        self.status = np.array([r.status for r in results] if status is None else status, dtype=int)
+        self.nfev = np.array([r.nfev for r in results] if nfev is None else nfev, dtype=int)
+        self.messages = [r.message for r in results] if messages is None else list(messages)
+        self.metrics = _metrics.resolve(study_metric_names(scenario, self.scenarios) if metrics is None else metrics)
+        if values is None:
+            values = evaluate_chunk(self.scenarios, self.results, self.metrics, self.layout)
+        self.values = {m.name: np.asarray(values[m.name], dtype=float) for m in self.metrics}
 
     def __len__(self):
         return len(self.results)
@@ -91,33 +115,37 @@ class SweepResult:
     @property
     def stopped(self) -> list[int]:
         """Indices of the cases that stopped early (status != 0)."""
-        return [i for i, r in enumerate(self.results) if r.status != 0]
+        return [int(i) for i in np.nonzero(self.status != 0)[0]]
 
     @property
     def success(self) -> bool:
         """Whether every case reached its t_end."""
         return not self.stopped
 
+    @property
+    def columns(self) -> list[str]:
+        """The columns of :meth:`table` / the CSV: ``case``, the swept keys, the derived keys,
+        ``status``, ``message``, the metrics, ``nfev``."""
+        return ["case", *self.keys, *self.derived, *self.HEAD, *(m.name for m in self.metrics), *self.TAIL]
+
+    def metric_unit(self, name: str) -> str:
+        """The unit of a metric of this sweep ('' for none)."""
+        for m in self.metrics:
+            if m.name == name:
+                return m.unit
+        raise KeyError(f"{name!r} is not a metric of this sweep (its metrics: "
+                       f"{', '.join(m.name for m in self.metrics)})")
+
     def table(self) -> list[dict]:
-        """One row (a dict) per case: ``case`` (index), the swept keys, ``status``, ``message``,
-        ``final_time`` [s], ``max_abs_tip_deflection`` [m] (max |u(L, t)| over the output
-        grid), ``final_tip_deflection`` [m], ``max_abs_force`` [N] (prismatic joint),
-        ``max_abs_torque`` [N m] (revolute joint), ``final_length`` [m] and ``nfev``. A case that
+        """One row (a dict) per case: ``case`` (index), the swept and derived keys, ``status``,
+        ``message``, the metrics (:mod:`flexarm.metrics`, SI units: e.g.
+        ``max_abs_tip_deflection`` [m], ``residual_vibration`` [m]) and ``nfev``. A case that
         stopped early gives the values up to its stop (NaN if it has no output point)."""
-        def peak(x):
-            return float(np.max(np.abs(x))) if len(x) else math.nan
-
-        def last(x):
-            return float(x[-1]) if len(x) else math.nan
-
         rows = []
-        for i, (params, res) in enumerate(self):
-            tip = res.tip_deflection
-            row = {"case": i, **params}
-            row.update(status=res.status, message=res.message, final_time=last(res.t),
-                       max_abs_tip_deflection=peak(tip), final_tip_deflection=last(tip),
-                       max_abs_force=peak(res.force), max_abs_torque=peak(res.torque),
-                       final_length=last(res.length), nfev=res.nfev)
+        for i, params in enumerate(self.params):
+            row = {"case": i, **params, "status": int(self.status[i]), "message": self.messages[i]}
+            row.update({m.name: float(self.values[m.name][i]) for m in self.metrics})
+            row["nfev"] = int(self.nfev[i])
             rows.append(row)
         return rows
 
@@ -126,7 +154,7 @@ class SweepResult:
         strings as they are, arrays and tables of swept values as TOML text)."""
         path = Path(path)
         rows = self.table()
-        names = ["case", *self.keys, *self.COLUMNS]
+        names = self.columns
 
         def cell(v):
             if isinstance(v, str):
@@ -142,18 +170,177 @@ class SweepResult:
                 w.writerow([cell(row[name]) for name in names])
         return path
 
-    def plot(self, path=None, title=None, *, ax=None, dpi=None):
-        """max |tip deflection| [mm] against the first swept key, one line per value of the
-        other keys (grid; a single line for zip); cases that stopped early are marked with a
-        red cross (:func:`flexarm.plots.plot_sweep`). Returns the matplotlib figure; writes it to
-        ``path`` when given (without pyplot, as :mod:`flexarm.plots`)."""
-        from ..plots import plot_sweep
+    def units(self) -> dict:
+        """column -> unit of the swept and derived keys and the metrics ('' for none)."""
+        out = {k: self.unit(k) for k in (*self.keys, *self.derived)}
+        out.update({m.name: m.unit for m in self.metrics})
+        return out
 
-        return plot_sweep(self, ax=ax, path=path, title=title, dpi=dpi)
+    def to_pandas(self):
+        """The table as a ``pandas.DataFrame``: for a grid a MultiIndex of the swept keys (the
+        last fastest; linked keys are levels of their own), for zip and sample an index
+        ``case``; columns the derived keys, status, message, the metrics and nfev (and ``case``
+        for a grid); ``df.attrs["units"]`` the units, ``df.attrs["mode"]`` the mode. Non-numeric
+        swept values (tables, arrays) appear as their TOML text."""
+        import pandas as pd
+
+        rows = self.table()
+        cols = [c for c in self.columns if c not in self.keys or self.mode != "grid"]
+        data = {c: [_plain(r[c]) for r in rows] for c in cols}
+        if self.mode == "grid" and self.keys:
+            arrays = [[_plain(r[k]) for r in rows] for k in self.keys]
+            index = pd.MultiIndex.from_arrays(arrays, names=self.keys)
+            data = {c: v for c, v in data.items()}
+        else:
+            index = pd.Index(data.pop("case"), name="case")
+        df = pd.DataFrame(data, index=index)
+        df.attrs.update(units=self.units(), mode=self.mode, backend=self.backend)
+        return df
+
+    def to_xarray(self, series=None):
+        """The study as an ``xarray.Dataset``.
+
+        Dimensions: for a grid one per axis (named by the axis' first key; the other keys of a
+        ``link`` group are coordinates along the same dimension), for zip and sample ``case``.
+        Coordinates: the swept values (and the derived keys, over the same dimensions), units in
+        their ``attrs``. Variables: every metric (``attrs``: ``units``, ``description``),
+        ``status``, ``nfev``, ``message``. Cases not run (an interrupted sweep) are NaN (status
+        -9). Attributes: the title, mode, backend, number of cases and the scenario as TOML.
+
+        ``series``: None (default) or names of time series (``"tip_deflection"``, ``"length"``,
+        ``"angle"``, ``"force"``, ``"torque"``, ``"root_moment"``, ``"work"``, ``"dissipated"``,
+        ...: attributes of :class:`SimulationResult`) added along a common time dimension ``t``
+        [s] (the longest case's output grid; another grid is interpolated onto it; NaN after a
+        case's last row). Needs the results (``run_sweep(keep_results=True)``).
+        """
+        import xarray as xr
+
+        lay = self.layout
+        n = self.n_planned
+        if self.mode == "grid" and lay.axes:
+            dims = [axis[0] for axis in lay.axes]
+            shape = tuple(lay.shape)
+        else:
+            dims, shape = ["case"], (n,)
+        full = self.scenario.cases() if len(self) < n else None
+
+        def grid(values, fill, dtype=None):
+            arr = np.full(n, fill, dtype=dtype)
+            arr[:len(values)] = values
+            return arr.reshape(shape)
+
+        coords = {}
+        all_params = [p for p, _ in full] if full is not None else self.params
+        if dims == ["case"]:
+            coords["case"] = ("case", np.arange(n))
+            for k in self.keys:
+                coords[k] = ("case", _coord([p[k] for p in all_params]), {"units": self.unit(k)})
+        else:
+            for ai, axis in enumerate(lay.axes):
+                stride = math.prod(shape[ai + 1:])
+                for k in axis:
+                    vals = [all_params[j * stride][k] for j in range(shape[ai])]
+                    coords[k] = (dims[ai], _coord(vals), {"units": self.unit(k)})
+        for k in self.derived:
+            vals = np.array([float(p[k]) for p in self.params] + [math.nan] * (n - len(self)))
+            coords[k] = (dims, vals.reshape(shape), {"units": self.unit(k), "derived": self.scenario.sweep["derived"][k]})
+        data = {}
+        for m in self.metrics:
+            data[m.name] = (dims, grid(self.values[m.name], math.nan, float), {"units": m.unit,
+                                                                               "description": m.description})
+        data["status"] = (dims, grid(self.status, -9, int), {"description": "0 reached t_end; 1 left the valid "
+                                                                             "domain; -1 step failure; 2 interrupted; "
+                                                                             "-9 not run"})
+        data["nfev"] = (dims, grid(self.nfev, 0, int), {"description": "right-hand-side evaluations"})
+        data["message"] = (dims, grid(np.array(self.messages, dtype=object), "", object), {})
+        if series:
+            if any(r is None for r in self.results):
+                raise ValueError("to_xarray(series=...): the time series were not kept "
+                                 "(run_sweep(..., keep_results=True))")
+            names = [series] if isinstance(series, str) else list(series)
+            t = max((r.t for r in self.results), key=len) if self.results else np.empty(0)
+            coords["t"] = ("t", t, {"units": "s"})
+            for name in names:
+                if not hasattr(SimulationResult, name) or name in ("t",):
+                    raise ValueError(f"to_xarray(series=...): {name!r} is not a time series of SimulationResult")
+                block = np.full((n, len(t)), math.nan)
+                for i, r in enumerate(self.results):
+                    y = np.asarray(getattr(r, name), dtype=float)
+                    if y.ndim != 1:
+                        raise ValueError(f"to_xarray(series=...): {name!r} is not a 1-D time series "
+                                         f"(the modal coordinates: 'q1'.. are not attributes; use to_pandas per case)")
+                    if len(r.t) <= len(t) and np.array_equal(r.t, t[:len(r.t)]):
+                        block[i, :len(r.t)] = y
+                    elif len(r.t):
+                        inside = (t >= r.t[0]) & (t <= r.t[-1])
+                        block[i, inside] = np.interp(t[inside], r.t, y)
+                data[name] = ([*dims, "t"], block.reshape(*shape, len(t)),
+                              {"units": SimulationResult.UNITS.get(name, "N m" if name == "root_moment" else "")})
+        attrs = {"title": self.scenario.title or "", "mode": self.mode, "backend": self.backend,
+                 "n_cases": n, "n_run": len(self), "interrupted": int(self.interrupted),
+                 "scenario_toml": self.scenario.to_toml(), "flexarm_metrics": ", ".join(m.name for m in self.metrics)}
+        if self.mode == "sample":
+            attrs.update(method=lay.method, seed=lay.seed)
+        return xr.Dataset(data, coords=coords, attrs=attrs)
+
+    def to_netcdf(self, path, series=None) -> Path:
+        """Write :meth:`to_xarray` to a netCDF-4 file (engine h5netcdf), atomically."""
+        path = Path(path)
+        ds = self.to_xarray(series=series)
+        with atomic_path(path) as tmp:
+            ds.to_netcdf(tmp, engine="h5netcdf")
+        return path
+
+    def to_zarr(self, path, series=None) -> Path:
+        """Write :meth:`to_xarray` to a Zarr store (a directory), replacing an existing one only
+        when the new store is complete (written next to it, then renamed)."""
+        import shutil
+        import tempfile
+
+        path = Path(path)
+        ds = self.to_xarray(series=series)
+        ds = ds.assign({"message": ds["message"].astype(str)})
+        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+        try:
+            ds.to_zarr(tmp / "store.zarr", mode="w")
+            old = None
+            if path.exists():
+                old = path.with_name(f".{path.name}.old")
+                shutil.rmtree(old, ignore_errors=True)
+                path.rename(old)
+            (tmp / "store.zarr").rename(path)
+            if old is not None:
+                shutil.rmtree(old, ignore_errors=True)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        return path
+
+    def default_metric(self) -> str:
+        """The metric a figure shows by default: the first of ``[sweep] metrics`` when given, else
+        ``residual_vibration`` when the sweep has it, else ``max_abs_tip_deflection``."""
+        names = [m.name for m in self.metrics]
+        if self.layout.metrics:
+            return self.layout.metrics[0]
+        for name in ("residual_vibration", "max_abs_tip_deflection"):
+            if name in names:
+                return name
+        return names[0]
+
+    def plot(self, path=None, title=None, *, ax=None, dpi=None, metric=None, kind=None):
+        """The study's figure (:func:`flexarm.plots.plot_study`): a heat map of ``metric`` for a
+        2-D grid of numbers, lines against the first key for a 1-D grid (or a grid of 3+ axes,
+        one line per value of the others), a histogram with the empirical CDF and percentiles for
+        zip and sample; cases that stopped early marked. ``metric`` default
+        :meth:`default_metric`; ``kind`` "heatmap" | "lines" | "distribution" overrides the
+        choice. Returns the matplotlib figure; writes it to ``path`` when given (without pyplot,
+        as :mod:`flexarm.plots`)."""
+        from ..plots import plot_study
+
+        return plot_study(self, metric or self.default_metric(), ax=ax, path=path, title=title, dpi=dpi, kind=kind)
 
     def unit(self, key: str) -> str:
-        """The unit of a swept dotted key ('' for none, a table or ``"case"``)."""
-        return key_unit(key, self.scenario.data) if key in self.keys else ""
+        """The unit of a swept or derived dotted key ('' for none, a table or ``"case"``)."""
+        return key_unit(key, self.scenario.data) if key in self.keys or key in self.derived else ""
 
     @staticmethod
     def format_value(value) -> str:
@@ -162,10 +349,18 @@ class SweepResult:
 
     def summary(self) -> str:
         """One line: cases, mode, backend (and why the loop), wall time, cases stopped early."""
-        sweep = self.scenario.sweep or {}
-        sizes = " x ".join(str(len(sweep[k])) for k in self.keys)
-        how = (f"{self.mode} {sizes} of {', '.join(self.keys)}" if self.mode == "grid" else
-               f"zip of {', '.join(self.keys)}") if self.keys else "no sweep"
+        lay = self.layout
+        if not self.keys and not self.derived:
+            how = "no sweep"
+        elif self.mode == "grid":
+            axes = [" + ".join(a) for a in lay.axes]
+            how = f"grid {' x '.join(map(str, lay.shape))} of {', '.join(axes)}"
+        elif self.mode == "zip":
+            how = f"zip of {', '.join(self.keys)}"
+        else:
+            how = f"sample ({lay.method}, seed {lay.seed}) of {', '.join(self.keys)}"
+        if self.derived:
+            how += f"; derived {', '.join(self.derived)}"
         backend = self.backend + (f" ({self.reason})" if self.reason else "")
         done = (f"INTERRUPTED after {len(self)} of {self.n_planned} cases" if self.interrupted else
                 f"{len(self)} cases")
@@ -177,7 +372,49 @@ class SweepResult:
                 f"stopped={len(self.stopped)})")
 
 
-def run_sweep(scenario, *, batch=None, on_case=None, **overrides) -> SweepResult:
+def _plain(v):
+    """A table cell for pandas: numbers and strings as they are, tables and arrays as TOML text."""
+    if isinstance(v, (str, int, float, np.integer, np.floating)) and not isinstance(v, bool):
+        return v
+    return format_value(v)
+
+
+def _coord(values) -> np.ndarray:
+    """Swept values as a coordinate array: floats when all are numbers, else their TOML text."""
+    if all(is_real(v) for v in values):
+        return np.array([float(v) for v in values])
+    return np.array([v if isinstance(v, str) else format_value(v) for v in values], dtype=object)
+
+
+#: run_sweep keeps every case's time series up to this many cases (keep_results=None)
+KEEP_RESULTS_UP_TO = 2000
+
+
+def study_metric_names(scenario, scenarios=None) -> list:
+    """The metrics of a study's table: ``[sweep] metrics`` when given, else
+    :data:`flexarm.metrics.DEFAULT_METRICS` plus the window metrics when every case has a
+    window start (``[sweep] window_start`` or the end of its drives' motion)."""
+    lay = scenario.sweep_layout()
+    if lay is not None and lay.metrics:
+        return list(lay.metrics)
+    names = list(_metrics.DEFAULT_METRICS)
+    cases = [c for _, c in scenario.cases()] if scenarios is None else scenarios
+    if (lay is not None and lay.window_start is not None) or all(
+            _metrics.case_motion_end(*c.drives()) is not None for c in cases):
+        names += list(_metrics.WINDOW_METRICS)
+    return names
+
+
+def evaluate_chunk(scenarios, results, metrics, layout) -> dict:
+    """The metric columns of a chunk of finished cases: :func:`flexarm.metrics.evaluate` with the
+    cases' drives (the default window start) and the study's ``window_start`` /
+    ``settling_band``. The one call of the metrics per chunk, locally or on a worker."""
+    lay = layout or SweepLayout("grid", (), (), ())
+    return _metrics.evaluate(results, metrics, drives=[c.drives() for c in scenarios],
+                             window_start=lay.window_start, settling_band=lay.settling_band)
+
+
+def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=None, **overrides) -> SweepResult:
     """Run every case of a scenario's ``[sweep]`` table.
 
     Parameters
@@ -191,6 +428,15 @@ def run_sweep(scenario, *, batch=None, on_case=None, **overrides) -> SweepResult
         batch or a ValueError saying why not. False: the loop.
     on_case : callable, optional
         Called as ``on_case(i, n_cases)`` when case ``i`` is done (for a progress bar).
+    metrics : sequence, optional
+        The metrics of the table: names of :data:`flexarm.metrics.METRICS`, Metric objects or
+        custom callables ``f(result) -> float`` (:func:`flexarm.metrics.resolve`). Default
+        :func:`study_metric_names` (``[sweep] metrics``, or every metric that applies).
+    keep_results : bool or None
+        Keep every case's time series in ``SweepResult.results`` (needed for
+        ``to_xarray(series=...)`` and per-case CSV). None: keep them up to
+        :data:`KEEP_RESULTS_UP_TO` cases; above, only the metrics are kept (constant memory per
+        case; ``results`` holds None).
     **overrides
         As in :meth:`Scenario.run`, applied to the base case before the sweep (``t_end=0.3``,
         ``**{"tip.mass": 1.0}``, ...; a swept key cannot be overridden), or keywords of
@@ -227,7 +473,8 @@ def run_sweep(scenario, *, batch=None, on_case=None, **overrides) -> SweepResult
     sc = load_scenario(scenario)
     changes, passthrough = split_overrides(overrides)
     if changes:
-        swept = [k for k in (sc.sweep or {}) if k != "mode"]
+        lay = sc.sweep_layout()
+        swept = [*lay.keys, *lay.derived] if lay is not None else []
         for key in changes:
             for k in swept:
                 if covers(k, key) or covers(key, k):
@@ -251,7 +498,23 @@ def run_sweep(scenario, *, batch=None, on_case=None, **overrides) -> SweepResult
         reason = _batch_obstacle(scenarios, passthrough)
     if batch is True and reason is not None:
         raise ValueError(f"run_sweep(batch=True): the cases cannot run as one batch: {reason}")
+    chosen = _metrics.resolve(study_metric_names(sc, scenarios) if metrics is None else metrics)
+    keep = n <= KEEP_RESULTS_UP_TO if keep_results is None else bool(keep_results)
+    layout = sc.sweep_layout()
     results: list = []
+    values: dict = {m.name: [] for m in chosen}
+    status, messages, nfev = [], [], []
+
+    def finished(lo, done):
+        """Metrics and status of cases lo.. (one chunk), then drop their series unless kept."""
+        part = evaluate_chunk(scenarios[lo:lo + len(done)], done, chosen, layout)
+        for name, col in part.items():
+            values[name].extend(col.tolist())
+        status.extend(r.status for r in done)
+        messages.extend(r.message for r in done)
+        nfev.extend(r.nfev for r in done)
+        results.extend(done if keep else [None] * len(done))
+
     interrupted = False
     try:
         if reason is None:
@@ -260,7 +523,7 @@ def run_sweep(scenario, *, batch=None, on_case=None, **overrides) -> SweepResult
             for lo in range(0, n, _chunk_size(n)):
                 chunk = scenarios[lo:lo + _chunk_size(n)]
                 done = _run_batch(chunk, passthrough, t_start, step)
-                results.extend(done)
+                finished(lo, done)
                 if on_case is not None:
                     for i in range(lo, lo + len(done)):
                         on_case(i, n)
@@ -271,7 +534,7 @@ def run_sweep(scenario, *, batch=None, on_case=None, **overrides) -> SweepResult
             backend = "loop"
             for i in range(n):
                 res = _run_case(i, params[i], scenarios[i], passthrough, sc)
-                results.append(res)
+                finished(i, [res])
                 if on_case is not None:
                     on_case(i, n)
                 if res.status == 2:  # the run saw Ctrl-C: it kept its rows; the sweep stops here
@@ -280,7 +543,8 @@ def run_sweep(scenario, *, batch=None, on_case=None, **overrides) -> SweepResult
     except KeyboardInterrupt:
         interrupted = True
     return SweepResult(sc, params, scenarios, results, backend, reason, time.perf_counter() - wall0,
-                       interrupted=interrupted, n_planned=n)
+                       interrupted=interrupted, n_planned=n, metrics=chosen, values=values, status=status,
+                       messages=messages, nfev=nfev)
 
 
 # ----------------------------------------------------------------------------- the batch
@@ -328,8 +592,9 @@ def _batch_obstacle(cases: list, passthrough: dict) -> str | None:
 
 def _chunk_size(n: int) -> int:
     """Cases per :func:`flexarm.simulate_batch` call: about 8 chunks (Ctrl-C is seen between
-    them and loses at most the current one), at least 16 cases (the cores stay busy)."""
-    return max(16, math.ceil(n / 8))
+    them and loses at most the current one), at least 16 cases (the cores stay busy), at most
+    500 (a chunk's time series are held until its metrics are taken)."""
+    return min(max(16, math.ceil(n / 8)), 500)
 
 
 def _shared_output_step(cases: list, t_start: float) -> float:
