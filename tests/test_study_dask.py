@@ -21,7 +21,7 @@ distributed = pytest.importorskip("distributed")
 from flexarm.scenario import load_scenario, run_sweep  # noqa: E402
 from flexarm.scenario.distributed import DaskRunner, worker_threads  # noqa: E402
 
-from test_study_store import BASE, assert_same_rows  # noqa: E402
+from test_study_store import BASE, assert_same_rows, rows, store_cases  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -49,10 +49,10 @@ def test_dask_equals_the_local_run_bitwise(client, scenario, reference, tmp_path
     sw = run_sweep(scenario, chunk_size=4, dask=client, store=tmp_path / "d.zarr",
                    on_chunk=lambda d, n: done.append(d))
     assert done == [0, 4, 8, 12, 16, 20, 24]  # the bar advances per chunk
-    np.testing.assert_array_equal(sw.rows["case"], np.arange(24))
-    assert_same_rows(sw.rows, reference.rows)
+    np.testing.assert_array_equal(store_cases(tmp_path / "d.zarr"), np.arange(24))
+    assert_same_rows(rows(sw), rows(reference))
     kept = run_sweep(scenario, chunk_size=5, dask=client, keep_results=True)  # no store, time series back
-    assert_same_rows(kept.rows, reference.rows)
+    assert_same_rows(rows(kept), rows(reference))
     for a, b in zip(kept.results, reference.results):
         np.testing.assert_array_equal(a.s, b.s)
 
@@ -108,6 +108,6 @@ def test_a_worker_killed_mid_study_loses_nothing(client, scenario, reference, tm
     lo, pid = killed[0]
     lines = log.read_text().splitlines()
     assert f"start {lo} {pid}" in lines and f"end {lo} {pid}" not in lines  # it died with the chunk in flight
-    np.testing.assert_array_equal(sw.rows["case"], np.arange(24))  # every case exactly once
-    assert_same_rows(sw.rows, reference.rows)
+    np.testing.assert_array_equal(store_cases(tmp_path / "k.zarr"), np.arange(24))  # every case exactly once
+    assert_same_rows(rows(sw), rows(reference))
     assert pid not in client.run(os.getpid).values()

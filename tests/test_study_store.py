@@ -33,8 +33,19 @@ BASE = {
     "simulation": {"t_end": 0.3, "output_step": 0.005},
     "sweep": {"tip.mass": [0.05 * i for i in range(24)]},
 }
-COLS = ("case", "status", "message", "final_time", "max_abs_tip_deflection", "final_tip_deflection",
-        "max_abs_force", "max_abs_torque", "final_length", "nfev")
+
+
+def rows(sw) -> dict:
+    """A SweepResult's table as columns (case, status, message, nfev and every metric)."""
+    return {"case": np.array([r["case"] for r in sw.table()]), "status": np.asarray(sw.status),
+            "message": np.array(sw.messages, dtype=object), "nfev": np.asarray(sw.nfev), **sw.values}
+
+
+def store_cases(path) -> np.ndarray:
+    """The case index column of a study store, as written."""
+    import zarr
+
+    return zarr.open_group(path, mode="r")["case"][:]
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +62,8 @@ def reference(scenario):
 
 
 def assert_same_rows(rows, ref_rows):
-    for name in COLS:
+    assert set(rows) == set(ref_rows) and len(ref_rows) >= 12  # the metrics and the run columns
+    for name in ref_rows:
         a, b = np.asarray(rows[name]), np.asarray(ref_rows[name])
         if a.dtype.kind == "O" or b.dtype.kind == "O":
             assert list(map(str, a)) == list(map(str, b)), name
@@ -61,25 +73,25 @@ def assert_same_rows(rows, ref_rows):
 
 def test_store_run_equals_the_in_memory_run_and_single_runs(scenario, reference, tmp_path):
     sw = run_sweep(scenario, chunk_size=4, store=tmp_path / "s.zarr")
-    assert sw.results is None and sw.store is not None  # constant memory: the table only
-    np.testing.assert_array_equal(sw.rows["case"], np.arange(24))  # every case exactly once
-    assert_same_rows(sw.rows, reference.rows)
+    assert all(r is None for r in sw.results) and sw.store is not None  # constant memory: the table only
+    np.testing.assert_array_equal(store_cases(tmp_path / "s.zarr"), np.arange(24))  # every case exactly once
+    assert_same_rows(rows(sw), rows(reference))
     # the values against an independent route: each case run on its own (Scenario.run)
     for i in (0, 13, 23):
         res = scenario.cases()[i][1].run()
-        assert sw.rows["max_abs_tip_deflection"][i] == pytest.approx(np.max(np.abs(res.tip_deflection)), rel=1e-7)
-        assert sw.rows["final_length"][i] == pytest.approx(res.length[-1], rel=1e-12)
+        assert rows(sw)["max_abs_tip_deflection"][i] == pytest.approx(np.max(np.abs(res.tip_deflection)), rel=1e-7)
+        assert rows(sw)["final_length"][i] == pytest.approx(res.length[-1], rel=1e-12)
     # the store is a labelled table as it is
     import xarray as xr
 
     ds = xr.open_zarr(tmp_path / "s.zarr", consolidated=False)
-    np.testing.assert_array_equal(ds["max_abs_tip_deflection"].values, reference.rows["max_abs_tip_deflection"])
+    np.testing.assert_array_equal(ds["max_abs_tip_deflection"].values, rows(reference)["max_abs_tip_deflection"])
     assert ds["max_abs_tip_deflection"].dims == ("case",)
 
 
 def test_chunking_changes_no_bit(scenario, reference, tmp_path):
     for size in (1, 7, 24):
-        assert_same_rows(run_sweep(scenario, chunk_size=size).rows, reference.rows)
+        assert_same_rows(rows(run_sweep(scenario, chunk_size=size)), rows(reference))
 
 
 def test_interrupt_then_resume_equals_the_uninterrupted_run(scenario, reference, tmp_path):
@@ -92,13 +104,13 @@ def test_interrupt_then_resume_equals_the_uninterrupted_run(scenario, reference,
     part = run_sweep(scenario, chunk_size=4, store=path, on_chunk=stop_after_two_chunks)
     assert part.interrupted and len(part) == 8 and part.n_planned == 24
     assert "INTERRUPTED after 8 of 24" in part.summary()
-    np.testing.assert_array_equal(part.rows["case"], np.arange(8))
+    np.testing.assert_array_equal(rows(part)["case"], np.arange(8))
     seen = []
     again = run_sweep(scenario, store=path, resume=True, on_chunk=lambda d, n: seen.append(d))
     assert seen[0] == 8  # the two complete chunks were skipped
     assert not again.interrupted and len(again) == 24
-    np.testing.assert_array_equal(again.rows["case"], np.arange(24))
-    assert_same_rows(again.rows, reference.rows)
+    np.testing.assert_array_equal(store_cases(path), np.arange(24))
+    assert_same_rows(rows(again), rows(reference))
     assert [p["tip.mass"] for p in again.params] == [p["tip.mass"] for p in reference.params]
 
 
@@ -131,8 +143,8 @@ def test_a_study_killed_with_sigkill_resumes_to_the_same_table(scenario, referen
     done_before = np.count_nonzero(zarr.open_group(path, mode="r")["chunk_done"][:])
     assert 2 <= done_before < 6
     again = run_sweep(scenario, store=path, resume=True)
-    np.testing.assert_array_equal(again.rows["case"], np.arange(24))
-    assert_same_rows(again.rows, reference.rows)
+    np.testing.assert_array_equal(store_cases(path), np.arange(24))
+    assert_same_rows(rows(again), rows(reference))
 
 
 def test_resuming_another_study_is_refused(scenario, tmp_path):
@@ -167,12 +179,13 @@ def test_a_damaged_or_partial_chunk_is_redone(scenario, reference, tmp_path):
     g["final_length"][12:14] = -1.0
     # chunk 4: its data object damaged (garbage bytes in the column's Zarr chunk file)
     (path / "max_abs_force" / "c" / "4").write_bytes(b"\x00garbage")
+    cols = g.attrs["flexarm_study"]["columns"]
     store = StudyStore.open(path, identity=g.attrs["flexarm_study"]["identity"], n_cases=24, chunk_size=4,
-                            columns=COLS[1:], resume=True)
+                            columns=cols, resume=True)
     assert store.complete_chunks() == {0, 2, 5}
     again = run_sweep(scenario, store=path, resume=True)
-    assert_same_rows(again.rows, reference.rows)
-    assert StudyStore.open(path, identity=store.identity, n_cases=24, chunk_size=4, columns=COLS[1:],
+    assert_same_rows(rows(again), rows(reference))
+    assert StudyStore.open(path, identity=store.identity, n_cases=24, chunk_size=4, columns=cols,
                            resume=True).complete_chunks() == set(range(6))
 
 
@@ -200,7 +213,7 @@ def test_a_case_table_is_the_same_study_built_chunk_by_chunk(scenario, reference
     table.chunk = lambda lo, hi: (built.append((lo, hi)), real(lo, hi))[1]
     sw = run_sweep(table, chunk_size=4, store=tmp_path / "t.zarr")
     assert (4, 8) in built and all(hi - lo <= 16 for lo, hi in built)  # never more than a chunk at a time
-    assert_same_rows(sw.rows, reference.rows)  # = the [sweep] table's zip of the same values
+    assert_same_rows(rows(sw), rows(reference))  # = the [sweep] table's zip of the same values
     assert [p["tip.mass"] for p in sw.params] == list(masses) and sw.scenarios == []
     bad = masses.copy()
     bad[9] = -1.0

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .scenario import Scenario, load_scenario, plain_value
+from .scenario import Scenario, SweepLayout, load_scenario, plain_value
 from .schema import ScenarioError
 from .tomlio import format_value
 
@@ -32,6 +32,9 @@ class CaseTable:
     columns : mapping of dotted key -> 1-D sequence
         The values per case (all of one length), e.g. ``{"beam.flexural_rigidity": EI, "tip.mass":
         m}`` from :mod:`scipy.stats.qmc` samples; numbers in SI as in the file.
+    metrics, window_start, settling_band : optional
+        The study's metric settings, as ``[sweep] metrics``, ``window_start`` [s] and
+        ``settling_band`` [m] of a file (:mod:`flexarm.metrics`).
 
     Attributes
     ----------
@@ -41,7 +44,7 @@ class CaseTable:
         ``"zip"`` (the i-th value of every column).
     """
 
-    def __init__(self, base, columns):
+    def __init__(self, base, columns, *, metrics=None, window_start=None, settling_band=None):
         base = load_scenario(base).base()
         if not columns:
             raise ValueError("CaseTable: columns must name at least one key")
@@ -58,6 +61,9 @@ class CaseTable:
         self.keys = list(cols)
         self.mode = "zip"
         self._n = next(iter(sizes.values()))
+        self._layout = SweepLayout("zip", tuple(self.keys), (tuple(self.keys),), (self._n,),
+                                   metrics=tuple(metrics) if metrics is not None else None,
+                                   window_start=window_start, settling_band=settling_band)
         self.case(0)  # the first and the last case now, every other when its chunk is built
         self.case(self._n - 1)
 
@@ -89,7 +95,20 @@ class CaseTable:
         a.flags.writeable = False
         return a
 
+    def cases(self) -> list:
+        """Every case as ``(params, scenario)`` (builds them all: for a partial result's labels;
+        a study runs them chunk by chunk)."""
+        return [(self.params(i), self.case(i)) for i in range(self._n)]
+
     # ---- what SweepResult and the store read of a scenario
+    def sweep_layout(self) -> SweepLayout:
+        """A zip of the columns (:class:`~flexarm.scenario.scenario.SweepLayout`)."""
+        return self._layout
+
+    def to_toml(self) -> str:
+        """The base case as TOML (the columns are not written)."""
+        return self.base.to_toml()
+
     @property
     def sweep(self) -> dict:
         return {"mode": "zip", **{k: self.column(k) for k in self.keys}}
@@ -99,6 +118,8 @@ class CaseTable:
         """The base's data with the columns as its ``sweep`` table (arrays): the study's definition."""
         d = self.base.data
         d["sweep"] = self.sweep
+        lay = self._layout
+        d["sweep"].update(metrics=lay.metrics, window_start=lay.window_start, settling_band=lay.settling_band)
         return d
 
     @property
