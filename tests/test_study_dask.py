@@ -69,6 +69,22 @@ def test_runner_rejects_a_bad_spec():
         DaskRunner(True)
 
 
+def test_command_line_on_an_existing_cluster(client, scenario, reference, tmp_path, capsys):
+    from flexarm.cli import EXIT_OK, main
+
+    p = tmp_path / "st.toml"
+    p.write_text(scenario.to_toml())
+    out = tmp_path / "o"
+    assert main(["sweep", str(p), "--out", str(out), "--scheduler", client.scheduler.address,
+                 "--store", str(tmp_path / "c.zarr"), "--chunk-size", "4"]) == EXIT_OK
+    text = capsys.readouterr().out
+    assert "dask: 2 workers" in text and "store " in text and "24 of 24 cases" in text
+    np.testing.assert_array_equal(store_cases(tmp_path / "c.zarr"), np.arange(24))
+    local = tmp_path / "l"
+    assert main(["sweep", str(p), "--out", str(local), "-q"]) == EXIT_OK
+    assert (out / "st_sweep.csv").read_text() == (local / "st_sweep.csv").read_text()  # same table
+
+
 def _slow_chunks(log_path):
     """On a worker: every chunk (not the one-case warm-up) logs its start and end and takes
     >= 0.4 s (a window for the kill)."""

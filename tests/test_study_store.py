@@ -221,3 +221,22 @@ def test_a_case_table_is_the_same_study_built_chunk_by_chunk(scenario, reference
         run_sweep(CaseTable(scenario.base(), {"tip.mass": bad}), chunk_size=4)
     with pytest.raises(ValueError, match="one length"):
         CaseTable(scenario.base(), {"tip.mass": masses, "hub.inertia": [1.0, 2.0]})
+
+
+def test_command_line_store_resume_and_refusal(tmp_path):
+    from flexarm.cli import EXIT_INPUT, EXIT_OK, main
+
+    p = tmp_path / "st.toml"
+    p.write_text(load_scenario(copy.deepcopy(BASE)).to_toml())
+    out = tmp_path / "o"
+    assert main(["sweep", str(p), "--out", str(out), "-q", "--resume", "--chunk-size", "4"]) == EXIT_OK
+    store = out / "st_sweep.zarr"  # --resume without --store: the default store, created when missing
+    np.testing.assert_array_equal(store_cases(store), np.arange(24))
+    first = (out / "st_sweep.csv").read_text()
+    assert main(["sweep", str(p), "--out", str(out), "-q", "--resume"]) == EXIT_OK  # all chunks done: read back
+    assert (out / "st_sweep.csv").read_text() == first
+    assert main(["sweep", str(p), "--out", str(out), "-q", "--store", str(store)]) == EXIT_INPUT  # exists
+    other = copy.deepcopy(BASE)
+    other["simulation"]["t_end"] = 0.25
+    p.write_text(load_scenario(other).to_toml())
+    assert main(["sweep", str(p), "--out", str(out), "-q", "--resume"]) == EXIT_INPUT  # another study
