@@ -39,6 +39,9 @@ FLOORS = [
     ("flexarm.dynamics", 5), ("flexarm.jacobian", 5), ("flexarm.analysis", 5), ("flexarm.fast", 5),
     ("flexarm.modes", 5), ("flexarm.integrals", 5), ("flexarm.metrics", 5),
     ("flexarm.scenario", 6), ("flexarm.campbell_io", 6), ("flexarm.linear", 6),
+    # the study store, the Dask runner and the lazy case table: with the scenario layer (the
+    # runner and the store import nothing of run_sweep: it hands them its chunk function)
+    ("flexarm.scenario.store", 6), ("flexarm.scenario.distributed", 6), ("flexarm.scenario.casetable", 6),
     ("flexarm.paper", 7), ("flexarm.fmu", 7), ("flexarm.sampled", 7),
     ("flexarm.measure", 8), ("flexarm.reproduce", 8),
     ("flexarm.cli", 9), ("flexarm.__main__", 10),
