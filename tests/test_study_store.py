@@ -182,7 +182,8 @@ def test_a_damaged_or_partial_chunk_is_redone(scenario, reference, tmp_path):
     cols = g.attrs["flexarm_study"]["columns"]
     store = StudyStore.open(path, identity=g.attrs["flexarm_study"]["identity"], n_cases=24, chunk_size=4,
                             columns=cols, resume=True)
-    assert store.complete_chunks() == {0, 2, 5}
+    (path / "chunk_done" / "c" / "5").write_bytes(b"\x01")  # a mark cut short (a non-atomic write)
+    assert store.complete_chunks() == {0, 2}
     again = run_sweep(scenario, store=path, resume=True)
     assert_same_rows(rows(again), rows(reference))
     assert StudyStore.open(path, identity=store.identity, n_cases=24, chunk_size=4, columns=cols,

@@ -20,10 +20,10 @@ is needed even with several writers), the store is one labelled table that
 ``xarray.open_zarr`` reads as it is, and assembling the result is one read per column instead
 of one per column and chunk.
 
-Why a kill never leaves a chunk marked complete with partial data: Zarr's local store writes
-each object to a temporary file and renames it (atomic); :meth:`StudyStore.write_chunk` writes
-all columns of the chunk first and its ``chunk_done`` entry last, holding the CRC of the rows
-it wrote. A kill between the two leaves the chunk unmarked (redone on resume); a marked chunk
+Why a kill never leaves a chunk marked complete with partial data: :meth:`StudyStore.write_chunk`
+writes all columns of the chunk first and its ``chunk_done`` entry last, holding the CRC of the
+rows it wrote (and zarr >= 3.1.3's local store writes each object to a temporary file and renames
+it; with an older one a mark cut short by a kill is unreadable and counts as not done). A kill between the two leaves the chunk unmarked (redone on resume); a marked chunk
 whose rows no longer match the CRC (a damaged or edited file) is found by
 :meth:`StudyStore.complete_chunks` and redone too. (Not covered: power loss before the operating
 system wrote its cache; there is no fsync.)
@@ -248,7 +248,7 @@ class StudyStore:
         """The chunks whose rows are written and intact (their CRC matches); a chunk marked
         done whose rows are damaged or missing has its mark cleared (it is redone)."""
         with _quiet():
-            marks = self._group[_DONE][:]
+            marks = self._marks()
             done = set()
             for j in np.flatnonzero(marks):
                 j = int(j)
@@ -265,7 +265,7 @@ class StudyStore:
         """Every column (and ``case``) over all cases, as NumPy arrays (strings as an object
         array). Raises ValueError when a chunk is not complete."""
         with _quiet():
-            marks = self._group[_DONE][:]
+            marks = self._marks()
             if not np.all(marks):
                 raise ValueError(f"{self.path}: {int(np.sum(marks == 0))} of {self.n_chunks} chunks not done")
             return {name: self._column(name, slice(0, self.n_cases)) for name in ["case", *self.columns]}
@@ -309,6 +309,20 @@ class StudyStore:
             raise ValueError(f"column {name}: cannot store dtype {values.dtype}")
         return self._group.create_array(name, shape=(self.n_cases,), chunks=(self.chunk_size,), dtype=dtype,
                                         fill_value=fill, dimension_names=("case",))
+
+    def _marks(self) -> np.ndarray:
+        """The ``chunk_done`` entries; one that cannot be read (a damaged object) counts as 0."""
+        arr = self._group[_DONE]
+        try:
+            return arr[:]
+        except Exception:  # one damaged mark: read them one by one
+            out = np.zeros(self.n_chunks, dtype=np.uint64)
+            for j in range(self.n_chunks):
+                try:
+                    out[j] = arr[j]
+                except Exception:
+                    pass
+            return out
 
     def _column(self, name, where):
         a = self._group[name][where]
