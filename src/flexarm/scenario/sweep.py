@@ -553,7 +553,8 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
     if store is not None:
         from .store import StudyStore, study_identity
 
-        run_kw = {**passthrough, "backend": backend}
+        run_kw = {k: v for k, v in passthrough.items() if k != "progress"}  # (what changes the numbers)
+        run_kw["backend"] = backend
         st = StudyStore.open(store, identity=study_identity(sc.data, run_kw, columns), n_cases=n,
                              chunk_size=int(size), columns=columns, resume=resume, keys=list(layout.keys) if layout
                              else [], description=sc.title)
