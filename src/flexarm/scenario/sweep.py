@@ -545,7 +545,13 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
         keep = bool(keep_results)
     size = chunk_size
     if size is None:
-        workers = dask if isinstance(dask, int) and not isinstance(dask, bool) else (2 if dask is not None else 1)
+        workers = 1
+        if isinstance(dask, int) and not isinstance(dask, bool):
+            workers = dask
+        elif hasattr(dask, "scheduler_info"):  # a Client: its workers now
+            workers = max(1, len(dask.scheduler_info(n_workers=-1).get("workers", {})))
+        elif dask is not None:  # an address: not connected yet
+            workers = 2
         size = default_chunk_size(n, workers, probe[0], t_start, step)
     elif isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
         raise ValueError(f"chunk_size must be an integer >= 1, got {size!r}")
