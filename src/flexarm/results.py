@@ -284,6 +284,28 @@ class SimulationResult:
                         start=getattr(self, "start", None))
         return df
 
+    def to_xarray(self):
+        """Every output as an ``xarray.Dataset`` along ``t`` [s]: the joint positions and rates,
+        tip deflection, root moment, force, torque, work, dissipated energy and the energies
+        (dimension ``t``), the modal coordinates ``q`` and rates ``q_rate`` (dimensions ``t``,
+        ``mode`` = 1..k); ``units`` in every variable's attrs, the run's status, message,
+        backend, start and method in the dataset's attrs."""
+        import xarray as xr
+
+        one = {"length": self.length, "angle": self.angle, "length_rate": self.length_rate,
+               "angle_rate": self.angle_rate, "tip_deflection": self.tip_deflection, "root_moment": self.root_moment,
+               "force": self.force, "torque": self.torque, "work": self.work, "dissipated": self.dissipated}
+        for name in ("kinetic_energy", "strain_energy", "gravity_energy", "centrifugal_energy", "jacobi_integral"):
+            one[name] = getattr(self, name)
+        units = dict(self.UNITS, root_moment="N m")
+        data = {name: ("t", np.asarray(v, dtype=float), {"units": units[name]}) for name, v in one.items()}
+        data["q"] = (("t", "mode"), self.q, {"units": units["q"]})
+        data["q_rate"] = (("t", "mode"), self.q_rate, {"units": units["q_rate"]})
+        attrs = {"status": self.status, "message": self.message, "backend": self.backend,
+                 "start": self.start or "", "method": str(self.method), "nfev": self.nfev}
+        return xr.Dataset(data, coords={"t": ("t", self.t, {"units": "s"}),
+                                        "mode": ("mode", np.arange(1, self.model.n_modes + 1))}, attrs=attrs)
+
     def summary(self) -> str:
         """A few lines: status, extremes, final state, energy balance."""
         lines = [f"status {self.status}: {self.message}"]

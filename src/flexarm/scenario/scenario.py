@@ -516,6 +516,8 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list, SweepLayout]
             except ValueError as exc:
                 raise error(where, str(exc)) from None
 
+    derived = _dependency_order(derived, error)
+
     is_dist = (lambda v: "dist" in v) if mode == "sample" else (lambda v: False)
     swept = _flatten({k: v for k, v in raw.items() if k not in SWEEP_SETTINGS}, error, leaf=is_dist)
     if mode != "sample":
@@ -527,9 +529,10 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list, SweepLayout]
     if not swept and not (mode == "sample" and derived):
         raise error("sweep", 'names no key to sweep (add e.g. "tip.mass" = [0.0, 1.0] to [sweep])')
     for key in swept:
-        _check_key(key, known, error, f"sweep.{key}")
         if key.endswith(".dist") and mode != "sample":
-            raise error(f"sweep.{key}", "a distribution needs mode = \"sample\"")
+            raise error(f"sweep.{key[:-5]}", "a distribution needs mode = \"sample\" (mode is "
+                                              f"{mode!r}; a grid or zip key takes an array of values)")
+        _check_key(key, known, error, f"sweep.{key}")
     keys = list(swept)
     for a in [*keys, *derived]:
         for b in [*keys, *derived]:
@@ -673,6 +676,26 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list, SweepLayout]
     layout = SweepLayout(mode, tuple(keys), tuple(axes), tuple(shape), tuple(derived), names, window, band,
                          method, n_cases if mode == "sample" else None, seed)
     return table, cases, layout
+
+
+def _dependency_order(derived: dict, error) -> dict:
+    """The derived keys ordered so that each comes after the derived keys it reads (``motion_end``
+    reads every derived ``motion.*`` key); the order of the table among independent keys. A
+    cycle is an error naming its keys."""
+    deps = {k: {d for d in derived if d != k and (d in e.names or (e.uses_motion_end and d.startswith("motion.")))}
+            for k, e in derived.items()}
+    for k, e in derived.items():
+        if k in e.names:
+            raise error(f"sweep.derived.{k}", "reads itself")
+    done: dict = {}
+    while len(done) < len(derived):
+        ready = [k for k in derived if k not in done and deps[k] <= set(done)]
+        if not ready:
+            cycle = [k for k in derived if k not in done]
+            raise error(f"sweep.derived.{cycle[0]}", f"the derived keys {', '.join(cycle)} depend on each other "
+                                                     f"(a cycle)")
+        done[ready[0]] = derived[ready[0]]
+    return done
 
 
 def _where(changes) -> str:

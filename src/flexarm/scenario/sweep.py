@@ -30,7 +30,7 @@ from .schema import ScenarioError, covers, is_real, key_unit
 from .scenario import SweepLayout, load_scenario, split_overrides
 from .tomlio import format_value
 
-__all__ = ["SweepResult", "run_sweep", "study_metric_names", "evaluate_chunk", "KEEP_RESULTS_UP_TO"]
+__all__ = ["SweepResult", "run_sweep", "study_metric_names", "evaluate_chunk", "netcdf_engine", "KEEP_RESULTS_UP_TO"]
 
 
 class SweepResult:
@@ -260,6 +260,7 @@ class SweepResult:
             names = [series] if isinstance(series, str) else list(series)
             t = max((r.t for r in self.results), key=len) if self.results else np.empty(0)
             coords["t"] = ("t", t, {"units": "s"})
+            tol = 1e-9 * (t[-1] - t[0]) if len(t) > 1 else 0.0  # the same grid to round-off
             for name in names:
                 if not hasattr(SimulationResult, name) or name in ("t",):
                     raise ValueError(f"to_xarray(series=...): {name!r} is not a time series of SimulationResult")
@@ -269,7 +270,7 @@ class SweepResult:
                     if y.ndim != 1:
                         raise ValueError(f"to_xarray(series=...): {name!r} is not a 1-D time series "
                                          f"(the modal coordinates: 'q1'.. are not attributes; use to_pandas per case)")
-                    if len(r.t) <= len(t) and np.array_equal(r.t, t[:len(r.t)]):
+                    if len(r.t) <= len(t) and np.allclose(r.t, t[:len(r.t)], rtol=0, atol=tol):
                         block[i, :len(r.t)] = y
                     elif len(r.t):
                         inside = (t >= r.t[0]) & (t <= r.t[-1])
@@ -284,25 +285,27 @@ class SweepResult:
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
     def to_netcdf(self, path, series=None) -> Path:
-        """Write :meth:`to_xarray` to a netCDF-4 file (engine h5netcdf), atomically."""
+        """Write :meth:`to_xarray` to a netCDF-4 file, atomically (engine :func:`netcdf_engine`:
+        h5netcdf when its HDF5 writer h5py is installed, else netCDF4)."""
         path = Path(path)
         ds = self.to_xarray(series=series)
         with atomic_path(path) as tmp:
-            ds.to_netcdf(tmp, engine="h5netcdf")
+            ds.to_netcdf(tmp, engine=netcdf_engine(), format="NETCDF4")
         return path
 
     def to_zarr(self, path, series=None) -> Path:
-        """Write :meth:`to_xarray` to a Zarr store (a directory), replacing an existing one only
-        when the new store is complete (written next to it, then renamed)."""
+        """Write :meth:`to_xarray` to a Zarr store (a directory; Zarr format 3, strings as
+        variable-length UTF-8, no consolidated metadata: open with ``xarray.open_zarr(path,
+        consolidated=False)``), replacing an existing one only when the new store is complete
+        (written next to it, then renamed)."""
         import shutil
         import tempfile
 
         path = Path(path)
         ds = self.to_xarray(series=series)
-        ds = ds.assign({"message": ds["message"].astype(str)})
         tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
         try:
-            ds.to_zarr(tmp / "store.zarr", mode="w")
+            ds.to_zarr(tmp / "store.zarr", mode="w", consolidated=False)
             old = None
             if path.exists():
                 old = path.with_name(f".{path.name}.old")
@@ -370,6 +373,18 @@ class SweepResult:
     def __repr__(self):
         return (f"SweepResult(cases={len(self)}, keys={self.keys!r}, mode={self.mode!r}, backend={self.backend!r}, "
                 f"stopped={len(self.stopped)})")
+
+
+def netcdf_engine() -> str:
+    """The xarray engine that writes netCDF-4 here: ``"h5netcdf"`` when h5py (its HDF5 writer)
+    is importable, else ``"netcdf4"`` (the netCDF4 package); ImportError naming both otherwise."""
+    import importlib.util
+
+    if importlib.util.find_spec("h5py") is not None and importlib.util.find_spec("h5netcdf") is not None:
+        return "h5netcdf"
+    if importlib.util.find_spec("netCDF4") is not None:
+        return "netcdf4"
+    raise ImportError("writing netCDF needs h5netcdf with h5py (pip install h5netcdf h5py) or netCDF4")
 
 
 def _plain(v):
