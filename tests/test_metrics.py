@@ -163,3 +163,11 @@ def test_registry_is_documented():
     for name, m in metrics.METRICS.items():
         assert m.name == name and m.description and isinstance(m.unit, str)
         assert f"``{name}``" in metrics.__doc__
+
+
+def test_docs_studies_lists_the_registry():
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "studies.md").read_text()
+    assert metrics.metric_table_markdown() in text
+    assert "metrics.evaluate(results, names=None, *, window_start=None, drives=None, settling_band=None)" in text

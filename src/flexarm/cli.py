@@ -2,7 +2,8 @@
 
     flexarm reproduce [fig2 ... fig7 | all] [--out DIR]   the paper's Figures 2-7 (default: all)
     flexarm run SCENARIO.toml [--out DIR]                 one scenario: CSV, PNG, summary
-    flexarm sweep SCENARIO.toml [--out DIR] [--series]    every case of its [sweep] table: CSV, PNG
+    flexarm sweep SCENARIO.toml [--out DIR] [--series] [--metric M] [--netcdf]
+                                                          every case of its [sweep] table: CSV, PNG
     flexarm modes SCENARIO.toml [--length L] [--rate W]   frozen-time natural frequencies
     flexarm animate SCENARIO.toml [--out FILE.gif] [--scale S]
     flexarm campbell SCENARIO.toml [--out DIR] [--hub locked|free] [--points N] [--hz]
@@ -13,10 +14,13 @@
 ``run`` (and ``modes``, ``animate``, ``campbell``) on a file with a ``[sweep]`` table use its base
 case (the file without the table); ``run`` says so in a note on stderr (not with -q). ``sweep``
 runs the cases (:func:`flexarm.scenario.run_sweep`: one parallel compiled batch when the cases
-allow it) and writes ``<name>_sweep.csv`` (one row per case: the swept values, status and the
-extremes) and ``<name>_sweep.png`` (max |tip deflection| against the first swept key, a line
-per value of the others); with ``--series`` also ``<name>_case<i>.csv``, the time series of
-case i (0-based, the rows of the table). Exit code 1 if any case stopped early.
+allow it) and writes ``<name>_sweep.csv`` (one row per case: the swept and derived values,
+status and the metrics of :mod:`flexarm.metrics`) and ``<name>_sweep.png`` (the figure that fits
+the study, :func:`flexarm.plots.plot_study`: a heat map of a grid of two axes, lines for one, a
+histogram with the empirical CDF and percentiles for a sample; of ``--metric``, default the
+first of ``[sweep] metrics``); with ``--series`` also ``<name>_case<i>.csv``, the time series of
+case i (0-based, the rows of the table); with ``--netcdf`` ``<name>_sweep.nc``, the labelled
+dataset (:meth:`flexarm.scenario.SweepResult.to_xarray`). Exit code 1 if any case stopped early.
 
 Exit codes: 0 success; 1 the simulation stopped early (left its valid domain, failed or was
 interrupted by Ctrl-C or SIGTERM: the data computed so far are still written); 2 invalid input
@@ -222,6 +226,12 @@ def cmd_sweep(args) -> int:
     if sc.sweep is None:
         raise _UserError(f"{args.scenario}: no [sweep] table (add one, e.g. [sweep] \"tip.mass\" = [0.0, 1.0]; "
                          f"`flexarm run` runs a single scenario)")
+    if args.metric is not None:
+        from .scenario.sweep import study_metric_names
+
+        names = study_metric_names(sc)
+        if args.metric not in names:
+            raise _UserError(f"--metric {args.metric}: not a metric of this sweep (its metrics: {', '.join(names)})")
     out = _outdir(args)
     csv_path, png_path = out.target(f"{stem}_sweep.csv"), out.target(f"{stem}_sweep.{args.format}")
     n = len(sc.cases())
@@ -231,14 +241,15 @@ def cmd_sweep(args) -> int:
 
         bar = tqdm(total=n, desc=stem, unit="case", leave=False)
     try:
-        sweep = run_sweep(sc, on_case=(lambda i, total: bar.update(1)) if bar else None)
+        sweep = run_sweep(sc, on_case=(lambda i, total: bar.update(1)) if bar else None,
+                          keep_results=True if args.series else None)
     except ScenarioError as exc:
         raise _UserError(str(exc)) from None
     finally:
         if bar is not None:
             bar.close()
     csv = sweep.to_csv(csv_path)  # first: an interruption while drawing keeps the table
-    series = []
+    series, written = [], []
     try:
         if args.series:
             for i, res in enumerate(sweep.results):
@@ -246,8 +257,10 @@ def cmd_sweep(args) -> int:
                     res.to_csv(tmp)
                 series.append(out.path / f"{stem}_case{i}.csv")
         png = png_path
+        if args.netcdf:
+            written.append(sweep.to_netcdf(out.target(f"{stem}_sweep.nc")))
         if len(sweep):
-            sweep.plot(png, title=clean(sc.title or stem, 200), dpi=args.dpi)
+            sweep.plot(png, title=clean(sc.title or stem, 200), dpi=args.dpi, metric=args.metric)
     except KeyboardInterrupt:
         print(f"flexarm: interrupted while writing; the table {csv} is complete", file=sys.stderr)
         return EXIT_EARLY_STOP
@@ -256,6 +269,8 @@ def cmd_sweep(args) -> int:
     _say(args, f"wrote {csv} and {png}" if len(sweep) else f"wrote {csv}")
     if series:
         _say(args, f"wrote {len(series)} time series {series[0]} .. {series[-1].name}")
+    for path in written:
+        _say(args, f"wrote {path}")
     _note(args, out.note())
     if sweep.interrupted:
         print(f"flexarm: sweep interrupted: {len(sweep)} of {n} cases finished, written to {csv}", file=sys.stderr)
@@ -264,7 +279,7 @@ def cmd_sweep(args) -> int:
     if stopped:
         first = stopped[0]
         print(f"flexarm: {len(stopped)} of {n} cases stopped early (case {first}: "
-              f"{clean(sweep.results[first].message)})", file=sys.stderr)
+              f"{clean(sweep.messages[first])})", file=sys.stderr)
         return EXIT_EARLY_STOP
     return EXIT_OK
 
@@ -541,11 +556,17 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("sweep", parents=[quiet], help="run every case of a scenario's [sweep] table",
                        description="Run the cases of a scenario file's [sweep] table (in one parallel compiled "
                                    "batch when they allow it); write <name>_sweep.csv (one row per case: swept "
-                                   "values, status, max |tip deflection|, final tip deflection, max |force|, max "
-                                   "|torque|, final length, nfev) and <name>_sweep.png, and print a summary.")
+                                   "and derived values, status, message, the metrics of flexarm.metrics, nfev) and "
+                                   "<name>_sweep.png (a heat map for a grid of two axes, lines for one, a histogram "
+                                   "with the empirical CDF and percentiles for a sample), and print a summary.")
     r.add_argument("scenario", help="scenario TOML file with a [sweep] table")
     r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
     r.add_argument("--series", action="store_true", help="also write <name>_case<i>.csv, each case's time series")
+    r.add_argument("--metric", default=None, help="the metric of the figure (default: the first of [sweep] metrics, "
+                                                  "else residual_vibration when every case has a motion end, else "
+                                                  "max_abs_tip_deflection)")
+    r.add_argument("--netcdf", action="store_true", help="also write <name>_sweep.nc (the labelled dataset: "
+                                                         "SweepResult.to_xarray)")
     _figure_options(r, "figure")
     r.set_defaults(func=cmd_sweep)
 

@@ -412,5 +412,6 @@ def metric_table_markdown() -> str:
     """The registry as a Markdown table (docs/studies.md)."""
     lines = ["| metric | unit | definition |", "|---|---|---|"]
     for m in METRICS.values():
-        lines.append(f"| `{m.name}` | {m.unit or '-'} | {m.description} |")
+        text = m.description.replace("|", "\\|")
+        lines.append(f"| `{m.name}` | {m.unit or '-'} | {text} |")
     return "\n".join(lines)

@@ -21,6 +21,7 @@ duck-typed (anything with the attributes used).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -258,22 +259,33 @@ def _edges(x):
     return np.r_[x[0] - (mid[0] - x[0]), mid, x[-1] + (x[-1] - mid[-1])]
 
 
-def draw_heatmap(ax, x, y, z, *, xlabel="", ylabel="", zlabel="", annotate=True, stopped=None):
+def draw_heatmap(ax, x, y, z, *, xlabel="", ylabel="", zlabel="", annotate=True, stopped=None, log=None):
     """A heat map of z[i, j] over the grid x[i] (horizontal) x y[j] (vertical) on ``ax``
     (``pcolormesh``, cells centred on the values, a colour bar labelled ``zlabel``); each cell's
     value written in it when ``annotate`` and the grid has at most 120 cells; ``stopped`` a
-    boolean (len(x), len(y)) mask of cases marked with a red cross. Returns the artists
-    ``[mesh, colorbar, *texts, *markers]``."""
+    boolean (len(x), len(y)) mask of cases marked with a red cross. ``log``: a logarithmic
+    colour scale (None: when every finite value is > 0 and they span more than two decades).
+    Returns the artists ``[mesh, colorbar, *texts, *markers]``."""
+    from matplotlib.colors import LogNorm
+
     x, y, z = np.asarray(x, float), np.asarray(y, float), np.asarray(z, float)
     ox, oy = np.argsort(x), np.argsort(y)
     x, y, z = x[ox], y[oy], z[np.ix_(ox, oy)]
-    mesh = ax.pcolormesh(_edges(x), _edges(y), z.T, shading="flat", cmap="viridis")
+    finite = z[np.isfinite(z)]
+    if log is None:
+        log = bool(finite.size) and finite.min() > 0 and finite.max() > 100 * finite.min()
+    norm = LogNorm(finite.min(), finite.max()) if log else None
+    mesh = ax.pcolormesh(_edges(x), _edges(y), z.T, shading="flat", cmap="viridis", norm=norm)
     cbar = ax.figure.colorbar(mesh, ax=ax)
     cbar.set_label(zlabel)
     artists = [mesh, cbar]
     if annotate and z.size <= 120:
-        finite = z[np.isfinite(z)]
-        mid = 0.5 * (finite.min() + finite.max()) if finite.size else 0.0
+        if not finite.size:
+            mid = 0.0
+        elif log:
+            mid = math.sqrt(finite.min() * finite.max())
+        else:
+            mid = 0.5 * (finite.min() + finite.max())
         for i in range(len(x)):
             for j in range(len(y)):
                 if np.isfinite(z[i, j]):
@@ -299,7 +311,11 @@ def draw_distribution(ax, values, *, label="", percentiles=(50, 95, 99)):
     v = np.sort(v[np.isfinite(v)])
     n = len(v)
     bins = int(np.clip(np.sqrt(max(n, 1)), 5, 60))
-    _, _, bars = ax.hist(v, bins=bins, color="C0", alpha=0.6, label=f"histogram ({n} cases)")
+    from matplotlib.patches import Patch
+
+    _, _, bars = ax.hist(v, bins=bins, color="C0", alpha=0.6)
+    proxy = Patch(color="C0", alpha=0.6, label=f"histogram ({n} cases)")
+    unit = label.rsplit("[", 1)[-1].rstrip("]") if label.endswith("]") else ""
     ax.set_xlabel(label)
     ax.set_ylabel("cases")
     ax2 = ax.twinx()
@@ -312,9 +328,9 @@ def draw_distribution(ax, values, *, label="", percentiles=(50, 95, 99)):
         if not n:
             break
         x = float(np.percentile(v, p))
-        line = ax.axvline(x, color=f"C{k + 2}", ls="--", lw=1.2, label=f"P{p:g} = {x:.4g}")
+        line = ax.axvline(x, color=f"C{k + 2}", ls="--", lw=1.2, label=f"P{p:g} = {x:.4g} {unit}".rstrip())
         artists.append(line)
-    ax.legend(handles=[bars, ecdf, *artists[2:]], fontsize=7, loc="center right")
+    ax.legend(handles=[proxy, ecdf, *artists[2:]], fontsize=7, loc="center right")
     ax.grid(alpha=0.3)
     return artists
 
@@ -361,7 +377,8 @@ def plot_study(sweep, metric, ax=None, path=None, title=None, *, dpi=None, kind=
         draw_heatmap(ax, x, y, values.reshape(n0, n1), xlabel=label(layout.axes[0]), ylabel=label(layout.axes[1]),
                      zlabel=zlabel, stopped=stopped if stopped.any() else None)
         worst = int(np.nanargmax(values)) if np.isfinite(values).any() else None
-        sub = (f"max {values[worst]:.4g} at {k0} = {x[worst // n1]:g}, {k1} = {y[worst % n1]:g}"
+        shown = zlabel.rsplit("[", 1)[-1].rstrip("]") if zlabel.endswith("]") else ""
+        sub = (f"max {values[worst]:.4g} {shown} at {k0} = {x[worst // n1]:g}, {k1} = {y[worst % n1]:g}"
                if worst is not None else "")
         ax.set_title(f"{name}\n{metric}: {len(sweep)} cases, {sub}", fontsize=9)
     else:

@@ -43,6 +43,14 @@ runs the Cartesian product, in the order of :func:`itertools.product` over the k
 (the last key varies fastest); ``mode = "zip"`` takes the i-th value of every key (the arrays
 must have equal lengths). Each case is ``base.replace(**{key: value, ...})`` with the rules of
 :meth:`Scenario.replace` (a profile change drops the keys the new profile does not take, ...).
+In a grid, ``link = [["a", "b"]]`` makes swept keys of equal-length arrays one axis (they move
+together); ``[sweep.derived]`` sets keys per case from a safe expression of the case's values
+(``"simulation.t_end" = "motion_end + 5"``, :mod:`~flexarm.scenario.expr`); ``mode = "sample"``
+draws ``n`` cases from distributions (``"tip.mass" = { dist = "uniform", low = 0.0, high = 2.0 }``)
+by ``method = "random" | "lhs" | "sobol"`` with a ``seed`` (:mod:`~flexarm.scenario.design`);
+``metrics``, ``window_start`` and ``settling_band`` choose the table's metrics
+(:mod:`flexarm.metrics`). The settings are listed in docs/scenarios.md; docs/studies.md walks
+through two studies.
 Every case is validated when the file is loaded (at most ``MAX_SWEEP_CASES`` cases); a bad
 value is reported as ``sweep.tip.mass[2]: must be >= 0, got -1.0`` (plus the case when several
 keys are swept), a bad combination as ``sweep: case 7 (...): <key>: <reason>``. The rest of

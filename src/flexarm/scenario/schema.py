@@ -308,7 +308,7 @@ SWEEP_SETTING_DOCS = {
     "link": "grid: groups of swept keys that move together as one axis (equal-length arrays)",
     "derived": "a table of key = \"expression\" evaluated per case (numbers, + - * / **, dotted keys, "
                "motion_end, min, max, abs, sqrt, pi)",
-    "method": "sample: \"random\", \"lhs\" (Latin hypercube) or \"sobol\" (scrambled)",
+    "method": "sample: \"random\", \"lhs\" (Latin hypercube; default) or \"sobol\" (scrambled)",
     "n": "sample: the number of cases",
     "seed": "sample: the seed of the design (the same seed gives the same cases; default 0)",
     "metrics": "the metrics of the sweep table (flexarm.metrics names; default: all that apply)",
@@ -468,8 +468,21 @@ def reference_markdown() -> str:
                 out.append(_row(f"motion.{joint}.{name}", f, field_unit(f, joint)))
         out.append("")
     out += ["## `[sweep]` (optional)", "",
-            "`mode = \"grid\"` (every combination, the last key fastest; default) or `\"zip\"` (element-wise); "
-            "every other key is a quoted dotted scenario key with a non-empty array of values "
-            "(`\"motion.length.rate\" = [0.05, 0.1]`, `\"motion.angle.final_deg\" = [45, 90]`). Each case is "
-            "validated on loading (at most 10,000 cases).", ""]
+            "`mode = \"grid\"` (every combination, the last axis fastest; default), `\"zip\"` (element-wise) or "
+            "`\"sample\"` (a design of experiments). In grid and zip every key that is not a setting below is a "
+            "quoted dotted scenario key with a non-empty array of values (`\"motion.length.rate\" = [0.05, 0.1]`, "
+            "`\"motion.angle.final_deg\" = [45, 90]`); in sample each is a distribution table "
+            "(`\"tip.mass\" = { dist = \"uniform\", low = 0.0, high = 2.0 }`; `uniform` low, high; `normal` mean, "
+            "std; `lognormal` median, sigma (of ln x); `truncnormal` mean, std, low, high). Each case is "
+            "validated on loading (at most 10,000 cases); errors name the key and the case. docs/studies.md "
+            "walks through the studies.", "",
+            "| setting | meaning |", "|---|---|"]
+    out += [f"| `{name}` | {doc} |" for name, doc in SWEEP_SETTING_DOCS.items()]
+    out += ["", "`[sweep.derived]` holds `\"<dotted key>\" = \"<expression>\"` pairs, evaluated per case after "
+            "the swept values, each after the derived keys it reads: numbers, `+ - * / **`, unary `-`, "
+            "parentheses, dotted scenario keys of the case (SI, or degrees for a `_deg` key), `pi`, `motion_end` "
+            "(the end of the last drive's motion [s]: smooth start + duration, spin_up its duration, constant 0; "
+            "a free joint, a constant rate or a sinusoid has none) and `min`, `max`, `abs`, `sqrt`; nothing else "
+            "(no attribute access, no other calls, never `eval`), e.g. `\"simulation.t_end\" = \"motion_end + 5\"`, "
+            "`\"motion.angle.duration\" = \"motion.length.duration\"`.", ""]
     return "\n".join(out)
