@@ -358,3 +358,64 @@ def test_study_plots(grid_sweep, tmp_path):
     assert len(fig.axes) == 2 and (tmp_path / "d.png").stat().st_size > 1000
     fig = grid_sweep.plot(tmp_path / "h.png")
     assert fig.axes[0].get_xlabel() == "motion.length.duration = motion.angle.final [s]"
+
+
+def test_cli_sweep_of_a_study(tmp_path, capsys):
+    from flexarm.cli import EXIT_OK, main
+
+    raw = study({"motion.length.duration": [0.1, 0.2], "tip.mass": [0.0, 0.5, 1.0],
+                 "derived": {"simulation.t_end": "motion_end + 0.05"}})
+    raw["motion"]["angle"]["final"] = 0.03
+    from flexarm.scenario.tomlio import dump_toml
+
+    path = tmp_path / "st.toml"
+    path.write_text(dump_toml(raw, {}))
+    out = tmp_path / "o"
+    assert main(["sweep", str(path), "--out", str(out), "--netcdf", "--metric", "residual_amplitude", "-q"]) == EXIT_OK
+    import xarray as xr
+
+    from flexarm.scenario.sweep import netcdf_engine
+
+    with xr.open_dataset(out / "st_sweep.nc", engine=netcdf_engine()) as ds:
+        assert dict(ds.sizes) == {"motion.length.duration": 2, "tip.mass": 3}
+        assert ds["residual_amplitude"].attrs["units"] == "m"
+    header = (out / "st_sweep.csv").read_text().splitlines()[0].split(",")
+    assert header[:4] == ["case", "motion.length.duration", "tip.mass", "simulation.t_end"]
+    assert "residual_vibration" in header and "settling_time" in header
+    assert main(["sweep", str(path), "--out", str(out), "--metric", "nope", "-q"]) == 2
+    assert "--metric nope: not a metric of this sweep" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- the two examples
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[1] / "examples"
+
+
+def test_crane_boom_example_cases_and_a_corner():
+    sc = load_scenario(EXAMPLES / "crane_boom.toml")
+    lay = sc.sweep_layout()
+    assert lay.shape == (7, 5) and lay.axes[0] == ("motion.length.duration", "motion.angle.duration")
+    for params, case in sc.cases():
+        length, angle = case.drives()
+        assert length.duration == angle.duration == params["motion.length.duration"]
+        assert case.simulate_kwargs()["t_end"] == length.duration + 5.0
+    # the worst corner (4 s, 400 kg) and the mildest payload at 4 s
+    corner = sc.replace({"sweep.motion.length.duration": [4.0], "sweep.motion.angle.duration": [4.0],
+                         "sweep.tip.mass": [0.0, 400.0]})
+    sw = run_sweep(corner)
+    assert sw.success and sw.keys == ["motion.length.duration", "motion.angle.duration", "tip.mass"]
+    vib, amp = sw.values["residual_vibration"], sw.values["residual_amplitude"]
+    assert vib[1] > 10 * vib[0] > 0
+    # the undamped energy bound lies above the damped half peak-to-peak, by less than the decay
+    # exp(-zeta w t) over the window can explain (zeta = 0.02: well under 10 %)
+    assert np.all((amp > vib) & (amp < 1.1 * vib))
+
+
+def test_monte_carlo_example_design():
+    raw = tomllib.loads((EXAMPLES / "monte_carlo.toml").read_text())
+    assert raw["sweep"]["n"] == 10_000
+    raw["sweep"]["n"] = 32
+    sc = load_scenario(raw)
+    ei = values(sc, "beam.flexural_rigidity")
+    assert np.all(np.abs(ei / 756.65 - 1) <= 0.05 + 1e-12)
+    sw = run_sweep(sc)
+    assert sw.success and [m.name for m in sw.metrics][0] == "max_abs_tip_deflection"
