@@ -77,11 +77,14 @@ class SimulationResult:
         Integration wall time [s].
     model : Model
         The model simulated.
+    controller : str or None
+        A sampled run (:func:`flexarm.simulate_sampled`): the controller that ran and its sample
+        time (None for other runs).
     """
 
     def __init__(self, *, model: Model, t, s, sdot, work, force, torque, status, message, dissipated=None,
                  nfev, njev, nlu, method, rtol, atol, wall_time=None, t_event=None, backend="plain",
-                 dynamic_modes=None, backend_reason=None, steps=None, start=None):
+                 dynamic_modes=None, backend_reason=None, steps=None, start=None, controller=None):
         self.model = model
         self.t = np.asarray(t, dtype=float)
         s = np.asarray(s, dtype=float).reshape(len(self.t), model.n_dof)
@@ -102,6 +105,7 @@ class SimulationResult:
         self.backend_reason = backend_reason
         self.steps = steps
         self.start = start  # "rest", "equilibrium", "q0", "tip_deflection" (integrate.initial_state)
+        self.controller = controller
         self._energies = None
 
     # --------------------------------------------------------------- state views
@@ -284,6 +288,7 @@ class SimulationResult:
                 f"t = {self.t[0]:g} .. {self.t[-1]:g} s, {len(self.t)} output points, nfev = {self.nfev}, "
                 f"path: {path}",
                 f"start: {self.start or 'given state'}",
+                *([f"controller: {self.controller}"] if self.controller else []),
                 f"max |tip deflection| = {np.max(np.abs(tip)) * 1e3:.4g} mm, max |F| = {np.max(np.abs(self.force)):.4g} N,"
                 f" max |T| = {np.max(np.abs(self.torque)):.4g} N m",
                 f"final L = {self.length[-1]:.6g} m, theta = {self.angle[-1]:.6g} rad, "

@@ -40,7 +40,7 @@ from .model.checks import check_real
 from .results import SimulationResult
 
 __all__ = ["Sensor", "SENSORS", "simulate_sampled", "SampledResult", "Controller", "PDTracking",
-           "StrainRateFeedback", "Sum", "LQR", "lqr_gains", "LQRGains"]
+           "StrainRateFeedback", "Sum", "LQR", "lqr_gains", "LQRGains", "lqr_states", "STATE_SENSORS"]
 
 #: the sensors besides the modal coordinates q1..qk, q1_rate..qk_rate
 SENSORS = ("length", "angle", "length_rate", "angle_rate", "tip_deflection", "tip_velocity", "root_moment",
@@ -107,7 +107,7 @@ SampledResult = namedtuple("SampledResult", "result t measurements truth command
 
 
 def simulate_sampled(model: Model, length, angle, t_end: float, *, controller, sample_time: float, sensors=None,
-                     section_height=None, seed=0, t_start: float = 0.0, **options) -> SampledResult:
+                     section_height=None, seed=0, t_start: float = 0.0, progress=None, **options) -> SampledResult:
     """Simulate the arm with a sampled controller in the loop (module docstring).
 
     Parameters
@@ -129,8 +129,13 @@ def simulate_sampled(model: Model, length, angle, t_end: float, *, controller, s
         h [m] for ``root_strain``.
     seed : int
         Seed of the sensor noise.
+    progress : callable, optional
+        ``progress(t, t_end)`` after every sample (a progress bar).
     t_start, **options
         As in :class:`flexarm.Simulator` (``q0``, ``tip_deflection``, ``rtol``, ...).
+
+    The result's ``controller`` attribute describes the controller and the sample time (its
+    ``summary()`` prints it).
     """
     from .integrate.stepper import Simulator
     from .linear import OutputMap
@@ -139,6 +144,8 @@ def simulate_sampled(model: Model, length, angle, t_end: float, *, controller, s
         raise ValueError(f"model must be a flexarm.Model, got {type(model).__name__}")
     if not callable(controller):
         raise ValueError(f"controller must be callable as controller(t, measurements), got {controller!r}")
+    if progress is not None and not callable(progress):
+        raise ValueError(f"progress must be callable as progress(t, t_end), got {progress!r}")
     Ts = check_real("sample_time", sample_time)
     if not 0.0 < Ts < math.inf:
         raise ValueError(f"sample_time must be finite and > 0 [s], got {sample_time!r}")
@@ -245,6 +252,8 @@ def simulate_sampled(model: Model, length, angle, t_end: float, *, controller, s
         cmd_t.append(held_t if free["torque"] else math.nan)
         T.append(sim.t)
         record()
+        if progress is not None:
+            progress(sim.t, t_end)
 
     steps = None
     result = SimulationResult(model=model, t=np.array(T), s=np.array(S), sdot=np.array(SD), work=np.array(WK),
@@ -252,7 +261,8 @@ def simulate_sampled(model: Model, length, angle, t_end: float, *, controller, s
                               message=sim.message, nfev=0, njev=0, nlu=0, method="DOP853", rtol=problem.rtol,
                               atol=problem.atol, backend="fast", dynamic_modes=sim.dynamic_modes, steps=steps,
                               t_event=sim.t if sim.status == 1 else None,
-                              start=getattr(problem, "start", None))
+                              start=getattr(problem, "start", None),
+                              controller=f"{controller!r}, sampled every {Ts:g} s")
     truth = np.array(truth)[:len(T)]
     meas = np.array(meas)[:len(T)]
     return SampledResult(result, np.array(T), {nm: meas[:, j] for j, nm in enumerate(names)},
@@ -390,7 +400,21 @@ class StrainRateFeedback(Controller):
 #: :func:`lqr_gains`: K (inputs x states), the state and input names, the linear model, and the
 #: closed-loop poles
 LQRGains = namedtuple("LQRGains", "K states inputs sys poles")
-_STATE_SENSOR = {"L": "length", "theta": "angle", "L_rate": "length_rate", "theta_rate": "angle_rate"}
+#: the sensor that measures each joint state of :func:`flexarm.linearize` (the modal states
+#: q1.., q1_rate.. are their own sensors)
+STATE_SENSORS = {"L": "length", "theta": "angle", "L_rate": "length_rate", "theta_rate": "angle_rate"}
+
+
+def lqr_states(n_modes: int, hub: str = "free", length_joint: str = "locked") -> tuple[list, list]:
+    """(state names, input names) of :func:`lqr_gains`'s linear model, without building it: the
+    free joints' positions (L, theta), q1..qk, their rates, q1_rate..; inputs F and/or T (the
+    layout of :func:`flexarm.linearize`, tested against it)."""
+    from .physics.state import coordinate_names, rate_names
+
+    free = [j for j, kind in ((0, length_joint), (1, hub)) if kind == "free"]
+    dof = free + list(range(2, n_modes + 2))
+    names, rates = coordinate_names(n_modes), rate_names(n_modes)
+    return [names[j] for j in dof] + [rates[j] for j in dof], [("F", "T")[j] for j in free]
 
 
 def lqr_gains(model: Model, length: float, Q, R, *, hub="free", length_joint="locked", angle=0.0,
@@ -445,7 +469,7 @@ class LQR(Controller):
             _joint(j)
             if not isinstance(d, _drives.Prescribed):
                 raise ValueError(f"references[{j!r}] must be a prescribed drive, got {d!r}")
-        self.sensors = [_STATE_SENSOR.get(s, s) for s in gains.states]
+        self.sensors = [STATE_SENSORS.get(s, s) for s in gains.states]
         self.x0 = np.asarray(gains.sys.operating_point["x"], dtype=float)
         self.u0 = np.asarray(gains.sys.operating_point["u"], dtype=float)
 

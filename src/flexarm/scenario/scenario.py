@@ -38,6 +38,7 @@ from .schema import (
     comments,
     covers,
     describe,
+    is_scenario_key,
     join_key,
     scenario_keys,
 )
@@ -129,6 +130,14 @@ class Scenario:
         sweep = self._data.get("sweep")
         return copy.deepcopy(sweep) if sweep is not None else None
 
+    @property
+    def control(self) -> dict | None:
+        """The normalized ``[control]`` table (a copy: ``sample_time``, ``active``, ``seed``,
+        ``section_height`` when given, ``sensors`` {name: {noise, delay}} with every sensor the
+        active controllers read, ``controller`` {name: {type, ...}}), or None."""
+        control = self._data.get("control")
+        return copy.deepcopy(control) if control is not None else None
+
     def base(self) -> "Scenario":
         """The base case: this scenario without its ``[sweep]`` table (itself if it has none)."""
         return self._base
@@ -174,7 +183,77 @@ class Scenario:
             kwargs["start"] = init["start"]
         return kwargs
 
+    def controller(self):
+        """The controller of the ``[control]`` table (None without one): the active controllers
+        (:class:`flexarm.PDTracking`, :class:`flexarm.StrainRateFeedback`, :class:`flexarm.LQR`
+        with the gains of :func:`flexarm.lqr_gains`), a :class:`flexarm.sampled.Sum` of them when
+        several are active; a fresh object at every call."""
+        control = self._data.get("control")
+        if control is None:
+            return None
+        from ..sampled import LQR, PDTracking, StrainRateFeedback, Sum, lqr_gains
+
+        v = Validator(str(self._source) if self._source else None)
+        parts = []
+        for name in control["active"]:
+            c = control["controller"][name]
+            prefix = f"control.controller.{name}"
+            if c["type"] == "pd":
+                ref = v.reference_drive(f"{prefix}.reference", c["reference"])
+                parts.append(PDTracking(c["joint"], ref, kp=c["kp"], kd=c["kd"], inertia=c["inertia"],
+                                        bias=c["bias"]))
+            elif c["type"] == "strain_rate":
+                parts.append(StrainRateFeedback(c["gain"], sensor=c["sensor"], joint=c["joint"],
+                                                cutoff=c.get("cutoff")))
+            else:
+                try:
+                    gains = lqr_gains(self._model, c["length"], c["Q"], c["R"], hub=c["hub"],
+                                      length_joint=c["length_joint"], angle=c["angle"], angle_rate=c["angle_rate"])
+                except Exception as exc:  # linearize's checks, control.lqr's (not stabilizable, ...)
+                    raise v.error(prefix, f"cannot build the LQR: {type(exc).__name__}: {exc}") from exc
+                refs = {j: v.reference_drive(f"{prefix}.reference.{j}", r) for j, r in c.get("reference", {}).items()}
+                parts.append(LQR(gains, references=refs, inertia=c.get("inertia")))
+        return parts[0] if len(parts) == 1 else Sum(*parts)
+
+    def sampled_kwargs(self) -> dict:
+        """Keyword arguments for :func:`flexarm.simulate_sampled` (after model, length, angle)
+        of a scenario with ``[control]``: ``t_end``, ``controller`` (:meth:`controller`),
+        ``sample_time``, ``sensors`` (:class:`flexarm.Sensor` objects), ``seed``,
+        ``section_height`` and the Simulator's options of :meth:`simulate_kwargs`."""
+        control = self._data.get("control")
+        if control is None:
+            raise ValueError("sampled_kwargs: the scenario has no [control] table")
+        from ..sampled import Sensor
+
+        kwargs = self.simulate_kwargs()
+        kwargs.pop("method", None)  # (DOP853, the only one the validator lets through)
+        kwargs.update(controller=self.controller(), sample_time=control["sample_time"], seed=control["seed"],
+                      sensors=[Sensor(name, **spec) for name, spec in control["sensors"].items()])
+        if "section_height" in control:
+            kwargs["section_height"] = control["section_height"]
+        return kwargs
+
     # ---- running and changing
+    def run_sampled(self, **overrides):
+        """The run of a scenario with ``[control]`` as a :class:`flexarm.sampled.SampledResult`
+        (the result, the sample times, the sensors' readings and true values, the commands);
+        ``overrides`` as in :meth:`run` (other keywords: ``progress``, ``t_start``,
+        ``max_step``)."""
+        changes, passthrough = split_overrides(overrides)
+        base = self._base
+        scenario = base.replace(changes) if changes else base
+        if "control" not in scenario._data:
+            raise ValueError("run_sampled: the scenario has no [control] table (use run())")
+        from ..sampled import simulate_sampled
+
+        bad = sorted(set(passthrough) - {"progress", "t_start", "max_step"})
+        if bad:
+            raise ValueError(f"a scenario with [control] runs flexarm.simulate_sampled, which does not take "
+                             f"{', '.join(bad)}")
+        kwargs = scenario.sampled_kwargs()
+        kwargs.update(passthrough)
+        return simulate_sampled(scenario.model(), *scenario.drives(), **kwargs)
+
     def run(self, **overrides) -> SimulationResult:
         """Simulate the scenario.
 
@@ -187,11 +266,15 @@ class Scenario:
         passed through.
 
         A scenario with a ``[sweep]`` table runs its base case (:meth:`base`); :func:`run_sweep`
-        runs the cases.
+        runs the cases. A scenario with a ``[control]`` table runs
+        :func:`flexarm.simulate_sampled` (:meth:`run_sampled`; this returns its ``result``, whose
+        rows are the samples and whose ``controller`` says which controller ran).
         """
         changes, passthrough = split_overrides(overrides)
         base = self._base
         scenario = base.replace(changes) if changes else base
+        if "control" in scenario._data:
+            return scenario.run_sampled(**passthrough).result
         length, angle = scenario.drives()
         kwargs = scenario.simulate_kwargs()
         kwargs.update(passthrough)
@@ -418,7 +501,7 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list]:
         raise error("sweep", 'names no key to sweep (add e.g. "tip.mass" = [0.0, 1.0] to [sweep])')
     known = scenario_keys()
     for key, values in swept.items():
-        if key not in known:
+        if not is_scenario_key(key, known):
             close = difflib.get_close_matches(key, known, n=1)
             hint = (f"did you mean {close[0]!r}?" if close else
                     "expected a dotted scenario key such as 'motion.length.rate' or 'tip.mass'")

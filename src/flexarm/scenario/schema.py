@@ -22,7 +22,8 @@ from ..physics.equilibrium import START_OPTIONS
 __all__ = [
     "ScenarioError", "FlexarmWarning", "LIMITS", "DEG_SUFFIX", "angle_unit", "reference_markdown", "Field", "TABLES", "TOP_SCALARS", "REQUIRED_TABLES", "JOINTS", "PROFILES", "JOINT_INFO",
     "DRIVE_CLASSES", "MODEL_KEYS", "RUN_ALIASES", "field_unit", "key_unit", "comments", "scenario_keys",
-    "join_key", "covers", "is_real", "describe",
+    "join_key", "covers", "is_real", "describe", "CONTROL", "SENSOR_FIELDS", "SENSOR_UNITS", "CONTROLLERS",
+    "CONTROL_UNITS", "is_scenario_key",
 ]
 
 
@@ -189,6 +190,77 @@ JOINT_INFO = {
               "applied torque T: a number, or a profile table (its position value is the torque, e.g. "
               "{ profile = \"sinusoid\", initial = 0, amplitude = 2, frequency = 1.5 }; compiled)"),
 }
+# ----------------------------------------------------------------------------- [control]
+#: the scalar keys of the optional ``[control]`` table (a sampled controller in the loop:
+#: :func:`flexarm.simulate_sampled`); its sub-tables are ``[control.sensors.<name>]`` and
+#: ``[control.controller.<name>]`` (:data:`CONTROLLERS`)
+CONTROL: dict[str, Field] = {
+    "sample_time": _F("number", "s", "sample period Ts: the controller runs at t_start + n Ts, its loads held in "
+                                     "between (zero-order hold)", required=True, check="positive",
+                      lo=_L["min_duration"], hi=_L["max_t_end"]),
+    "active": _F("names", "", "the controllers that run (their commands added joint by joint), by name"),
+    "seed": _F("integer", "-", "seed of the sensor noise (numpy.random.default_rng)", default=0, lo=0,
+               hi=2**63 - 1),
+    "section_height": _F("number", "m", "beam section height h of the root strain gauge (eps = u''(0) h/2); "
+                                        "required by the root_strain sensor", check="positive"),
+}
+#: the keys of one ``[control.sensors.<name>]`` table (``<name>``: :data:`flexarm.sampled.SENSORS`
+#: or ``q1``.., ``q1_rate``..)
+SENSOR_FIELDS: dict[str, Field] = {
+    "noise": _F("number", "reading", "standard deviation of the Gaussian noise added to each reading (seeded "
+                                     "by control.seed)", default=0.0, check="nonnegative"),
+    "delay": _F("integer", "samples", "delay in whole samples (the reading at t_k is the value at t_(k-n); the "
+                                      "initial value before)", default=0, lo=0, hi=10**6),
+}
+#: the unit of each sensor's reading (the modal q_i [m kg^1/2], q_i_rate [m kg^1/2 / s])
+SENSOR_UNITS = {"length": "m", "angle": "rad", "length_rate": "m/s", "angle_rate": "rad/s", "tip_deflection": "m",
+                "tip_velocity": "m/s", "root_moment": "N m", "root_strain": "-", "tip_acceleration": "m/s^2"}
+#: the controller types of ``[control.controller.<name>]`` (key ``type``) and their keys; a
+#: ``reference`` is a prescribed profile table as in ``[motion.<joint>]`` (a "pd"'s, or one per
+#: joint in an "lqr"'s ``reference.<joint>``)
+CONTROLLERS: dict[str, dict[str, Field]] = {
+    "pd": {  # flexarm.PDTracking
+        "joint": _F("choice", "", "the force-driven joint that tracks the reference", required=True,
+                    choices=JOINTS),
+        "kp": _F("number", "load/pos", "proportional gain (N/m on length, N m/rad on angle)", required=True,
+                 check="nonnegative"),
+        "kd": _F("number", "load/rate", "derivative gain (N s/m on length, N m s/rad on angle)", required=True,
+                 check="nonnegative"),
+        "inertia": _F("number", "inertia", "feed-forward inertia estimate: inertia x the reference's acceleration is "
+                                           "added (kg on length, kg m^2 on angle)", default=0.0,
+                      check="nonnegative"),
+        "bias": _F("number", "load", "constant load added (N on length, N m on angle), e.g. a weight", default=0.0),
+    },
+    "strain_rate": {  # flexarm.StrainRateFeedback
+        "gain": _F("number", "N m s", "load = gain x the rate of the sensor's reading (backward difference; N m s "
+                                      "per unit strain rate, m s per N m/s of root moment rate)", required=True,
+                   check="nonnegative"),
+        "sensor": _F("choice", "", "the fed-back reading", default="root_strain",
+                     choices=("root_strain", "root_moment")),
+        "joint": _F("choice", "", "the force-driven joint the load acts on", default="angle", choices=JOINTS),
+        "cutoff": _F("number", "rad/s", "corner of the first-order low-pass on the rate (absent: unfiltered)",
+                     check="positive"),
+    },
+    "lqr": {  # flexarm.lqr_gains + flexarm.LQR
+        "length": _F("number", "m", "operating free length L of the linear model", required=True, check="positive"),
+        "hub": _F("choice", "", "the hub in the linear model: \"free\" (its torque an input; motion.angle must "
+                                "be free) or \"locked\"", choices=("free", "locked")),
+        "length_joint": _F("choice", "", "the prismatic joint in the linear model: \"free\" (its force an "
+                                         "input; motion.length must be free) or \"locked\"", choices=("free", "locked")),
+        "angle": _F("number", "rad", "operating hub angle (matters with gravity)", default=0.0),
+        "angle_rate": _F("number", "rad/s", "operating hub rate (steady rotation)", default=0.0),
+        "Q": _F("weights", "", "state weights {state name = weight >= 0}: L, theta (the free joints'), q1..qk, "
+                               "L_rate, theta_rate, q1_rate..; others 0", required=True),
+        "R": _F("number_or_weights", "", "input weight: a number > 0 (every input) or {F = .., T = ..}", default=1.0),
+        "inertia": _F("weights", "", "feed-forward inertia per tracked joint {angle = kg m^2, length = kg}"),
+    },
+}
+#: the units of a controller key's "load", "pos", ... for each joint
+CONTROL_UNITS = {
+    "length": {"load": "N", "load/pos": "N/m", "load/rate": "N s/m", "inertia": "kg"},
+    "angle": {"load": "N m", "load/pos": "N m/rad", "load/rate": "N m s/rad", "inertia": "kg m^2"},
+}
+
 DRIVE_CLASSES = {
     "constant": _drives.Constant,
     "constant_rate": _drives.ConstantRate,
@@ -268,7 +340,29 @@ def scenario_keys() -> list[str]:
         degs = sorted({name + DEG_SUFFIX for spec in PROFILES.values() for name, f in spec.items()
                        if angle_unit(field_unit(f, joint))})
         keys.extend(f"motion.{joint}.{k}" for k in degs)
+    keys += ["control", *(f"control.{name}" for name in CONTROL), "control.sensors", "control.controller"]
     return keys
+
+
+def is_scenario_key(key: str, known=None) -> bool:
+    """Whether the dotted ``key`` can be set (swept, overridden) in a scenario: one of
+    :func:`scenario_keys` (``known``, if given), or a key inside a named sensor or controller
+    table of ``[control]`` (``control.controller.pd.kp``, ``control.sensors.angle.noise``), whose
+    names the file chooses (the case's validation checks them)."""
+    known = scenario_keys() if known is None else known
+    return isinstance(key, str) and (key in known or key.startswith(("control.controller.", "control.sensors.")))
+
+
+def control_unit(unit: str, joint) -> str:
+    """A controller key's unit made concrete for ``joint`` (:data:`CONTROL_UNITS`)."""
+    return CONTROL_UNITS.get(joint, {}).get(unit, unit)
+
+
+def sensor_unit(name: str) -> str:
+    """The unit of a sensor's reading (:data:`SENSOR_UNITS`; modal q_i, q_i_rate too)."""
+    if name in SENSOR_UNITS:
+        return SENSOR_UNITS[name]
+    return "m kg^1/2 / s" if name.endswith("_rate") else "m kg^1/2"
 
 
 # ----------------------------------------------------------------------------- unit comments
@@ -290,6 +384,26 @@ def comments(data: dict) -> dict[str, str]:
         desc, _, _, load_key, load_unit, load_doc = JOINT_INFO[joint]
         out[f"motion.{joint}.{load_key}"] = f"[{load_unit}] {load_doc} (constant)"
         out[f"motion.{joint}.profile"] = desc
+    control = data.get("control")
+    if isinstance(control, dict):
+        for name, field in CONTROL.items():
+            out[f"control.{name}"] = note(field, field.unit)
+        for name, sensor in control.get("sensors", {}).items():
+            for key, field in SENSOR_FIELDS.items():
+                unit = sensor_unit(name) if field.unit == "reading" else field.unit
+                out[f"control.sensors.{name}.{key}"] = note(field, unit)
+        for name, ctl in control.get("controller", {}).items():
+            spec = CONTROLLERS.get(ctl.get("type"), {})
+            out[f"control.controller.{name}.type"] = "controller type: " + ", ".join(f'"{t}"' for t in CONTROLLERS)
+            for key, field in spec.items():
+                out[f"control.controller.{name}.{key}"] = note(field, control_unit(field.unit, ctl.get("joint")))
+            references = ctl.get("reference", {})
+            if ctl.get("type") == "pd":
+                references = {ctl.get("joint"): references}
+            for joint, ref in references.items():
+                prefix = f"control.controller.{name}.reference" + ("" if ctl.get("type") == "pd" else f".{joint}")
+                for key, field in PROFILES.get(ref.get("profile"), {}).items():
+                    out[f"{prefix}.{key}"] = note(field, field_unit(field, joint if joint in JOINTS else None))
     sweep = data.get("sweep")
     if isinstance(sweep, dict):
         out["sweep.mode"] = "\"grid\" (every combination, last key fastest) or \"zip\" (element-wise)"
@@ -311,6 +425,8 @@ def key_unit(key: str, data: dict) -> str:
         deg = angle_unit(key_unit(key[: -len(DEG_SUFFIX)], data))
         if deg:
             return deg
+    if parts[0] == "control":
+        return _control_key_unit(parts, data)
     if len(parts) == 3 and parts[0] == "motion" and parts[1] in JOINTS:
         joint, name = parts[1], parts[2]
         info = JOINT_INFO[joint]
@@ -322,6 +438,28 @@ def key_unit(key: str, data: dict) -> str:
         if field is not None:
             return field_unit(field, joint)
     return ""
+
+
+def _control_key_unit(parts: list, data: dict) -> str:
+    control = data.get("control") or {}
+    unit = ""
+    if len(parts) == 2 and parts[1] in CONTROL:
+        unit = CONTROL[parts[1]].unit
+    elif len(parts) == 4 and parts[1] == "sensors" and parts[3] in SENSOR_FIELDS:
+        field = SENSOR_FIELDS[parts[3]]
+        unit = sensor_unit(parts[2]) if field.unit == "reading" else field.unit
+    elif len(parts) >= 4 and parts[1] == "controller":
+        ctl = (control.get("controller") or {}).get(parts[2]) or {}
+        spec = CONTROLLERS.get(ctl.get("type"), {})
+        if len(parts) == 4 and parts[3] in spec:
+            unit = control_unit(spec[parts[3]].unit, ctl.get("joint"))
+        elif parts[3] == "reference":
+            joint = ctl.get("joint") if ctl.get("type") == "pd" else (parts[4] if len(parts) > 4 else None)
+            name = parts[-1]
+            field = next((f[name] for f in PROFILES.values() if name in f), None)
+            if field is not None and len(parts) == (5 if ctl.get("type") == "pd" else 6):
+                unit = field_unit(field, joint if joint in JOINTS else None)
+    return "" if unit == "-" else unit
 
 
 # ----------------------------------------------------------------------------- the key reference
@@ -339,11 +477,15 @@ _DEFAULT_NOTES = {
     "simulation.min_length": "{min_length_ratio:g} total_length",
     "simulation.max_deflection_ratio": "{max_deflection_ratio:g}",
     "simulation.dynamic_modes": '"{dynamic_modes}"',
+    "control.active": "every controller", "control.controller.<name>.hub": '"free" if motion.angle is free',
+    "control.controller.<name>.length_joint": '"free" if motion.length is free',
+    "control.controller.<name>.cutoff": "(absent: unfiltered)", "control.controller.<name>.inertia": "0",
 }
 
 _KIND_NAMES = {"number": "number", "integer": "integer", "string": "string", "choice": "string (choice)",
                "vector": "array of numbers", "number_or_vector": "number or array", "boolean": "boolean",
-               "modes": '"auto", "all" or integer'}
+               "modes": '"auto", "all" or integer', "names": "array of strings", "weights": "table of numbers",
+               "number_or_weights": "number or table of numbers"}
 
 
 def field_range(field: Field, unit: str = "") -> str:
@@ -390,6 +532,65 @@ def _row(key, field, unit):
     doc = field.doc + (f"; or `{key.rsplit('.', 1)[-1]}{DEG_SUFFIX}` in {deg}" if deg else "")
     return (f"| `{key}` | {_KIND_NAMES.get(field.kind, field.kind)} | {unit_text} | {_default_text(key, field)} "
             f"| {field_range(field, unit)} | {doc} |")
+
+
+def _control_reference(head: str) -> list[str]:
+    """The ``[control]`` part of :func:`reference_markdown`."""
+
+    def unit_text(unit):
+        if unit == "reading":
+            return "the reading's"
+        if unit in CONTROL_UNITS["length"]:
+            return f"{CONTROL_UNITS['length'][unit]} (length), {CONTROL_UNITS['angle'][unit]} (angle)"
+        return unit
+
+    def row(key, field):
+        unit = unit_text(field.unit)
+        plain = field.unit not in ("reading", *CONTROL_UNITS["length"])
+        text = _row(key, field, field.unit if plain else "")
+        cells = text.split(" | ")
+        cells[2] = "" if unit in ("", "-") else unit
+        return " | ".join(cells)
+
+    out = ["## `[control]` (optional): a sampled controller in the loop", "",
+           "With a `[control]` table the run is `flexarm.simulate_sampled` (docs/control.md): every "
+           "`sample_time` the sensors are read and the controllers' joint loads are computed and held until "
+           "the next sample (zero-order hold). The joints a controller drives must be force-driven "
+           "(`profile = \"free\"`; their `force`/`torque` is the load held before the first sample and stays "
+           "added to the commands when it is a profile). The rows of the result are the samples "
+           "(`simulation.output_step` is not taken), the integrator is the compiled DOP853 "
+           "(`simulation.method`, `max_steps` and `max_wall_time` are not taken).", "", head]
+    out += [row(f"control.{name}", f) for name, f in CONTROL.items()]
+    out += ["", "`control.active` defaults to every controller of the table; the commands of several are "
+                "added joint by joint.", "",
+            "### `[control.sensors.<name>]` (optional)", "",
+            "One table per sensor, `<name>` one of " + ", ".join(f"`{n}`" for n in SENSOR_UNITS) +
+            ", `q1`.. or `q1_rate`.. (the modal coordinates, for an observer-free LQR). The sensors the "
+            "controllers read are added without noise or delay when not listed; the noise is drawn from one "
+            "generator seeded by `control.seed`, in the order of the sensors. Units of the readings: " +
+            ", ".join(f"{n} {u}" for n, u in SENSOR_UNITS.items()) + ".", "", head]
+    out += [row(f"control.sensors.<name>.{name}", f) for name, f in SENSOR_FIELDS.items()]
+    out += ["", "### `[control.controller.<name>]` (at least one)", "",
+            "Each controller is a table named by the file (`[control.controller.pd]`, errors say "
+            "`control.controller.pd.kp: ...`) with a `type`:", ""]
+    classes = {"pd": "flexarm.PDTracking", "strain_rate": "flexarm.StrainRateFeedback",
+               "lqr": "flexarm.lqr_gains + flexarm.LQR"}
+    notes = {
+        "pd": "load = bias + inertia x r'' + kp (r - x) + kd (r' - x') with (r, r', r'') the reference "
+              "profile `[control.controller.<name>.reference]` (a prescribed profile table as in "
+              "`[motion.<joint>]`: `profile` and its keys, `_deg` spellings on the angle), x, x' the joint's "
+              "encoders.",
+        "strain_rate": "root-strain-rate (or root-moment-rate) feedback for vibration suppression; the sign of a "
+                       "positive gain is the damping one on a short beam with a stiff hub loop (docs/control.md).",
+        "lqr": "u = u* + feed-forward - K (x - x_ref), K from `control.lqr` on `flexarm.linearize` at the "
+               "operating point; the full state is measured (the encoders and q1.., q1_rate..: no observer). "
+               "`[control.controller.<name>.reference.<joint>]`: a profile per tracked joint (as for \"pd\").",
+    }
+    for kind, spec in CONTROLLERS.items():
+        out += [f"#### type = \"{kind}\" (`{classes[kind]}`)", "", notes[kind], "", head]
+        out += [row(f"control.controller.<name>.{name}", f) for name, f in spec.items()]
+        out.append("")
+    return out
 
 
 def reference_markdown() -> str:
@@ -450,6 +651,7 @@ def reference_markdown() -> str:
             for joint in JOINTS:
                 out.append(_row(f"motion.{joint}.{name}", f, field_unit(f, joint)))
         out.append("")
+    out += _control_reference(head)
     out += ["## `[sweep]` (optional)", "",
             "`mode = \"grid\"` (every combination, the last key fastest; default) or `\"zip\"` (element-wise); "
             "every other key is a quoted dotted scenario key with a non-empty array of values "

@@ -308,6 +308,8 @@ def _batch_obstacle(cases: list, passthrough: dict) -> str | None:
                 return f"backend={value!r}"
         elif name not in _BATCH_KEYWORDS:
             return f"simulate keyword {name!r}"
+    if any(c.control is not None for c in cases):
+        return "the [control] table (a sampled controller runs in Python between samples)"
     kws = [c.simulate_kwargs() for c in cases]
     why = [compiled_path_obstacle(*c.drives(), method=kw.get("method", DEFAULTS["method"]), progress=None,
                                   atol=kw.get("atol", DEFAULTS["atol"])) for c, kw in zip(cases, kws)]

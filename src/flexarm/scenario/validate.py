@@ -23,6 +23,9 @@ from ..model import EFFECTS, Model
 from ..dynamics import tip_deflection
 from ..integrate.problem import DEFAULTS
 from .schema import (
+    CONTROL,
+    CONTROLLERS,
+    SENSOR_FIELDS,
     DEG_SUFFIX,
     DRIVE_CLASSES,
     JOINT_INFO,
@@ -206,7 +209,7 @@ class Validator:
     # ---- the scenario
     def run(self, raw) -> tuple[dict, Model, tuple]:
         raw = self.table("scenario", raw)
-        self.unknown("", raw, [*TOP_SCALARS, *TABLES, "sweep"])  # (Scenario takes [sweep] off first)
+        self.unknown("", raw, [*TOP_SCALARS, *TABLES, "control", "sweep"])  # (Scenario takes [sweep] off first)
         data: dict = {}
         for name, field in TOP_SCALARS.items():
             if name in raw:
@@ -285,11 +288,202 @@ class Validator:
                 raise self.error(key, f"initial tip deflection {u:g} m exceeds simulation.max_deflection_ratio"
                                       f" = {ratio:g} of the initial length {L0:g} m (small-deflection limit)")
         self.output_rows(sim)
+        if "control" in raw:
+            data["control"] = self.control(raw["control"], data, model)
         drives = tuple(self.drive(j, data["motion"][j]) for j in JOINTS)
         lmin = sim.get("min_length", min_ratio * Lt)
         self.length_range(drives[0], lmin, Lt, sim["t_end"], "min_length" in sim)
         self.plausibility(data, model, drives[1])
         return data, model, drives
+
+    # ---- [control]
+    def control(self, raw, data, model) -> dict:
+        """The ``[control]`` table (schema :data:`CONTROL`, :data:`SENSOR_FIELDS`,
+        :data:`CONTROLLERS`) normalized: defaults filled in, every sensor a controller reads
+        added to ``sensors``; the controlled joints must be free in ``[motion]``."""
+        from ..sampled import SENSORS, lqr_states
+
+        table = self.table("control", raw)
+        self.unknown("control", table, [*CONTROL, "sensors", "controller"])
+        out = self.fields("control", {k: v for k, v in table.items() if k in CONTROL and k != "active"},
+                          {k: f for k, f in CONTROL.items() if k != "active"})
+        sim = data["simulation"]
+        for name, why in (("output_step", "the rows of a [control] run are its samples (control.sample_time)"),
+                          ("method", "a [control] run integrates with the compiled DOP853 between samples"),
+                          ("max_steps", "a [control] run has no step cap"),
+                          ("max_wall_time", "a [control] run has no wall-time cap")):
+            if name in sim and not (name == "method" and sim[name] == "DOP853"):
+                raise self.error(f"simulation.{name}", f"not taken with [control]: {why}; remove it")
+        if out["sample_time"] > sim["t_end"]:
+            raise self.error("control.sample_time", f"must be <= simulation.t_end = {sim['t_end']:g} s, got "
+                                                    f"{out['sample_time']!r}")
+        k = model.n_modes
+        modal = [f"q{i + 1}" for i in range(k)] + [f"q{i + 1}_rate" for i in range(k)]
+        known = [*SENSORS, *modal]
+        sensors = {}
+        raw_sensors = self.table("control.sensors", table.get("sensors", {}))
+        for name, spec in raw_sensors.items():
+            key = f"control.sensors.{name}"
+            if name not in known:
+                close = difflib.get_close_matches(name, known, n=1)
+                hint = f"did you mean {close[0]!r}?" if close else f"expected one of: {', '.join(SENSORS)}, q1..q{k}, q1_rate.."
+                raise self.error(key, f"unknown sensor ({hint})")
+            spec = self.table(key, spec)
+            self.unknown(key, spec, SENSOR_FIELDS)
+            sensors[name] = self.fields(key, spec, SENSOR_FIELDS)
+        raw_ctl = table.get("controller")
+        if raw_ctl is None:
+            raise self.error("control.controller", "missing: give at least one controller table "
+                                                   "[control.controller.<name>] with a type ("
+                                                   + ", ".join(f'"{t}"' for t in CONTROLLERS) + ")")
+        raw_ctl = self.table("control.controller", raw_ctl)
+        if not raw_ctl:
+            raise self.error("control.controller", "is empty: give at least one [control.controller.<name>]")
+        free = {j: data["motion"][j]["profile"] == "free" for j in JOINTS}
+        controllers = {}
+        for name, spec in raw_ctl.items():
+            prefix = f"control.controller.{name}"
+            spec = self.table(prefix, spec)
+            if "type" not in spec:
+                raise self.error(f"{prefix}.type", "missing required key (one of "
+                                                   + ", ".join(f'"{t}"' for t in CONTROLLERS) + ")")
+            kind = self.value(f"{prefix}.type", Field("choice", choices=tuple(CONTROLLERS)), spec["type"])
+            fields = CONTROLLERS[kind]
+            extra = ["reference"] if kind in ("pd", "lqr") else []
+            allowed = ["type", *fields, *extra]
+            allowed += [f + DEG_SUFFIX for f, fl in fields.items() if fl.kind == "number" and angle_unit(fl.unit)]
+            self.unknown(prefix, spec, allowed)
+            plain = {f: fl for f, fl in fields.items() if fl.kind in ("number", "integer", "choice")}
+            c = {"type": kind}
+            c.update(self.fields(prefix, spec, plain))
+            if kind == "pd":
+                joint = c["joint"]
+                self.controlled(f"{prefix}.joint", joint, free, data)
+                if "reference" not in spec:
+                    raise self.error(f"{prefix}.reference", f"missing required table (the profile motion.{joint} "
+                                                            f"tracks: profile = \"smooth\", ...)")
+                c["reference"] = self.reference(f"{prefix}.reference", spec["reference"], joint)
+            elif kind == "strain_rate":
+                self.controlled(f"{prefix}.joint", c["joint"], free, data)
+            else:  # lqr
+                for j, kkey in (("angle", "hub"), ("length", "length_joint")):
+                    if kkey not in c:
+                        c[kkey] = "free" if free[j] else "locked"
+                    elif c[kkey] == "free":
+                        self.controlled(f"{prefix}.{kkey}", j, free, data)
+                states, inputs = lqr_states(k, c["hub"], c["length_joint"])
+                if not inputs:
+                    raise self.error(f"{prefix}.hub", "the linear model has no input: hub and/or length_joint "
+                                                      "must be \"free\" (the LQR's inputs are their loads)")
+                c["Q"] = self.weights(f"{prefix}.Q", spec.get("Q"), states, required=True)
+                r = spec.get("R", 1.0)
+                if isinstance(r, Mapping):
+                    c["R"] = self.weights(f"{prefix}.R", r, inputs, positive=True, complete=True)
+                else:
+                    c["R"] = self.number(f"{prefix}.R", r, "positive")
+                tracked = [j for j, kkey in (("length", "length_joint"), ("angle", "hub")) if c[kkey] == "free"]
+                if "inertia" in spec:
+                    c["inertia"] = self.weights(f"{prefix}.inertia", spec["inertia"], tracked)
+                if "reference" in spec:
+                    refs = self.table(f"{prefix}.reference", spec["reference"])
+                    self.unknown(f"{prefix}.reference", refs, tracked)
+                    c["reference"] = {j: self.reference(f"{prefix}.reference.{j}", refs[j], j) for j in refs}
+            controllers[name] = c
+        out["controller"] = controllers
+        if "active" in table:
+            active = table["active"]
+            if isinstance(active, str):
+                active = [active]
+            if not isinstance(active, list) or not active:
+                raise self.error("control.active", f"expected a non-empty array of controller names, got "
+                                                   f"{describe(active)}")
+            for i, a in enumerate(active):
+                if a not in controllers:
+                    close = difflib.get_close_matches(str(a), list(controllers), n=1)
+                    hint = f"did you mean {close[0]!r}?" if close else f"the controllers: {', '.join(controllers)}"
+                    raise self.error(f"control.active[{i}]", f"no controller {a!r} ({hint})")
+            if len(set(active)) != len(active):
+                raise self.error("control.active", f"names a controller twice: {active!r}")
+            out["active"] = list(active)
+        else:
+            out["active"] = list(controllers)
+        # the sensors the active controllers read, in the schema's order (the noise is drawn in it)
+        needs = [n for name in out["active"] for n in self.sensors_of(controllers[name], k)]
+        for n in needs:
+            sensors.setdefault(n, {f: fl.default for f, fl in SENSOR_FIELDS.items()})
+        order = {n: i for i, n in enumerate(known)}
+        out["sensors"] = {n: sensors[n] for n in sorted(sensors, key=order.__getitem__)}
+        if "root_strain" in out["sensors"] and "section_height" not in out:
+            which = next((f"control.controller.{n}" for n in out["active"]
+                          if "root_strain" in self.sensors_of(controllers[n], k)), "control.sensors.root_strain")
+            raise self.error("control.section_height", f"missing: the root_strain sensor ({which}) needs the beam's "
+                                                       f"section height h [m]")
+        nd = sim.get("dynamic_modes")
+        if "tip_acceleration" in out["sensors"] and isinstance(nd, int) and nd < k:
+            raise self.error("control.sensors.tip_acceleration", "needs every mode dynamic "
+                                                                 "(simulation.dynamic_modes = \"all\")")
+        return {"sample_time": out["sample_time"], "active": out["active"], "seed": out["seed"],
+                **({"section_height": out["section_height"]} if "section_height" in out else {}),
+                "sensors": out["sensors"], "controller": controllers}
+
+    @staticmethod
+    def sensors_of(c: dict, k: int) -> list:
+        """The sensors the normalized controller table ``c`` reads."""
+        from ..sampled import STATE_SENSORS, lqr_states
+
+        if c["type"] == "pd":
+            return [c["joint"], c["joint"] + "_rate"]
+        if c["type"] == "strain_rate":
+            return [c["sensor"]]
+        return [STATE_SENSORS.get(s, s) for s in lqr_states(k, c["hub"], c["length_joint"])[0]]
+
+    def controlled(self, key, joint, free, data) -> None:
+        """A joint a controller drives must be force-driven (profile "free")."""
+        if not free[joint]:
+            profile = data["motion"][joint]["profile"]
+            raise self.error(key, f"motion.{joint} is prescribed (profile {profile!r}): a controller drives a "
+                                  f"force-driven joint only; set motion.{joint}.profile = \"free\" (the "
+                                  f"{JOINT_INFO[joint][3]} is then the controller's)")
+
+    def reference(self, prefix, raw, joint) -> dict:
+        """A reference profile: a prescribed profile table of ``[motion.<joint>]``'s profiles
+        (units of ``joint``; the ``_deg`` spellings on the angle), checked by building its drive."""
+        table = self.table(prefix, raw)
+        names = tuple(p for p in PROFILES if p != "free")
+        profile = self.profile_choice(prefix, table, names)
+        spec = PROFILES[profile]
+        allowed = ["profile", *spec]
+        allowed += [k + DEG_SUFFIX for k, f in spec.items() if f.kind == "number" and angle_unit(field_unit(f, joint))]
+        self.unknown(prefix, table, allowed)
+        out = {"profile": profile}
+        out.update(self.fields(prefix, table, spec, joint))
+        self.reference_drive(prefix, out)
+        return out
+
+    def reference_drive(self, prefix, spec: dict):
+        """The prescribed drive of a normalized reference table."""
+        params = {k: v for k, v in spec.items() if k != "profile"}
+        try:
+            return DRIVE_CLASSES[spec["profile"]](**params)
+        except ValueError as exc:
+            raise self.from_value_error(exc, {n: f"{prefix}.{n}" for n in params}, prefix) from exc
+
+    def weights(self, key, raw, names, *, required=False, positive=False, complete=False) -> dict:
+        """A table {name: weight} over ``names`` (each >= 0, or > 0 with ``positive``; every name
+        present with ``complete``)."""
+        if raw is None:
+            raise self.error(key, f"missing required table {{{', '.join(f'{n} = ...' for n in names[:3])}, ...}} "
+                                  f"(names: {', '.join(names)})")
+        table = self.table(key, raw)
+        self.unknown(key, table, names)
+        out = {n: self.number(f"{key}.{n}", table[n], "positive" if positive else "nonnegative") for n in table}
+        if complete:
+            for n in names:
+                if n not in out:
+                    raise self.error(f"{key}.{n}", f"missing (a table R needs every input: {', '.join(names)})")
+        if required and not any(v > 0 for v in out.values()):
+            raise self.error(key, "needs at least one weight > 0")
+        return out
 
     # ---- load-time checks of the whole run
     def output_rows(self, sim) -> None:
