@@ -564,14 +564,14 @@ def _control_reference(head: str) -> list[str]:
     out += ["", "`control.active` defaults to every controller of the table; the commands of several are "
                 "added joint by joint.", "",
             "### `[control.sensors.<name>]` (optional)", "",
-            "One table per sensor, `<name>` one of " + ", ".join(f"`{n}`" for n in SENSOR_UNITS) +
+            "`control.sensors`: one table per sensor, `<name>` one of " + ", ".join(f"`{n}`" for n in SENSOR_UNITS) +
             ", `q1`.. or `q1_rate`.. (the modal coordinates, for an observer-free LQR). The sensors the "
             "controllers read are added without noise or delay when not listed; the noise is drawn from one "
             "generator seeded by `control.seed`, in the order of the sensors. Units of the readings: " +
             ", ".join(f"{n} {u}" for n, u in SENSOR_UNITS.items()) + ".", "", head]
     out += [row(f"control.sensors.<name>.{name}", f) for name, f in SENSOR_FIELDS.items()]
     out += ["", "### `[control.controller.<name>]` (at least one)", "",
-            "Each controller is a table named by the file (`[control.controller.pd]`, errors say "
+            "`control.controller`: each controller is a table named by the file (`[control.controller.pd]`, errors say "
             "`control.controller.pd.kp: ...`) with a `type`:", ""]
     classes = {"pd": "flexarm.PDTracking", "strain_rate": "flexarm.StrainRateFeedback",
                "lqr": "flexarm.lqr_gains + flexarm.LQR"}
