@@ -366,6 +366,9 @@ class Validator:
             elif kind == "strain_rate":
                 self.controlled(f"{prefix}.joint", c["joint"], free, data)
             else:  # lqr
+                if c["length"] >= model.total_length:
+                    raise self.error(f"{prefix}.length", f"must be < beam.total_length = {model.total_length:g} m, "
+                                                         f"got {c['length']!r}")
                 for j, kkey in (("angle", "hub"), ("length", "length_joint")):
                     if kkey not in c:
                         c[kkey] = "free" if free[j] else "locked"
@@ -388,7 +391,8 @@ class Validator:
                     refs = self.table(f"{prefix}.reference", spec["reference"])
                     self.unknown(f"{prefix}.reference", refs, tracked)
                     c["reference"] = {j: self.reference(f"{prefix}.reference.{j}", refs[j], j) for j in refs}
-            controllers[name] = c
+            order = ["type", *fields, *extra]  # (one key order, however the defaults were filled in)
+            controllers[name] = {key: c[key] for key in sorted(c, key=order.index)}
         out["controller"] = controllers
         if "active" in table:
             active = table["active"]
