@@ -275,9 +275,9 @@ def test_more_errors():
     d["control"]["section_height"] = 0.05
     with pytest.raises(ScenarioError, match=r"^control.controller.sr.gain: must be >= 0"):
         Scenario(d)
-    # an LQR that cannot be built says which: Q on theta alone leaves the undamped modes out of the
-    # cost (not detectable: the Hamiltonian has eigenvalues on the imaginary axis)
-    sc = Scenario(lqr_data(length=3.5, Q={"theta": 1.0}))
+    # an LQR that control.lqr cannot solve says which (R = 1e-300: the Riccati equation's Hamiltonian
+    # pencil is numerically degenerate)
+    sc = Scenario(lqr_data(length=3.5, Q={"theta": 1.0}, R=1e-300))
     with pytest.raises(ScenarioError, match=r"^control.controller.lqr: cannot build the LQR"):
         sc.controller()
     with pytest.raises(ValueError, match="does not take t_eval"):
