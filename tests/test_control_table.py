@@ -328,3 +328,12 @@ def test_cli_run_names_the_controller(tmp_path, capsys):
     assert "controller: PDTracking('angle'" in out and "sampled every 0.002 s" in out
     rows = (tmp_path / "out" / "pd.csv").read_text().splitlines()
     assert len(rows) == 1 + 51  # a row per sample: t = 0, 2 ms, .., 0.1 s
+
+
+def test_fmu_refuses_a_control_table(tmp_path):
+    pytest.importorskip("pythonfmu")
+    from flexarm.fmu import FmuError, build_fmu
+
+    with pytest.raises(FmuError, match=r"has a \[control\] table"):
+        build_fmu(EXAMPLE, tmp_path / "arm.fmu")
+    assert not (tmp_path / "arm.fmu").exists()

@@ -193,6 +193,9 @@ def build_fmu(scenario_path, out_path) -> Path:
     if out_path.suffix.lower() != ".fmu":
         raise FmuError(f"{out_path}: the FMU file name must end in .fmu")
     sc = load_scenario(scenario_path).base()
+    if sc.control is not None:
+        raise FmuError(f"{scenario_path}: has a [control] table: the FMU's inputs are the joint loads, set by the "
+                       f"importing side (its controller); remove [control] to export the arm")
     model, (length, angle), sim_kw, kw = _scenario_parts(sc)
     method = kw.get("method")
     if method is not None and str(method).upper() != "DOP853":

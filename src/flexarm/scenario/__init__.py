@@ -28,7 +28,7 @@ meaning -- is ``docs/scenarios.md``, generated from :mod:`~flexarm.scenario.sche
 source: :func:`flexarm.scenario.schema.reference_markdown`; a test fails if the two drift).
 The examples in ``scenarios/`` show the format. In brief: ``[beam]``, ``[motion.length]``,
 ``[motion.angle]`` and ``[simulation]`` are required; ``[hub]``, ``[tip]``, ``[environment]``,
-``[model]``, ``[initial]`` and ``[sweep]`` are optional. Every key is SI (m, kg, s, N, rad);
+``[model]``, ``[initial]``, ``[control]`` and ``[sweep]`` are optional. Every key is SI (m, kg, s, N, rad);
 every angle key also takes degrees as ``<key>_deg`` (``final_deg = 90``, ``rate_deg`` in
 deg/s). Every number has a range checked on loading; a prescribed length profile must stay
 inside (``min_length``, ``total_length``) up to ``t_end``; implausible values (an angle of 90
@@ -50,6 +50,13 @@ the file, without ``[sweep]``, is the *base case*: :meth:`Scenario.run`, :meth:`
 ``flexarm run`` and the other single-run commands use it; :meth:`Scenario.cases` lists the
 cases and :func:`run_sweep` (``flexarm sweep``) runs them all, in one parallel compiled batch
 (:func:`flexarm.simulate_batch`) when they allow it.
+
+Sampled control. The optional ``[control]`` table (``sample_time``, ``active``, ``seed``,
+``section_height``, ``[control.sensors.<name>]`` with ``noise`` and ``delay``, named
+``[control.controller.<name>]`` tables of ``type`` "pd", "strain_rate" or "lqr") makes
+:meth:`Scenario.run` a :func:`flexarm.simulate_sampled` run of the built-in controllers
+(:meth:`Scenario.controller`, :meth:`Scenario.run_sampled`); the controlled joints must be
+``free``. Keys inside the named tables may be swept (``"control.controller.pd.kp"``).
 
 Every problem raises :class:`ScenarioError` (a ``ValueError``) whose message starts with the
 full dotted key (``beam.flexural_rigidity: must be > 0, got -1.0``) and names the file when
