@@ -337,3 +337,17 @@ def test_fmu_refuses_a_control_table(tmp_path):
     with pytest.raises(FmuError, match=r"has a \[control\] table"):
         build_fmu(EXAMPLE, tmp_path / "arm.fmu")
     assert not (tmp_path / "arm.fmu").exists()
+
+
+def test_replace_a_type_or_a_reference_profile_drops_the_keys_it_does_not_take():
+    sc = load_scenario(EXAMPLE)
+    a = sc.replace(**{"control.controller.pd.reference.profile": "constant"})
+    assert a.control["controller"]["pd"]["reference"] == {"profile": "constant", "initial": 0.0}
+    b = sc.replace(**{"control.controller.lqr.reference.angle.profile": "sinusoid",
+                      "control.controller.lqr.reference.angle.amplitude": 0.1,
+                      "control.controller.lqr.reference.angle.frequency": 0.5})
+    assert b.control["controller"]["lqr"]["reference"]["angle"] == {
+        "profile": "sinusoid", "initial": 0.0, "amplitude": 0.1, "frequency": 0.5, "phase": 0.0}
+    c = sc.replace(**{"control.controller.pd.type": "strain_rate", "control.controller.pd.gain": 10.0})
+    assert c.control["controller"]["pd"] == {"type": "strain_rate", "gain": 10.0, "sensor": "root_strain",
+                                             "joint": "angle"}

@@ -28,6 +28,7 @@ from ..model import Model
 from ..results import SimulationResult
 from ..integrate.simulate import simulate
 from .schema import (
+    CONTROLLERS,
     DEG_SUFFIX,
     JOINT_INFO,
     JOINTS,
@@ -288,7 +289,8 @@ class Scenario:
         default applies again); a dict replaces a whole table. Changing a joint's
         ``profile`` drops that table's keys the new profile does not take, and setting
         ``initial.tip_deflection`` drops ``initial.q`` (and vice versa), unless those keys
-        are set in the same call.
+        are set in the same call; so does changing a ``[control]`` controller's ``type`` or a
+        reference's ``profile``.
 
         The ``[sweep]`` table: ``sweep=None`` removes it (the same as :meth:`base`), a dict
         replaces it, ``"sweep.mode"`` sets its mode and ``"sweep.<dotted key>"`` one swept key
@@ -342,6 +344,29 @@ class Scenario:
                 for k in list(table):
                     if k not in keep and f"motion.{joint}.{k}" not in changes:
                         del table[k]
+        # the same in [control]: a controller's type, a reference's profile
+        for key in changes:
+            parts = key.split(".") if isinstance(key, str) else []
+            if len(parts) < 4 or parts[:2] != ["control", "controller"] or changes[key] is None:
+                continue
+            ctl = data.get("control", {}).get("controller", {}).get(parts[2])
+            if not isinstance(ctl, dict):
+                continue
+            if parts[3:] == ["type"] and ctl.get("type") in CONTROLLERS:
+                table, keep = ctl, {"type", *CONTROLLERS[ctl["type"]]} | ({"reference"} if ctl["type"] != "strain_rate"
+                                                                            else set())
+            elif parts[3] == "reference" and parts[-1] == "profile" and len(parts) in (5, 6):
+                table = ctl.get("reference", {}) if len(parts) == 5 else ctl.get("reference", {}).get(parts[4])
+                if not isinstance(table, dict) or table.get("profile") not in PROFILES:
+                    continue
+                keep = {"profile", *PROFILES[table["profile"]]}
+            else:
+                continue
+            keep |= {k + DEG_SUFFIX for k in keep}
+            prefix = key.rsplit(".", 1)[0]
+            for k in list(table):
+                if k not in keep and f"{prefix}.{k}" not in changes:
+                    del table[k]
         # x and x_deg are one key in two units: setting one drops the other (unless both are set)
         for key in changes:
             if not (isinstance(key, str) and key.startswith("motion.")):
