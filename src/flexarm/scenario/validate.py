@@ -336,6 +336,10 @@ class Validator:
             raise self.error("control.controller", "missing: give at least one controller table "
                                                    "[control.controller.<name>] with a type ("
                                                    + ", ".join(f'"{t}"' for t in CONTROLLERS) + ")")
+        if isinstance(raw_ctl, list):
+            raise self.error("control.controller", "expected a table of named controllers, got an array (of "
+                                                   "[[control.controller]] tables?): name each one, "
+                                                   "[control.controller.<name>] (e.g. [control.controller.pd])")
         raw_ctl = self.table("control.controller", raw_ctl)
         if not raw_ctl:
             raise self.error("control.controller", "is empty: give at least one [control.controller.<name>]")
