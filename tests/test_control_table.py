@@ -4,7 +4,6 @@ API and runs the same loop), physics (a PD-tracked stiff arm against the exact z
 recursion of a rigid body, with and without measurement delay), sensor noise and delay,
 validation errors naming the key, TOML round trips, the sweep and the command line."""
 
-import copy
 import math
 import tomllib
 from pathlib import Path
