@@ -16,8 +16,10 @@ from __future__ import annotations
 
 import inspect
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
+
+import numpy as np
 
 from .model.checks import LIMITS as _LIMITS
 from .model.checks import check_real as _real
@@ -32,14 +34,18 @@ __all__ = [
     "Smooth",
     "Sinusoid",
     "SpinUp",
+    "PiecewisePolynomial",
+    "Table",
+    "RestToRest",
     "UserProfile",
     "Free",
 ]
 
 #: drive kinds of the compiled path (the ``kind`` argument of :func:`profile`)
-CONSTANT, CONSTANT_RATE, SMOOTH, SINUSOID, SPIN_UP, FREE = range(6)
+#: (the prescribed kinds come first: kind < FREE is a prescribed built-in profile)
+CONSTANT, CONSTANT_RATE, SMOOTH, SINUSOID, SPIN_UP, PPOLY, FREE = range(7)
 KINDS = {"constant": CONSTANT, "constant_rate": CONSTANT_RATE, "smooth": SMOOTH, "sinusoid": SINUSOID,
-         "spin_up": SPIN_UP, "free": FREE}
+         "spin_up": SPIN_UP, "ppoly": PPOLY, "free": FREE}
 #: parameters per drive in the packed form (:meth:`Drive.code`)
 N_PARAMS = 5
 
@@ -52,6 +58,16 @@ def profile(kind, p, o, t):
     numba. ``p[o:o+5]`` holds the drive's parameters in the order of :meth:`Drive.code`
     (a tuple or an array). Units: m, m/s, m/s^2 for the prismatic joint; rad, rad/s, rad/s^2
     for the revolute joint. A free joint (kind FREE) has no profile: (0, 0, 0).
+
+    PPOLY, a piecewise polynomial, has variable-length data: its parameters are (b, m, d, 0, 0),
+    the data block starting at ``p[o + b]`` (b relative to the parameters' start o), m
+    segments of degree d <= 7: the m + 1 increasing breakpoints x_0 .. x_m [s], then per
+    segment i the d + 1 coefficients c_i0 .. c_id, highest power first (SciPy's PPoly
+    convention, ``c[:, i]``): x(t) = sum_j c_ij (t - x_i)^(d - j) on [x_i, x_(i+1)). The
+    segment is found by bisection, x, v, a by Horner's rule. Outside [x_0, x_m) the profile
+    holds its end value with zero rate and acceleration: x(x_0) before x_0, the last segment's
+    value at x_m from x_m on. A :class:`flexarm.integrate.Problem` appends the block to its
+    copy of P (:mod:`flexarm.model.terms`); a class evaluates its own (params + block).
     """
     p0 = p[o]
     p1 = p[o + 1]
@@ -85,6 +101,36 @@ def profile(kind, p, o, t):
             return (x0 + Ws / Ts * (0.5 * t * t + c * c * (math.cos(a) - 1.0)), Ws / Ts * (t - c * math.sin(a)),
                     Ws / Ts * (1.0 - math.cos(a)))
         return x0 + Ws / Ts * 0.5 * Ts * Ts + Ws * (t - Ts), Ws, 0.0
+    if kind == 5:  # PPOLY: piecewise polynomial (data block at o + p0, see above)
+        b = o + int(p0)
+        m = int(p1)
+        d = int(p2)
+        oc = b + m + 1  # the coefficients
+        if t < p[b]:
+            return p[oc + d], 0.0, 0.0
+        hold = t >= p[b + m]
+        lo = m - 1
+        if not hold:  # bisection: p[b + lo] <= t < p[b + hi]
+            lo = 0
+            hi = m
+            while hi - lo > 1:
+                mid = (lo + hi) // 2
+                if p[b + mid] <= t:
+                    lo = mid
+                else:
+                    hi = mid
+        h = (p[b + m] if hold else t) - p[b + lo]
+        oc += lo * (d + 1)
+        x = p[oc]
+        v = 0.0
+        a = 0.0
+        for j in range(1, d + 1):  # Horner's rule with the first two derivatives
+            a = a * h + v
+            v = v * h + x
+            x = x * h + p[oc + j]
+        if hold:
+            return x, 0.0, 0.0
+        return x, v, 2.0 * a
     return 0.0, 0.0, 0.0
 
 
@@ -98,11 +144,18 @@ class Drive:
         5 parameters), or None when the drive needs Python (a user profile, a load callable)."""
         return None
 
+    def data(self):
+        """The variable-length data block of a PPOLY profile (:func:`profile`), empty otherwise."""
+        return ()
+
 
 class Prescribed(Drive):
     """Base class of prescribed (kinematic) profiles."""
 
     prescribed = True
+    #: whether the profile may prescribe a joint's motion (a linear table's acceleration is a
+    #: train of impulses: it is a load profile only)
+    kinematic = True
 
     def evaluate(self, t: float) -> tuple[float, float, float]:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -220,6 +273,275 @@ class SpinUp(Prescribed):
         return profile(SPIN_UP, self.code()[1], 0, t)
 
 
+#: highest degree of a piecewise polynomial (the kernel's Horner loop takes any; 7 keeps the
+#: coefficients of a table or a spline well conditioned)
+MAX_DEGREE = 7
+#: the relative offset of a PPOLY profile's data block when it follows its 5 parameters
+_BLOCK_AFTER_PARAMS = float(N_PARAMS)
+
+
+def _float_array(name, value, ndim):
+    """``value`` as a finite float array of ``ndim`` dimensions, or ValueError naming ``name``."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be {'a flat sequence' if ndim == 1 else 'a table (rows)'} of numbers, "
+                         f"got {value!r}") from exc
+    if arr.ndim != ndim:
+        raise ValueError(f"{name} must be {'a flat sequence' if ndim == 1 else 'a 2-d table'} of numbers, got "
+                         f"{arr.ndim} dimension(s)")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    if arr.size and np.max(np.abs(arr)) > _LIMITS["max_abs_value"]:
+        raise ValueError(f"{name} must be at most {_LIMITS['max_abs_value']:g} in magnitude")
+    return arr
+
+
+def _breakpoints(name, value, minimum=2):
+    """Increasing times [s] (at least ``minimum``, at most LIMITS["max_profile_points"])."""
+    x = _float_array(name, value, 1)
+    if x.size < minimum:
+        raise ValueError(f"{name} must have at least {minimum} entries, got {x.size}")
+    if x.size > _LIMITS["max_profile_points"]:
+        raise ValueError(f"{name} has {x.size} entries, more than the limit of {_LIMITS['max_profile_points']}")
+    if np.any(np.diff(x) <= 0.0):
+        raise ValueError(f"{name} must be strictly increasing, got {value!r}")
+    if np.max(np.abs(x)) > _LIMITS["max_t_end"]:
+        raise ValueError(f"{name} must lie within +-{_LIMITS['max_t_end']:g} s")
+    return x
+
+
+def _ppoly_of_bspline(knots, control, degree):
+    """(breakpoints, coefficients (degree + 1, m)) of the B-spline sum_i control_i B_i,degree
+    on ``knots`` (SciPy's PPoly.from_spline; zero-length knot intervals dropped)."""
+    from scipy.interpolate import BSpline, PPoly
+
+    pp = PPoly.from_spline(BSpline(np.asarray(knots, float), np.asarray(control, float), degree, extrapolate=False))
+    x, c = pp.x, pp.c
+    keep = np.diff(x) > 0.0
+    return np.append(x[:-1][keep], x[-1]), c[:, keep]
+
+
+class _Piecewise(Prescribed):
+    """The shared part of the piecewise-polynomial profiles (kind PPOLY of :func:`profile`):
+    their breakpoints [s], coefficients and the packed (parameters + data block) they evaluate.
+    Subclasses call :meth:`_set_ppoly` once in ``__post_init__``."""
+
+    def _set_ppoly(self, x, c):
+        x = np.array(x, dtype=float)
+        c = np.array(c, dtype=float)
+        block = np.concatenate([x, c.T.ravel()])
+        block.flags.writeable = False
+        packed = np.concatenate([self._params(c.shape[1], c.shape[0] - 1), block])
+        packed.flags.writeable = False
+        x.flags.writeable = False
+        c.flags.writeable = False
+        object.__setattr__(self, "_x", x)
+        object.__setattr__(self, "_c", c)
+        object.__setattr__(self, "_block", block)
+        object.__setattr__(self, "_packed", packed)
+
+    @staticmethod
+    def _params(m, d):
+        return (_BLOCK_AFTER_PARAMS, float(m), float(d), 0.0, 0.0)
+
+    @property
+    def ppoly_breakpoints(self) -> np.ndarray:
+        """The m + 1 breakpoints x_0 < ... < x_m [s] (read-only)."""
+        return self._x
+
+    @property
+    def ppoly_coefficients(self) -> np.ndarray:
+        """(d + 1, m) coefficients, SciPy's PPoly convention (read-only): on [x_i, x_(i+1)),
+        x(t) = sum_j c[j, i] (t - x_i)^(d - j)."""
+        return self._c
+
+    @property
+    def degree(self) -> int:
+        return self._c.shape[0] - 1
+
+    def code(self):
+        return PPOLY, self._params(self._c.shape[1], self._c.shape[0] - 1)
+
+    def data(self):
+        return self._block
+
+    def evaluate(self, t):
+        x, v, a = profile(PPOLY, self._packed, 0, float(t))
+        return float(x), float(v), float(a)
+
+    def to_piecewise_polynomial(self) -> "PiecewisePolynomial":
+        """The same profile as a :class:`PiecewisePolynomial`."""
+        return PiecewisePolynomial(self._x, self._c)
+
+
+@dataclass(frozen=True)
+class PiecewisePolynomial(_Piecewise):
+    """A general piecewise polynomial x(t) (compiled: kind PPOLY of :func:`profile`).
+
+    Parameters
+    ----------
+    breakpoints : sequence of float
+        m + 1 strictly increasing times x_0 .. x_m [s] (2 <= m + 1 <= LIMITS["max_profile_points"]).
+    coefficients : 2-d sequence, shape (d + 1, m)
+        SciPy's PPoly convention: on [x_i, x_(i+1)), x(t) = sum_j coefficients[j][i] (t - x_i)^(d - j),
+        degree d <= 7 (highest power first), in the joint's units (m or rad; N or N m as a load).
+
+    Before x_0 the profile holds x(x_0) and from x_m on the last segment's value at x_m, both
+    with zero rate and acceleration. Rate and acceleration are the exact derivatives inside a
+    segment; continuity across breakpoints is the data's business (:meth:`from_profile` and
+    :class:`Table` / :class:`RestToRest` build C2 data).
+    """
+
+    breakpoints: tuple
+    coefficients: tuple
+
+    def __post_init__(self):
+        x = _breakpoints("breakpoints", self.breakpoints)
+        c = _float_array("coefficients", self.coefficients, 2)
+        if c.shape[1] != x.size - 1:
+            raise ValueError(f"coefficients must have shape (degree + 1, {x.size - 1}) (one column per segment of "
+                             f"the breakpoints), got {c.shape}")
+        if c.shape[0] - 1 > MAX_DEGREE:
+            raise ValueError(f"coefficients give degree {c.shape[0] - 1}, more than the maximum {MAX_DEGREE}")
+        object.__setattr__(self, "breakpoints", tuple(float(v) for v in x))
+        object.__setattr__(self, "coefficients", tuple(tuple(float(v) for v in row) for row in c))
+        self._set_ppoly(x, c)
+
+    @classmethod
+    def from_profile(cls, prescribed, t0: float, t1: float, n: int) -> "PiecewisePolynomial":
+        """Quintic Hermite interpolation of any prescribed profile (a callable f(t) -> (x, v, a)
+        too) on n equal segments of [t0, t1] [s]: position, rate and acceleration exact at the
+        n + 1 knots (C2), error O(h^6) in between. Outside [t0, t1] the result holds (above)."""
+        if not isinstance(prescribed, Prescribed):
+            if not callable(prescribed):
+                raise ValueError(f"prescribed must be a prescribed profile or a callable f(t) -> (x, v, a), "
+                                 f"got {prescribed!r}")
+            prescribed = UserProfile(prescribed)
+        t0 = _real("t0", t0)
+        t1 = _real("t1", t1)
+        if not t1 > t0:
+            raise ValueError(f"t1 must be > t0 = {t0}, got {t1}")
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n < _LIMITS["max_profile_points"]:
+            raise ValueError(f"n must be an int in [1, {_LIMITS['max_profile_points'] - 1}], got {n!r}")
+        x = np.linspace(t0, t1, n + 1)
+        xva = np.array([prescribed.evaluate(float(t)) for t in x], dtype=float)
+        if not np.all(np.isfinite(xva)):
+            raise ValueError("prescribed gave a non-finite position, rate or acceleration at a knot")
+        h = np.diff(x)
+        x0, v0, a0 = xva[:-1].T
+        x1, v1, a1 = xva[1:].T
+        dx = x1 - x0 - v0 * h - 0.5 * a0 * h * h
+        dv = v1 - v0 - a0 * h
+        da = a1 - a0
+        c5 = (6.0 * dx - 3.0 * dv * h + 0.5 * da * h * h) / h ** 5
+        c4 = (-15.0 * dx + 7.0 * dv * h - da * h * h) / h ** 4
+        c3 = (10.0 * dx - 4.0 * dv * h + 0.5 * da * h * h) / h ** 3
+        return cls(x, np.array([c5, c4, c3, 0.5 * a0, v0, x0]))
+
+    def __repr__(self):
+        return f"PiecewisePolynomial(<{self._c.shape[1]} segments of degree {self.degree} on " \
+               f"[{self._x[0]:g}, {self._x[-1]:g}] s>)"
+
+
+#: interpolations of a :class:`Table`
+TABLE_INTERPOLATIONS = ("linear", "cubic")
+
+
+@dataclass(frozen=True)
+class Table(_Piecewise):
+    """A tabulated profile: ``values`` at ``times`` [s], interpolated (compiled: kind PPOLY).
+
+    ``interpolation = "linear"``: straight lines between the rows (a load profile only: as a
+    prescribed motion its acceleration would be impulsive). ``"cubic"``: the C2 cubic spline
+    through the rows with zero slope at both ends (clamped; SciPy's ``CubicSpline(times,
+    values, bc_type="clamped")``), so the hold outside the table (the first value before
+    ``times[0]``, the last from ``times[-1]`` on, zero rate and acceleration) joins with a
+    continuous rate: a load profile or a prescribed motion. Values in the joint's units (m or
+    rad for a motion; N or N m as a load, ``Free(load=Table(...))``).
+    """
+
+    times: tuple
+    values: tuple
+    interpolation: str = "linear"
+
+    def __post_init__(self):
+        x = _breakpoints("times", self.times)
+        y = _float_array("values", self.values, 1)
+        if y.size != x.size:
+            raise ValueError(f"values must have one entry per time ({x.size}), got {y.size}")
+        if self.interpolation not in TABLE_INTERPOLATIONS:
+            raise ValueError(f"interpolation must be one of {list(TABLE_INTERPOLATIONS)}, got {self.interpolation!r}")
+        object.__setattr__(self, "times", tuple(float(v) for v in x))
+        object.__setattr__(self, "values", tuple(float(v) for v in y))
+        if self.interpolation == "linear":
+            c = np.array([np.diff(y) / np.diff(x), y[:-1]])
+        else:
+            from scipy.interpolate import CubicSpline
+
+            c = CubicSpline(x, y, bc_type="clamped").c
+        self._set_ppoly(x, c)
+
+    @property
+    def kinematic(self):
+        return self.interpolation == "cubic"
+
+    def __repr__(self):
+        return f"Table(<{len(self.times)} rows on [{self.times[0]:g}, {self.times[-1]:g}] s>, " \
+               f"interpolation={self.interpolation!r})"
+
+
+#: degree of the :class:`RestToRest` B-spline
+REST_TO_REST_DEGREE = 5
+
+
+@dataclass(frozen=True)
+class RestToRest(_Piecewise):
+    r"""A rest-to-rest move from ``initial`` to ``final`` over ``duration`` [s] from ``start``
+    [s], shaped by free ``coefficients`` (compiled: kind PPOLY): the planning parametrization.
+
+    With tau = (t - start)/duration, x(t) = sum_{i=0}^{N-1} c_i B_i(tau), B_i the degree-5
+    B-splines on the clamped uniform knot vector [0]*6, 1/(n+1), ..., n/(n+1), [1]*6 (n =
+    len(coefficients) interior knots, N = n + 6 control points) and the control points
+    c = (initial, initial, initial, *coefficients, final, final, final). Since the first
+    (last) three control points are equal, x = initial (final) with zero rate and acceleration
+    at tau = 0 (1) for ANY coefficients; the coefficients are positions (m or rad), the
+    curve lies in their convex hull (with initial and final) and each one moves the
+    profile only over 6 of the n + 1 knot intervals. With no coefficients this is the quintic
+    x0 + (x1 - x0)(10 tau^3 - 15 tau^4 + 6 tau^5) (the Bernstein form of c = (x0, x0, x0,
+    x1, x1, x1)). Before start and after start + duration the position holds at rest.
+    """
+
+    initial: float
+    final: float
+    duration: float
+    coefficients: tuple = ()
+    start: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "initial", _real("initial", self.initial))
+        object.__setattr__(self, "final", _real("final", self.final))
+        object.__setattr__(self, "duration", _real("duration", self.duration, lower=_LIMITS["min_duration"],
+                                                  upper=_LIMITS["max_t_end"]))
+        object.__setattr__(self, "start", _real("start", self.start, nonnegative=True, upper=_LIMITS["max_t_end"]))
+        c = _float_array("coefficients", self.coefficients, 1) if np.size(self.coefficients) else np.zeros(0)
+        if c.size > _LIMITS["max_profile_points"]:
+            raise ValueError(f"coefficients has {c.size} entries, more than the limit of "
+                             f"{_LIMITS['max_profile_points']}")
+        object.__setattr__(self, "coefficients", tuple(float(v) for v in c))
+        n = c.size
+        d = REST_TO_REST_DEGREE
+        knots = np.concatenate([np.zeros(d + 1), np.arange(1, n + 1) / (n + 1), np.ones(d + 1)])
+        control = np.concatenate([[self.initial] * 3, c, [self.final] * 3])
+        tau, ct = _ppoly_of_bspline(knots, control, d)
+        powers = d - np.arange(d + 1)
+        self._set_ppoly(self.start + self.duration * tau, ct / self.duration ** powers[:, None])
+
+    def __repr__(self):
+        return (f"RestToRest(initial={self.initial!r}, final={self.final!r}, duration={self.duration!r}, "
+                f"coefficients=<{len(self.coefficients)}>, start={self.start!r})")
+
+
 class UserProfile(Prescribed):
     """Any callable ``f(t) -> (position, velocity, acceleration)`` as a prescribed profile."""
 
@@ -292,6 +614,10 @@ class Free(Drive):
     def load_code(self):
         """(kind, params) of a built-in load profile (:func:`profile`), or None."""
         return self.load.code() if self.load_kind == "profile" else None
+
+    def load_data(self):
+        """The data block of a PPOLY load profile (:meth:`Drive.data`), empty otherwise."""
+        return self.load.data() if self.load_kind == "profile" else ()
 
     def value(self, t, s, sdot) -> float:
         """The applied load at time t [N or N m]."""

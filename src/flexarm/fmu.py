@@ -108,8 +108,9 @@ if Fmi2Slave is not None:
             self._params = {name: getattr(self, name) for name in PARAMETERS}
             _, (length, angle), _, kw = _scenario_parts(self._scenario)
             self._free = (isinstance(length, Free), isinstance(angle, Free))
-            self.F = float(length.load) if self._free[0] else 0.0
-            self.T = float(angle.load) if self._free[1] else 0.0
+            # the inputs add to a load profile (the Simulator's held loads): they start at 0 there
+            self.F = float(length.load) if self._free[0] and length.load_kind == "constant" else 0.0
+            self.T = float(angle.load) if self._free[1] and angle.load_kind == "constant" else 0.0
             self._sim = None
             self.status = 0
             t_end = float(kw.get("t_end", 1.0))

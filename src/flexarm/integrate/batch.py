@@ -105,7 +105,11 @@ def simulate_batch(models, lengths, angles, t_end, *, t_start=0.0, tip_deflectio
         t_outs[c, :n_out[c]] = p.t_eval
         t_outs[c, n_out[c]:] = p.t_end
     Y0 = np.stack([p.y0 for p in problems])
-    PP = np.stack([p.P for p in problems])
+    # one row of parameters per case: the PPOLY profiles' data blocks (appended after the model's
+    # terms, located by offsets within the row) differ in length between cases: zero padding
+    PP = np.zeros((ncase, max(p.P.size for p in problems)))
+    for c, p in enumerate(problems):
+        PP[c, :p.P.size] = p.P
     n = k + 2
     Yall = np.empty((ncase, nmax, 2 * n + 2))
     Qall = np.empty((ncase, nmax, 2))

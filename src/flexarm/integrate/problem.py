@@ -258,6 +258,10 @@ class Problem:
         self.length = length = as_drive(length, "length")
         self.angle = angle = as_drive(angle, "angle")
         self.drives = (length, angle)
+        for name, d in (("length", length), ("angle", angle)):
+            if d.prescribed and not d.kinematic:
+                raise ValueError(f"the {name} drive {d!r} cannot prescribe a motion (its acceleration is "
+                                 "impulsive): a load profile only (Free(load=...)), or interpolation='cubic'")
         if method not in METHODS:
             raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
         self.method = method
@@ -296,6 +300,7 @@ class Problem:
         P = np.array(model.terms)
         P[_terms.LMIN], P[_terms.RATIO], P[_terms.ND] = self.min_length, self.max_deflection_ratio, nd
         P[_terms.QSTOL], P[_terms.LFLOOR] = DEFAULTS["qs_tol_factor"] * self.rtol, self.L_floor
+        blocks = []  # the PPOLY profiles' data, appended after the model's terms
         for j, d in enumerate(self.drives):
             o = _terms.DRIVE0 + _terms.DRIVE_SLOTS * j
             code = d.code()
@@ -303,13 +308,17 @@ class Problem:
                 from ..physics.solve import USER_FREE, USER_PRESCRIBED
 
                 code = (USER_PRESCRIBED if d.prescribed else USER_FREE, (0.0,) * 5)
-            P[o] = code[0]
-            P[o + 1:o + 6] = code[1]
+            slots = [(o, code, d.data())]
             load_code = d.load_code() if isinstance(d, _drives.Free) else None
             if load_code is not None:  # a free joint's built-in load profile
-                P[o + _terms.LOAD_KIND] = load_code[0]
-                P[o + _terms.LOAD_KIND + 1:o + _terms.LOAD_KIND + 6] = load_code[1]
-        self.P = P
+                slots.append((o + _terms.LOAD_KIND, load_code, d.load_data()))
+            for ok, (kind, params), data in slots:
+                P[ok] = kind
+                P[ok + 1:ok + 6] = params
+                if len(data):  # the block's offset, relative to the parameters (drives.profile)
+                    P[ok + 1] = P.size + sum(len(b) for b in blocks) - (ok + 1)
+                    blocks.append(np.asarray(data, dtype=float))
+        self.P = np.concatenate([P, *blocks]) if blocks else P
         self._W = None
         self.left_domain = False  # set by rhs() at a state outside the definite domain
         self.nonfinite = False  # set by rhs() at a non-finite derivative

@@ -22,6 +22,7 @@ LIMITS = dict(
     max_output_rows=10_000_000,  # rows of the output grid, (t_end - t_start)/output_step + 1
     max_frequency=1e6,         # [Hz] a sinusoid's frequency
     max_text=10_000,           # characters of a scenario's title / description
+    max_profile_points=100_000,  # breakpoints of a piecewise-polynomial profile (a table's rows)
 )
 
 

@@ -24,6 +24,13 @@ Layout (``k`` = n_modes; all offsets are module constants or :func:`offsets`):
     the vectors d, p = phi(1), phi'(1), c, a and eps^2 (eqs 30-39, 43).
 ``P[NS + 5 k^2 + 6 k + i]``
     the modal damping ratios zeta_i [-].
+``P[NS + 5 k^2 + 7 k:]`` (a run's copy only)
+    the data blocks of piecewise-polynomial profiles (kind PPOLY, :func:`flexarm.drives.profile`),
+    one after another, appended by :class:`flexarm.integrate.Problem`: per profile its m + 1
+    breakpoints [s], then its m (d + 1) coefficients (segment-major, highest power first). The
+    profile's first parameter (drive or load-profile slot p0) holds the block's offset relative
+    to that parameter's own index; a model's terms have no blocks, and a batch pads shorter
+    rows with zeros.
 """
 
 from __future__ import annotations

@@ -37,7 +37,7 @@ __all__ = ["ode_rhs", "profile", "MAX_QS_PASSES", "SINGULAR_PIVOT", "USER_PRESCR
 FREE = _drives.FREE
 #: drive kinds whose values Python writes into the workspace's input slots before each call
 #: (a user profile; a free joint whose load is a callable): see ode_rhs
-USER_PRESCRIBED, USER_FREE = 6, 7
+USER_PRESCRIBED, USER_FREE = FREE + 1, FREE + 2
 #: passes of the quasi-static iteration before it is declared not converged
 MAX_QS_PASSES = 41
 #: a step-size collapse at a state whose smallest Cholesky pivot of the solved block is below
