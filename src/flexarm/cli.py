@@ -313,7 +313,9 @@ def cmd_modes(args) -> int:
 
     sc = _load(args.scenario)
     model = sc.model()
-    L = args.length if args.length is not None else sc.data["motion"]["length"]["initial"]
+    from .scenario.validate import initial_position
+
+    L = args.length if args.length is not None else initial_position(sc.data["motion"]["length"])
     ang = sc.data["motion"]["angle"]
     rate = args.rate if args.rate is not None else float(ang.get("rate", 0.0) or 0.0)
     try:
@@ -361,7 +363,9 @@ def cmd_campbell(args) -> int:
     sc = _load(args.scenario)
     model = sc.model()
     stem = Path(args.scenario).stem
-    L0 = sc.data["motion"]["length"]["initial"]
+    from .scenario.validate import initial_position
+
+    L0 = initial_position(sc.data["motion"]["length"])
     W0 = float(sc.data["motion"]["angle"].get("rate", 0.0) or 0.0)
     Lmin = sc.data["simulation"].get("min_length", DEFAULTS["min_length_ratio"] * model.total_length)
     try:

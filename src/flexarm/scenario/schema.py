@@ -175,6 +175,22 @@ PROFILES: dict[str, dict[str, Field]] = {
                        lo=_L["min_duration"], hi=_L["max_t_end"]),
         "initial": _F("number", "pos", "position at t = 0", default=0.0),
     },
+    "table": {
+        "times": _F("vector", "s", "increasing times of the table's rows (at least 2)", required=True),
+        "values": _F("vector", "pos", "the position (or, as a load, the force/torque) at each time", required=True),
+        "interpolation": _F("choice", "", "\"linear\" (a load only) or \"cubic\" (C2 spline, zero slope at both "
+                            "ends); the first/last value holds outside the times", default="linear",
+                            choices=_drives.TABLE_INTERPOLATIONS),
+    },
+    "spline": {
+        "initial": _F("number", "pos", "start position (at rest)", required=True),
+        "final": _F("number", "pos", "end position (at rest)", required=True),
+        "duration": _F("number", "s", "duration of the move", required=True, check="positive",
+                       lo=_L["min_duration"], hi=_L["max_t_end"]),
+        "start": _F("number", "s", "start time of the move", default=0.0, check="nonnegative", hi=_L["max_t_end"]),
+        "coefficients": _F("vector", "pos", "free interior control points of the clamped uniform quintic B-spline "
+                           "(none: the quintic 10t^3 - 15t^4 + 6t^5; flexarm.drives.RestToRest)", default=()),
+    },
     "free": {
         "initial": _F("number", "pos", "initial position", required=True),
         "rate": _F("number", "rate", "initial rate", default=0.0),
@@ -195,6 +211,8 @@ DRIVE_CLASSES = {
     "smooth": _drives.Smooth,
     "sinusoid": _drives.Sinusoid,
     "spin_up": _drives.SpinUp,
+    "table": _drives.Table,
+    "spline": _drives.RestToRest,
 }
 MODEL_KEYS = {
     "total_length": "beam.total_length",
@@ -265,6 +283,8 @@ def scenario_keys() -> list[str]:
     for joint in JOINTS:
         keys.append(f"motion.{joint}")
         keys.extend(f"motion.{joint}.{k}" for k in ["profile", *profile_keys, JOINT_INFO[joint][3]])
+        load_keys = sorted({k for name, spec in PROFILES.items() if name != "free" for k in spec})
+        keys.extend(f"motion.{joint}.{JOINT_INFO[joint][3]}.{k}" for k in ["profile", *load_keys])
         degs = sorted({name + DEG_SUFFIX for spec in PROFILES.values() for name, f in spec.items()
                        if angle_unit(field_unit(f, joint))})
         keys.extend(f"motion.{joint}.{k}" for k in degs)
@@ -381,6 +401,8 @@ def _default_text(key: str, field: Field) -> str:
         return "(absent)"
     if isinstance(field.default, str):
         return f'"{field.default}"'
+    if isinstance(field.default, tuple):
+        return str(list(field.default))
     return f"{field.default:g}" if isinstance(field.default, float) else str(field.default)
 
 

@@ -43,7 +43,7 @@ from .schema import (
     join_key,
 )
 
-__all__ = ["Validator"]
+__all__ = ["Validator", "initial_position"]
 
 
 class Validator:
@@ -184,7 +184,7 @@ class Validator:
                 u = f" [{unit}]" if unit and unit != "-" else ""
                 raise self.error(key, f"missing required key ({field.doc}{u}){self.misspelt(name, raw, spec)}")
             elif field.default is not None:
-                out[name] = field.default
+                out[name] = list(field.default) if isinstance(field.default, tuple) else field.default
         return out
 
     @staticmethod
@@ -236,17 +236,19 @@ class Validator:
         if "min_length" in sim and sim["min_length"] >= Lt:
             raise self.error("simulation.min_length",
                              f"must be < beam.total_length = {Lt:g} m, got {sim['min_length']!r}")
-        L0 = data["motion"]["length"]["initial"]
+        length_spec = data["motion"]["length"]
+        L0 = initial_position(length_spec, self.drive("length", length_spec))
+        l0_key = "motion.length." + ("values" if length_spec["profile"] == "table" else "initial")
         min_ratio = DEFAULTS["min_length_ratio"]
         if not 0.0 < L0 < Lt:
-            raise self.error("motion.length.initial",
+            raise self.error(l0_key,
                              f"initial free length must lie in (0, beam.total_length = {Lt:g}) m, got {L0!r}")
         if "min_length" in sim:
             if L0 < sim["min_length"]:
-                raise self.error("motion.length.initial", f"initial free length {L0:g} m is below "
+                raise self.error(l0_key, f"initial free length {L0:g} m is below "
                                                           f"simulation.min_length = {sim['min_length']:g} m")
         elif L0 < min_ratio * Lt:
-            raise self.error("motion.length.initial",
+            raise self.error(l0_key,
                              f"initial free length {L0:g} m is below the default simulation.min_length = "
                              f"{min_ratio:g} beam.total_length = {min_ratio * Lt:g}"
                              f" m (set simulation.min_length to allow it)")
@@ -354,7 +356,7 @@ class Validator:
                 self.warn(f"motion.angle.{name}", f"{what} of {value:.4g} rad ({value / turn:.3g} turns); "
                                                   + hint.format(name))
         rate, name = peak_rate(spec)
-        L0 = data["motion"]["length"]["initial"]
+        L0 = initial_position(data["motion"]["length"])
         w1 = 1.8751040687119611 ** 2 * math.sqrt(model.flexural_rigidity / (model.mass_per_length * L0 ** 4))
         if rate > w1:
             self.warn(f"motion.angle.{name}",
@@ -414,6 +416,11 @@ class Validator:
         self.unknown(prefix, table, allowed)
         out = {"profile": profile}
         out.update(self.fields(prefix, table, spec, joint))
+        if profile == "table" and out["interpolation"] == "linear":
+            raise self.error(f"{prefix}.interpolation", "a prescribed joint's table needs interpolation = \"cubic\" "
+                                                        "(a linear table's acceleration is impulsive; \"linear\" is "
+                                                        f"for a load table, e.g. {load_key} = {{ profile = \"table\", "
+                                                        "... }} with profile = \"free\")")
         if profile == "free":
             load = table.get(load_key, 0.0)
             if isinstance(load, Mapping):
@@ -453,6 +460,16 @@ class Validator:
 
 
 # ----------------------------------------------------------------------------- profile extremes
+def initial_position(spec: dict, drive=None) -> float:
+    """The position at t = 0 [m or rad] of a normalized joint table (``spec``): its ``initial``
+    key, or for a table the value of its drive (built from ``spec`` unless given) at t = 0."""
+    if "initial" in spec:
+        return spec["initial"]
+    if drive is None:
+        drive = DRIVE_CLASSES[spec["profile"]](**{k: v for k, v in spec.items() if k != "profile"})
+    return drive.evaluate(0.0)[0]
+
+
 def profile_turning_points(drive, t0: float, t1: float) -> list[float]:
     """Sorted times in [t0, t1] between which the prescribed ``drive`` is monotone: the ends and
     every turning point of a built-in profile (constant, constant_rate, smooth and spin_up are
@@ -471,6 +488,19 @@ def profile_turning_points(drive, t0: float, t1: float) -> list[float]:
             t = (0.5 * math.pi + (n + j) * math.pi - phase) / w
             if t0 <= t <= t1:
                 times.add(t)
+    elif kind == _drives.PPOLY:  # the breakpoints and the real roots of the rate in each segment
+        x, c = drive.ppoly_breakpoints, drive.ppoly_coefficients
+        d = c.shape[0] - 1
+        times.update(t for t in x if t0 < t < t1)
+        for i in range(c.shape[1]):
+            rate = c[:-1, i] * np.arange(d, 0, -1)
+            if d < 2 or not np.any(rate[:-1]):
+                continue
+            for r in np.roots(np.trim_zeros(rate, "f")):
+                if abs(r.imag) <= 1e-9 * max(1.0, abs(r.real)) and 0.0 < r.real < x[i + 1] - x[i]:
+                    t = x[i] + r.real
+                    if t0 < t < t1:
+                        times.add(float(t))
     elif kind not in (_drives.CONSTANT, _drives.CONSTANT_RATE, _drives.SMOOTH, _drives.SPIN_UP):
         return list(np.linspace(t0, t1, 2001))
     return sorted(times)
