@@ -13,7 +13,8 @@ True
 """
 
 from . import drives, dynamics  # noqa: F401  (flexarm.dynamics: the (model, state) entry points)
-from .drives import Constant, ConstantRate, Free, Sinusoid, Smooth, SpinUp, UserProfile
+from .drives import (Constant, ConstantRate, Free, PiecewisePolynomial, RestToRest, Sinusoid, Smooth, SpinUp, Table,
+                     UserProfile)
 from .model import Model
 from .results import SimulationResult
 from .integrate.simulate import simulate
@@ -30,6 +31,9 @@ __all__ = [
     "Smooth",
     "Sinusoid",
     "SpinUp",
+    "PiecewisePolynomial",
+    "Table",
+    "RestToRest",
     "UserProfile",
     "Free",
     "simulate_batch",

@@ -176,7 +176,8 @@ PROFILES: dict[str, dict[str, Field]] = {
         "initial": _F("number", "pos", "position at t = 0", default=0.0),
     },
     "table": {
-        "times": _F("vector", "s", "increasing times of the table's rows (at least 2)", required=True),
+        "times": _F("vector", "s", "increasing times of the table's rows (at least 2)", required=True,
+                    lo=-_L["max_t_end"], hi=_L["max_t_end"]),
         "values": _F("vector", "pos", "the position (or, as a load, the force/torque) at each time", required=True),
         "interpolation": _F("choice", "", "\"linear\" (a load only) or \"cubic\" (C2 spline, zero slope at both "
                             "ends); the first/last value holds outside the times", default="linear",
@@ -200,10 +201,12 @@ JOINT_INFO = {
     # joint: (description, position unit, rate unit, load key, load unit, load doc)
     "length": ("prismatic joint, coordinate L", "m", "m/s", "force", "N",
                "applied force F: a number, or a profile table (its position value is the force, e.g. "
-               "{ profile = \"smooth\", initial = 0, final = 5, duration = 1 }; compiled)"),
+               "{ profile = \"smooth\", initial = 0, final = 5, duration = 1 } or { profile = \"table\", "
+               "times = [0, 1, 2], values = [0, 5, 5] }; compiled)"),
     "angle": ("revolute joint, coordinate theta", "rad", "rad/s", "torque", "N m",
               "applied torque T: a number, or a profile table (its position value is the torque, e.g. "
-              "{ profile = \"sinusoid\", initial = 0, amplitude = 2, frequency = 1.5 }; compiled)"),
+              "{ profile = \"sinusoid\", initial = 0, amplitude = 2, frequency = 1.5 } or { profile = "
+              "\"table\", times = [0, 0.5, 1], values = [0, 2, 2] }; compiled)"),
 }
 DRIVE_CLASSES = {
     "constant": _drives.Constant,
@@ -408,7 +411,7 @@ def _default_text(key: str, field: Field) -> str:
 
 def _row(key, field, unit):
     unit_text = "" if unit in ("", "-") else unit
-    deg = angle_unit(unit)
+    deg = angle_unit(unit) if field.kind == "number" else None
     doc = field.doc + (f"; or `{key.rsplit('.', 1)[-1]}{DEG_SUFFIX}` in {deg}" if deg else "")
     return (f"| `{key}` | {_KIND_NAMES.get(field.kind, field.kind)} | {unit_text} | {_default_text(key, field)} "
             f"| {field_range(field, unit)} | {doc} |")

@@ -125,7 +125,7 @@ class Validator:
             # (np.ndim of a ragged list raises: check the container and each element instead)
             if not isinstance(value, (list, tuple, np.ndarray)) or (isinstance(value, np.ndarray) and value.ndim != 1):
                 raise self.error(key, f"expected an array of numbers [{unit}], got {describe(value)}")
-            return [self.number(f"{key}[{i}]", v, "", unit) for i, v in enumerate(value)]
+            return [self.number(f"{key}[{i}]", v, "", unit, field.lo, field.hi) for i, v in enumerate(value)]
         raise AssertionError(kind)  # pragma: no cover
 
     def number(self, key, value, check="", unit="", lo=None, hi=None):
