@@ -296,3 +296,39 @@ def test_scenario_errors_name_the_key(tmp_path, length, angle, key):
     with pytest.raises(ScenarioError) as err:
         scenario(tmp_path, length, angle)
     assert err.value.key == key, str(err.value)
+
+
+def test_sum_shift_and_scale_are_pointwise(rng):
+    a = Table([0, 1, 2, 3], [0, 1, -1, 2], "cubic")
+    b = RestToRest(0.5, 2.0, 1.7, (1.0, 3.0), start=0.6)
+    s = a + b - 0.5 * a.shifted(0.3) + 1.0
+    for t in np.concatenate([rng.uniform(-1, 4, 300), s.ppoly_breakpoints]):
+        ref = np.array(a.evaluate(t)) + np.array(b.evaluate(t)) - 0.5 * np.array(a.evaluate(t - 0.3))
+        ref[0] += 1.0
+        np.testing.assert_allclose(s.evaluate(t), ref, atol=1e-9)
+
+
+def test_monotone_pieces_bracket_the_extremes(rng):
+    r = RestToRest(0.0, 1.0, 2.0, tuple(rng.normal(size=6) * 2.0))
+    t = np.linspace(-0.5, 2.5, 20001)
+    dense = xva(r, t)
+    for order in (0, 1):
+        pieces = r.monotone_pieces(order)
+        at = xva(r, pieces)[:, order]
+        assert at.max() >= dense[:, order].max() - 1e-9 and at.min() <= dense[:, order].min() + 1e-9
+
+
+def test_scenario_length_table_leaving_the_range_between_rows_is_refused(tmp_path):
+    # the rows stay inside (0.18, 3.657) m, the cubic spline overshoots above total_length between them
+    with pytest.raises(ScenarioError) as err:
+        scenario(tmp_path, 'profile = "table"\ntimes = [0.0, 0.1, 0.2, 0.5]\nvalues = [1.8, 3.6, 3.6, 1.8]\n'
+                           'interpolation = "cubic"')
+    assert err.value.key == "motion.length" and "beam.total_length" in str(err.value)
+
+
+def test_scenario_warns_of_a_hub_spline_faster_than_the_first_frequency(tmp_path):
+    # omega_1 = 1.875^2 sqrt(EI/(rho L^4)) = 14.9 rad/s at L = 1.8 m; the quintic's peak rate is
+    # 15/8 (final - initial)/duration = 37.5 rad/s
+    fast = 'profile = "spline"\ninitial = 0.0\nfinal = 1.0\nduration = 0.05'
+    with pytest.warns(flexarm.scenario.FlexarmWarning, match=r"motion.angle.duration: hub rate up to 37.5 rad/s"):
+        scenario(tmp_path, 'profile = "constant"\ninitial = 1.8', fast)

@@ -374,6 +374,79 @@ class _Piecewise(Prescribed):
         """The same profile as a :class:`PiecewisePolynomial`."""
         return PiecewisePolynomial(self._x, self._c)
 
+    def monotone_pieces(self, order: int = 0) -> np.ndarray:
+        """Sorted times [s] between which the ``order``-th derivative (0: position, 1: rate) is
+        monotone: the breakpoints and the real roots of the next derivative inside each
+        segment (outside the breakpoints the profile holds: constant)."""
+        x, c = self._x, self._c
+        times = set(float(t) for t in x)
+        for i in range(c.shape[1]):
+            p = c[:, i]
+            for _ in range(order + 1):  # the (order + 1)-th derivative, highest power first
+                p = p[:-1] * np.arange(len(p) - 1, 0, -1)
+            p = np.trim_zeros(p, "f")
+            if len(p) < 2:  # a constant (or zero) derivative: no roots
+                continue
+            h = x[i + 1] - x[i]
+            for r in np.roots(p):
+                if abs(r.imag) <= 1e-9 * max(1.0, abs(r.real)) and 0.0 < r.real < h:
+                    times.add(float(x[i] + r.real))
+        return np.array(sorted(times))
+
+    def shifted(self, dt: float) -> "PiecewisePolynomial":
+        """The profile delayed by ``dt`` [s]: x_new(t) = x(t - dt)."""
+        dt = _real("dt", dt)
+        return PiecewisePolynomial(self._x + dt, self._c)
+
+    def _local(self, u, degree):
+        """Coefficients (highest power first, ``degree`` + 1 of them) of this profile in powers
+        of (t - u) on a piece starting at u that no breakpoint of this profile splits (the hold
+        outside the breakpoints included)."""
+        x, c = self._x, self._c
+        d = c.shape[0] - 1
+        out = np.zeros(degree + 1)
+        if u < x[0] or u >= x[-1]:
+            out[-1] = self.evaluate(u)[0]  # the hold: a constant
+            return out
+        i = int(np.searchsorted(x, u, side="right") - 1)
+        b = c[:, i].copy()
+        delta = u - x[i]
+        for k in range(d):  # Taylor shift by repeated synthetic division: b(s) -> b(s + delta)
+            for j in range(1, d + 1 - k):
+                b[j] += delta * b[j - 1]
+        out[degree - d:] = b
+        return out
+
+    def __add__(self, other):
+        """The sum with another piecewise polynomial (on the union of the breakpoints, each
+        holding its end values outside its own) or with a number: a :class:`PiecewisePolynomial`."""
+        if isinstance(other, (int, float, np.integer, np.floating)) and not isinstance(other, bool):
+            c = self._c.copy()
+            c[-1] += _real("other", other)
+            return PiecewisePolynomial(self._x, c)
+        if not isinstance(other, _Piecewise):
+            return NotImplemented
+        x = np.union1d(self._x, other._x)
+        d = max(self.degree, other.degree)
+        c = np.array([self._local(u, d) + other._local(u, d) for u in x[:-1]]).T
+        return PiecewisePolynomial(x, c)
+
+    __radd__ = __add__
+
+    def __mul__(self, factor):
+        """The profile scaled by a number (a :class:`PiecewisePolynomial`)."""
+        if isinstance(factor, bool) or not isinstance(factor, (int, float, np.integer, np.floating)):
+            return NotImplemented
+        return PiecewisePolynomial(self._x, self._c * _real("factor", factor))
+
+    __rmul__ = __mul__
+
+    def __neg__(self):
+        return self * -1.0
+
+    def __sub__(self, other):
+        return self + (-other)
+
 
 @dataclass(frozen=True)
 class PiecewisePolynomial(_Piecewise):
@@ -574,8 +647,9 @@ class Free(Drive):
     load : float or callable, default 0
         Applied force F [N] (prismatic) or torque T [N m] (revolute): a constant, a built-in
         profile (its position value is the load: ``Free(0.0, load=Sinusoid(0.0, 2.0, 1.5))`` is
-        T = 2 sin(3 pi t) N m; ``Smooth`` a smooth step, ``ConstantRate`` a ramp), which keeps the
-        run on the compiled path, or a callable ``load(t)`` or ``load(t, s, sdot)`` (plain path).
+        T = 2 sin(3 pi t) N m; ``Smooth`` a smooth step, ``ConstantRate`` a ramp, ``Table`` a
+        tabulated load), which keeps the run on the compiled path, or a callable ``load(t)`` or
+        ``load(t, s, sdot)`` (plain path).
 
     Attributes
     ----------

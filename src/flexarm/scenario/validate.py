@@ -347,7 +347,7 @@ class Validator:
         turn = 2.0 * math.pi
         hint = "angles are in rad (if you meant degrees, write {0}_deg; if the value is intended, ignore this)"
         checks = [("initial", abs(spec.get("initial", 0.0)), "an initial angle")]
-        if profile == "smooth":
+        if profile in ("smooth", "spline"):
             checks.append(("final", abs(spec["final"] - spec["initial"]), "a move final - initial"))
         if profile == "sinusoid":
             checks.append(("amplitude", 2.0 * abs(spec["amplitude"]), "a peak-to-peak move 2 amplitude"))
@@ -489,18 +489,7 @@ def profile_turning_points(drive, t0: float, t1: float) -> list[float]:
             if t0 <= t <= t1:
                 times.add(t)
     elif kind == _drives.PPOLY:  # the breakpoints and the real roots of the rate in each segment
-        x, c = drive.ppoly_breakpoints, drive.ppoly_coefficients
-        d = c.shape[0] - 1
-        times.update(t for t in x if t0 < t < t1)
-        for i in range(c.shape[1]):
-            rate = c[:-1, i] * np.arange(d, 0, -1)
-            if d < 2 or not np.any(rate[:-1]):
-                continue
-            for r in np.roots(np.trim_zeros(rate, "f")):
-                if abs(r.imag) <= 1e-9 * max(1.0, abs(r.real)) and 0.0 < r.real < x[i + 1] - x[i]:
-                    t = x[i] + r.real
-                    if t0 < t < t1:
-                        times.add(float(t))
+        times.update(t for t in drive.monotone_pieces(0) if t0 < t < t1)
     elif kind not in (_drives.CONSTANT, _drives.CONSTANT_RATE, _drives.SMOOTH, _drives.SPIN_UP):
         return list(np.linspace(t0, t1, 2001))
     return sorted(times)
@@ -517,4 +506,8 @@ def peak_rate(spec: dict) -> tuple[float, str]:
         return abs(spec["amplitude"]) * 2.0 * math.pi * spec["frequency"], "amplitude"
     if profile == "spin_up":
         return abs(spec["final_rate"]), "final_rate"
+    if profile in ("table", "spline"):  # the rate is monotone between these times: exact
+        drive = DRIVE_CLASSES[profile](**{k: v for k, v in spec.items() if k != "profile"})
+        rate = max(abs(drive.evaluate(t)[1]) for t in drive.monotone_pieces(1))
+        return rate, "values" if profile == "table" else "duration"
     return 0.0, "initial"
