@@ -168,3 +168,16 @@ def test_missing_pythonfmu_names_the_extra(tmp_path, monkeypatch, capsys):
     assert main(["fmu", str(SCENARIO), "--out", str(tmp_path / "a.fmu")]) == 2
     assert 'flexarm[fmu]' in capsys.readouterr().err
     assert not (tmp_path / "a.fmu").exists()
+
+
+def test_a_load_profile_is_compiled_and_the_input_adds_to_it(tmp_path):
+    """A tabulated torque (compiled, kind PPOLY): the FMU builds, its input T starts at 0 (it
+    adds to the profile, as the Simulator's held load does)."""
+    sc = tmp_path / "table.toml"
+    text = SCENARIO.read_text().replace("torque = 2.0", 'torque = { profile = "table", times = [0.0, 1.0], '
+                                                        'values = [0.0, 2.0] }')
+    assert text != SCENARIO.read_text()
+    sc.write_text(text)
+    md = fmpy.read_model_description(str(build_fmu(sc, tmp_path / "table.fmu")), validate=True)
+    by = {v.name: v for v in md.modelVariables}
+    assert float(by["T"].start) == 0.0 and float(by["F"].start) == 5.0
