@@ -168,6 +168,9 @@ def test_compiled_run_equals_plain_path_with_python_callables():
     for name in ("tip_deflection", "length", "angle", "force", "torque", "work"):
         x, y = getattr(a, name), getattr(b, name)
         assert np.max(np.abs(x - y)) <= 1e-7 * np.max(np.abs(y)), name
+    # the plain path takes the PPOLY drives themselves too (the kernel reads their data from P)
+    p = flexarm.simulate(model, L, th, 1.5, backend="plain", **TOL)
+    assert p.backend == "plain" and np.max(np.abs(p.angle - b.angle)) <= 1e-7 * np.max(np.abs(b.angle))
     # a cubic table as the prescribed hub angle, the same way
     c = flexarm.simulate(model, 2.0, Table([0, 0.5, 1.0], [0.0, 0.4, 0.1], "cubic"), 1.2, backend="fast", **TOL)
     d = flexarm.simulate(model, 2.0, UserProfile(Table([0, 0.5, 1.0], [0.0, 0.4, 0.1], "cubic").evaluate), 1.2,
