@@ -335,3 +335,15 @@ def test_scenario_warns_of_a_hub_spline_faster_than_the_first_frequency(tmp_path
     fast = 'profile = "spline"\ninitial = 0.0\nfinal = 1.0\nduration = 0.05'
     with pytest.warns(flexarm.scenario.FlexarmWarning, match=r"motion.angle.duration: hub rate up to 37.5 rad/s"):
         scenario(tmp_path, 'profile = "constant"\ninitial = 1.8', fast)
+
+
+@needs_numba
+def test_scenario_sweeps_coefficient_vectors_of_different_lengths(tmp_path):
+    sc = scenario(tmp_path, extra='[sweep]\nmode = "zip"\n"motion.length.coefficients" = [[1.9], [2.5, 2.6, 2.0]]\n'
+                                  '"motion.angle.torque.values" = [[0.0, 1.0, 1.0], [0.0, -1.0, 1.0]]')
+    sw = run_sweep(sc)
+    assert sw.backend == "batch" and len(sw.results) == 2
+    for (params, case), res in zip(sc.cases(), sw.results):
+        assert case.drives()[0].coefficients == tuple(params["motion.length.coefficients"])
+        one = flexarm.simulate(case.model(), *case.drives(), 0.5, **TOL)
+        assert np.max(np.abs(res.tip_deflection - one.tip_deflection)) <= 1e-6 * np.max(np.abs(one.tip_deflection))

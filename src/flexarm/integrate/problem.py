@@ -80,7 +80,8 @@ def as_drive(value, name):
 
 def compiled_path_obstacle(length, angle, method=DEFAULTS["method"], progress=None, atol=0.0) -> str | None:
     """Why a run cannot take the compiled path, or None when it can (the one eligibility rule):
-    numba, DOP853, a scalar atol and built-in drives (Free only with a constant load). A
+    numba, DOP853, a scalar atol and built-in drives (the piecewise polynomials included; Free
+    with a constant or a built-in profile load). A
     progress report no longer matters (the compiled loop reports between its calls); the
     argument is kept for old callers."""
     from ..physics.jit import AVAILABLE

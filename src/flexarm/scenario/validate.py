@@ -474,8 +474,9 @@ def profile_turning_points(drive, t0: float, t1: float) -> list[float]:
     """Sorted times in [t0, t1] between which the prescribed ``drive`` is monotone: the ends and
     every turning point of a built-in profile (constant, constant_rate, smooth and spin_up are
     monotone; a sinusoid turns where its velocity vanishes, of which two suffice when the
-    window holds a full period: they give both extremes). A profile without a known form (a
-    user callable) is sampled at 2001 points."""
+    window holds a full period: they give both extremes; a piecewise polynomial (table,
+    spline) turns at its breakpoints and the real roots of its rate in each segment). A profile
+    without a known form (a user callable) is sampled at 2001 points."""
     code = drive.code()
     if code is None:
         return list(np.linspace(t0, t1, 2001))
