@@ -46,7 +46,7 @@ from .schema import (
     join_key,
 )
 
-__all__ = ["Validator"]
+__all__ = ["Validator", "initial_position"]
 
 
 class Validator:
@@ -128,7 +128,7 @@ class Validator:
             # (np.ndim of a ragged list raises: check the container and each element instead)
             if not isinstance(value, (list, tuple, np.ndarray)) or (isinstance(value, np.ndarray) and value.ndim != 1):
                 raise self.error(key, f"expected an array of numbers [{unit}], got {describe(value)}")
-            return [self.number(f"{key}[{i}]", v, "", unit) for i, v in enumerate(value)]
+            return [self.number(f"{key}[{i}]", v, "", unit, field.lo, field.hi) for i, v in enumerate(value)]
         raise AssertionError(kind)  # pragma: no cover
 
     def number(self, key, value, check="", unit="", lo=None, hi=None):
@@ -187,7 +187,7 @@ class Validator:
                 u = f" [{unit}]" if unit and unit != "-" else ""
                 raise self.error(key, f"missing required key ({field.doc}{u}){self.misspelt(name, raw, spec)}")
             elif field.default is not None:
-                out[name] = field.default
+                out[name] = list(field.default) if isinstance(field.default, tuple) else field.default
         return out
 
     @staticmethod
@@ -239,17 +239,19 @@ class Validator:
         if "min_length" in sim and sim["min_length"] >= Lt:
             raise self.error("simulation.min_length",
                              f"must be < beam.total_length = {Lt:g} m, got {sim['min_length']!r}")
-        L0 = data["motion"]["length"]["initial"]
+        length_spec = data["motion"]["length"]
+        L0 = initial_position(length_spec, self.drive("length", length_spec))
+        l0_key = "motion.length." + ("values" if length_spec["profile"] == "table" else "initial")
         min_ratio = DEFAULTS["min_length_ratio"]
         if not 0.0 < L0 < Lt:
-            raise self.error("motion.length.initial",
+            raise self.error(l0_key,
                              f"initial free length must lie in (0, beam.total_length = {Lt:g}) m, got {L0!r}")
         if "min_length" in sim:
             if L0 < sim["min_length"]:
-                raise self.error("motion.length.initial", f"initial free length {L0:g} m is below "
+                raise self.error(l0_key, f"initial free length {L0:g} m is below "
                                                           f"simulation.min_length = {sim['min_length']:g} m")
         elif L0 < min_ratio * Lt:
-            raise self.error("motion.length.initial",
+            raise self.error(l0_key,
                              f"initial free length {L0:g} m is below the default simulation.min_length = "
                              f"{min_ratio:g} beam.total_length = {min_ratio * Lt:g}"
                              f" m (set simulation.min_length to allow it)")
@@ -547,7 +549,7 @@ class Validator:
         turn = 2.0 * math.pi
         hint = "angles are in rad (if you meant degrees, write {0}_deg; if the value is intended, ignore this)"
         checks = [("initial", abs(spec.get("initial", 0.0)), "an initial angle")]
-        if profile == "smooth":
+        if profile in ("smooth", "spline"):
             checks.append(("final", abs(spec["final"] - spec["initial"]), "a move final - initial"))
         if profile == "sinusoid":
             checks.append(("amplitude", 2.0 * abs(spec["amplitude"]), "a peak-to-peak move 2 amplitude"))
@@ -556,7 +558,7 @@ class Validator:
                 self.warn(f"motion.angle.{name}", f"{what} of {value:.4g} rad ({value / turn:.3g} turns); "
                                                   + hint.format(name))
         rate, name = peak_rate(spec)
-        L0 = data["motion"]["length"]["initial"]
+        L0 = initial_position(data["motion"]["length"])
         w1 = 1.8751040687119611 ** 2 * math.sqrt(model.flexural_rigidity / (model.mass_per_length * L0 ** 4))
         if rate > w1:
             self.warn(f"motion.angle.{name}",
@@ -616,6 +618,11 @@ class Validator:
         self.unknown(prefix, table, allowed)
         out = {"profile": profile}
         out.update(self.fields(prefix, table, spec, joint))
+        if profile == "table" and out["interpolation"] == "linear":
+            raise self.error(f"{prefix}.interpolation", "a prescribed joint's table needs interpolation = \"cubic\" "
+                                                        "(a linear table's acceleration is impulsive; \"linear\" is "
+                                                        f"for a load table, e.g. {load_key} = {{ profile = \"table\", "
+                                                        "... }} with profile = \"free\")")
         if profile == "free":
             load = table.get(load_key, 0.0)
             if isinstance(load, Mapping):
@@ -655,12 +662,23 @@ class Validator:
 
 
 # ----------------------------------------------------------------------------- profile extremes
+def initial_position(spec: dict, drive=None) -> float:
+    """The position at t = 0 [m or rad] of a normalized joint table (``spec``): its ``initial``
+    key, or for a table the value of its drive (built from ``spec`` unless given) at t = 0."""
+    if "initial" in spec:
+        return spec["initial"]
+    if drive is None:
+        drive = DRIVE_CLASSES[spec["profile"]](**{k: v for k, v in spec.items() if k != "profile"})
+    return drive.evaluate(0.0)[0]
+
+
 def profile_turning_points(drive, t0: float, t1: float) -> list[float]:
     """Sorted times in [t0, t1] between which the prescribed ``drive`` is monotone: the ends and
     every turning point of a built-in profile (constant, constant_rate, smooth and spin_up are
     monotone; a sinusoid turns where its velocity vanishes, of which two suffice when the
-    window holds a full period: they give both extremes). A profile without a known form (a
-    user callable) is sampled at 2001 points."""
+    window holds a full period: they give both extremes; a piecewise polynomial (table,
+    spline) turns at its breakpoints and the real roots of its rate in each segment). A profile
+    without a known form (a user callable) is sampled at 2001 points."""
     code = drive.code()
     if code is None:
         return list(np.linspace(t0, t1, 2001))
@@ -673,6 +691,8 @@ def profile_turning_points(drive, t0: float, t1: float) -> list[float]:
             t = (0.5 * math.pi + (n + j) * math.pi - phase) / w
             if t0 <= t <= t1:
                 times.add(t)
+    elif kind == _drives.PPOLY:  # the breakpoints and the real roots of the rate in each segment
+        times.update(t for t in drive.monotone_pieces(0) if t0 < t < t1)
     elif kind not in (_drives.CONSTANT, _drives.CONSTANT_RATE, _drives.SMOOTH, _drives.SPIN_UP):
         return list(np.linspace(t0, t1, 2001))
     return sorted(times)
@@ -689,4 +709,8 @@ def peak_rate(spec: dict) -> tuple[float, str]:
         return abs(spec["amplitude"]) * 2.0 * math.pi * spec["frequency"], "amplitude"
     if profile == "spin_up":
         return abs(spec["final_rate"]), "final_rate"
+    if profile in ("table", "spline"):  # the rate is monotone between these times: exact
+        drive = DRIVE_CLASSES[profile](**{k: v for k, v in spec.items() if k != "profile"})
+        rate = max(abs(drive.evaluate(t)[1]) for t in drive.monotone_pieces(1))
+        return rate, "values" if profile == "table" else "duration"
     return 0.0, "initial"
