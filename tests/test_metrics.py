@@ -171,3 +171,12 @@ def test_docs_studies_lists_the_registry():
     text = (Path(__file__).resolve().parents[1] / "docs" / "studies.md").read_text()
     assert metrics.metric_table_markdown() in text
     assert "metrics.evaluate(results, names=None, *, window_start=None, drives=None, settling_band=None)" in text
+
+
+def test_motion_end_of_a_table_profile():
+    from flexarm.drives import Table
+
+    table = Table([0.0, 0.5, 1.25], [0.0, 0.2, 0.3])
+    assert metrics.motion_end(table) == 1.25
+    # after the last breakpoint the profile holds: no motion
+    assert table.evaluate(2.0) == (0.3, 0.0, 0.0)
