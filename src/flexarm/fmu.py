@@ -108,8 +108,9 @@ if Fmi2Slave is not None:
             self._params = {name: getattr(self, name) for name in PARAMETERS}
             _, (length, angle), _, kw = _scenario_parts(self._scenario)
             self._free = (isinstance(length, Free), isinstance(angle, Free))
-            self.F = float(length.load) if self._free[0] else 0.0
-            self.T = float(angle.load) if self._free[1] else 0.0
+            # the inputs add to a load profile (the Simulator's held loads): they start at 0 there
+            self.F = float(length.load) if self._free[0] and length.load_kind == "constant" else 0.0
+            self.T = float(angle.load) if self._free[1] and angle.load_kind == "constant" else 0.0
             self._sim = None
             self.status = 0
             t_end = float(kw.get("t_end", 1.0))
@@ -193,6 +194,9 @@ def build_fmu(scenario_path, out_path) -> Path:
     if out_path.suffix.lower() != ".fmu":
         raise FmuError(f"{out_path}: the FMU file name must end in .fmu")
     sc = load_scenario(scenario_path).base()
+    if sc.control is not None:
+        raise FmuError(f"{scenario_path}: has a [control] table: the FMU's inputs are the joint loads, set by the "
+                       f"importing side (its controller); remove [control] to export the arm")
     model, (length, angle), sim_kw, kw = _scenario_parts(sc)
     method = kw.get("method")
     if method is not None and str(method).upper() != "DOP853":

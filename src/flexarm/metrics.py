@@ -92,8 +92,9 @@ def motion_end(drive) -> float | None:
     """The time [s] after which a drive no longer changes its motion, or None when it never
     stops: ``Constant`` 0; ``ConstantRate`` 0 with rate 0 (else None: it never stops);
     ``Smooth`` start + duration; ``SpinUp`` its duration (steady rotation after it);
-    ``Sinusoid`` 0 with amplitude 0, else None (periodic); a free joint, a user profile:
-    None (its motion is an output, give an explicit time)."""
+    ``Sinusoid`` 0 with amplitude 0, else None (periodic); a ``Table``, ``RestToRest`` or
+    ``PiecewisePolynomial`` its last breakpoint (it holds its end value after it); a free joint,
+    a user profile: None (its motion is an output, give an explicit time)."""
     if isinstance(drive, (int, float)) and not isinstance(drive, bool):
         return 0.0  # a number is a locked joint
     if isinstance(drive, _drives.Constant):
@@ -106,6 +107,8 @@ def motion_end(drive) -> float | None:
         return drive.duration
     if isinstance(drive, _drives.Sinusoid):
         return 0.0 if drive.amplitude == 0.0 else None
+    if isinstance(drive, _drives.Prescribed) and hasattr(drive, "ppoly_breakpoints"):
+        return float(drive.ppoly_breakpoints[-1])  # a table, spline or piecewise polynomial holds after it
     return None
 
 
@@ -412,5 +415,6 @@ def metric_table_markdown() -> str:
     """The registry as a Markdown table (docs/studies.md)."""
     lines = ["| metric | unit | definition |", "|---|---|---|"]
     for m in METRICS.values():
-        lines.append(f"| `{m.name}` | {m.unit or '-'} | {m.description} |")
+        text = m.description.replace("|", "\\|")
+        lines.append(f"| `{m.name}` | {m.unit or '-'} | {text} |")
     return "\n".join(lines)

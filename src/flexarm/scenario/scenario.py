@@ -29,6 +29,7 @@ from ..model import Model
 from ..results import SimulationResult
 from ..integrate.simulate import simulate
 from .schema import (
+    CONTROLLERS,
     DEG_SUFFIX,
     JOINT_INFO,
     JOINTS,
@@ -40,6 +41,7 @@ from .schema import (
     comments,
     covers,
     describe,
+    is_scenario_key,
     join_key,
     scenario_keys,
 )
@@ -131,6 +133,14 @@ class Scenario:
         sweep = self._data.get("sweep")
         return copy.deepcopy(sweep) if sweep is not None else None
 
+    @property
+    def control(self) -> dict | None:
+        """The normalized ``[control]`` table (a copy: ``sample_time``, ``active``, ``seed``,
+        ``section_height`` when given, ``sensors`` {name: {noise, delay}} with every sensor the
+        active controllers read, ``controller`` {name: {type, ...}}), or None."""
+        control = self._data.get("control")
+        return copy.deepcopy(control) if control is not None else None
+
     def base(self) -> "Scenario":
         """The base case: this scenario without its ``[sweep]`` table (itself if it has none)."""
         return self._base
@@ -185,7 +195,77 @@ class Scenario:
             kwargs["start"] = init["start"]
         return kwargs
 
+    def controller(self):
+        """The controller of the ``[control]`` table (None without one): the active controllers
+        (:class:`flexarm.PDTracking`, :class:`flexarm.StrainRateFeedback`, :class:`flexarm.LQR`
+        with the gains of :func:`flexarm.lqr_gains`), a :class:`flexarm.sampled.Sum` of them when
+        several are active; a fresh object at every call."""
+        control = self._data.get("control")
+        if control is None:
+            return None
+        from ..sampled import LQR, PDTracking, StrainRateFeedback, Sum, lqr_gains
+
+        v = Validator(str(self._source) if self._source else None)
+        parts = []
+        for name in control["active"]:
+            c = control["controller"][name]
+            prefix = f"control.controller.{name}"
+            if c["type"] == "pd":
+                ref = v.reference_drive(f"{prefix}.reference", c["reference"])
+                parts.append(PDTracking(c["joint"], ref, kp=c["kp"], kd=c["kd"], inertia=c["inertia"],
+                                        bias=c["bias"]))
+            elif c["type"] == "strain_rate":
+                parts.append(StrainRateFeedback(c["gain"], sensor=c["sensor"], joint=c["joint"],
+                                                cutoff=c.get("cutoff")))
+            else:
+                try:
+                    gains = lqr_gains(self._model, c["length"], c["Q"], c["R"], hub=c["hub"],
+                                      length_joint=c["length_joint"], angle=c["angle"], angle_rate=c["angle_rate"])
+                except Exception as exc:  # linearize's checks, control.lqr's (not stabilizable, ...)
+                    raise v.error(prefix, f"cannot build the LQR: {type(exc).__name__}: {exc}") from exc
+                refs = {j: v.reference_drive(f"{prefix}.reference.{j}", r) for j, r in c.get("reference", {}).items()}
+                parts.append(LQR(gains, references=refs, inertia=c.get("inertia")))
+        return parts[0] if len(parts) == 1 else Sum(*parts)
+
+    def sampled_kwargs(self) -> dict:
+        """Keyword arguments for :func:`flexarm.simulate_sampled` (after model, length, angle)
+        of a scenario with ``[control]``: ``t_end``, ``controller`` (:meth:`controller`),
+        ``sample_time``, ``sensors`` (:class:`flexarm.Sensor` objects), ``seed``,
+        ``section_height`` and the Simulator's options of :meth:`simulate_kwargs`."""
+        control = self._data.get("control")
+        if control is None:
+            raise ValueError("sampled_kwargs: the scenario has no [control] table")
+        from ..sampled import Sensor
+
+        kwargs = self.simulate_kwargs()
+        kwargs.pop("method", None)  # (DOP853, the only one the validator lets through)
+        kwargs.update(controller=self.controller(), sample_time=control["sample_time"], seed=control["seed"],
+                      sensors=[Sensor(name, **spec) for name, spec in control["sensors"].items()])
+        if "section_height" in control:
+            kwargs["section_height"] = control["section_height"]
+        return kwargs
+
     # ---- running and changing
+    def run_sampled(self, **overrides):
+        """The run of a scenario with ``[control]`` as a :class:`flexarm.sampled.SampledResult`
+        (the result, the sample times, the sensors' readings and true values, the commands);
+        ``overrides`` as in :meth:`run` (other keywords: ``progress``, ``t_start``,
+        ``max_step``)."""
+        changes, passthrough = split_overrides(overrides)
+        base = self._base
+        scenario = base.replace(changes) if changes else base
+        if "control" not in scenario._data:
+            raise ValueError("run_sampled: the scenario has no [control] table (use run())")
+        from ..sampled import simulate_sampled
+
+        bad = sorted(set(passthrough) - {"progress", "t_start", "max_step"})
+        if bad:
+            raise ValueError(f"a scenario with [control] runs flexarm.simulate_sampled, which does not take "
+                             f"{', '.join(bad)}")
+        kwargs = scenario.sampled_kwargs()
+        kwargs.update(passthrough)
+        return simulate_sampled(scenario.model(), *scenario.drives(), **kwargs)
+
     def run(self, **overrides) -> SimulationResult:
         """Simulate the scenario.
 
@@ -198,11 +278,15 @@ class Scenario:
         passed through.
 
         A scenario with a ``[sweep]`` table runs its base case (:meth:`base`); :func:`run_sweep`
-        runs the cases.
+        runs the cases. A scenario with a ``[control]`` table runs
+        :func:`flexarm.simulate_sampled` (:meth:`run_sampled`; this returns its ``result``, whose
+        rows are the samples and whose ``controller`` says which controller ran).
         """
         changes, passthrough = split_overrides(overrides)
         base = self._base
         scenario = base.replace(changes) if changes else base
+        if "control" in scenario._data:
+            return scenario.run_sampled(**passthrough).result
         length, angle = scenario.drives()
         kwargs = scenario.simulate_kwargs()
         kwargs.update(passthrough)
@@ -216,7 +300,8 @@ class Scenario:
         default applies again); a dict replaces a whole table. Changing a joint's
         ``profile`` drops that table's keys the new profile does not take, and setting
         ``initial.tip_deflection`` drops ``initial.q`` (and vice versa), unless those keys
-        are set in the same call.
+        are set in the same call; so does changing a ``[control]`` controller's ``type`` or a
+        reference's ``profile``.
 
         The ``[sweep]`` table: ``sweep=None`` removes it (the same as :meth:`base`), a dict
         replaces it, ``"sweep.mode"`` sets its mode and ``"sweep.<dotted key>"`` one swept key
@@ -270,6 +355,29 @@ class Scenario:
                 for k in list(table):
                     if k not in keep and f"motion.{joint}.{k}" not in changes:
                         del table[k]
+        # the same in [control]: a controller's type, a reference's profile
+        for key in changes:
+            parts = key.split(".") if isinstance(key, str) else []
+            if len(parts) < 4 or parts[:2] != ["control", "controller"] or changes[key] is None:
+                continue
+            ctl = data.get("control", {}).get("controller", {}).get(parts[2])
+            if not isinstance(ctl, dict):
+                continue
+            if parts[3:] == ["type"] and ctl.get("type") in CONTROLLERS:
+                table, keep = ctl, {"type", *CONTROLLERS[ctl["type"]]} | ({"reference"} if ctl["type"] != "strain_rate"
+                                                                            else set())
+            elif parts[3] == "reference" and parts[-1] == "profile" and len(parts) in (5, 6):
+                table = ctl.get("reference", {}) if len(parts) == 5 else ctl.get("reference", {}).get(parts[4])
+                if not isinstance(table, dict) or table.get("profile") not in PROFILES:
+                    continue
+                keep = {"profile", *PROFILES[table["profile"]]}
+            else:
+                continue
+            keep |= {k + DEG_SUFFIX for k in keep}
+            prefix = key.rsplit(".", 1)[0]
+            for k in list(table):
+                if k not in keep and f"{prefix}.{k}" not in changes:
+                    del table[k]
         # x and x_deg are one key in two units: setting one drops the other (unless both are set)
         for key in changes:
             if not (isinstance(key, str) and key.startswith("motion.")):
@@ -464,7 +572,7 @@ def _flatten(raw: Mapping, error, *, leaf=lambda v: False) -> dict:
 
 
 def _check_key(key, known, error, where):
-    if key not in known:
+    if not is_scenario_key(key, known):
         close = difflib.get_close_matches(key, known, n=1)
         hint = (f"did you mean {close[0]!r}?" if close else
                 "expected a dotted scenario key such as 'motion.length.rate' or 'tip.mass'")
@@ -516,6 +624,8 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list, SweepLayout]
             except ValueError as exc:
                 raise error(where, str(exc)) from None
 
+    derived = _dependency_order(derived, error)
+
     is_dist = (lambda v: "dist" in v) if mode == "sample" else (lambda v: False)
     swept = _flatten({k: v for k, v in raw.items() if k not in SWEEP_SETTINGS}, error, leaf=is_dist)
     if mode != "sample":
@@ -527,9 +637,10 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list, SweepLayout]
     if not swept and not (mode == "sample" and derived):
         raise error("sweep", 'names no key to sweep (add e.g. "tip.mass" = [0.0, 1.0] to [sweep])')
     for key in swept:
-        _check_key(key, known, error, f"sweep.{key}")
         if key.endswith(".dist") and mode != "sample":
-            raise error(f"sweep.{key}", "a distribution needs mode = \"sample\"")
+            raise error(f"sweep.{key[:-5]}", "a distribution needs mode = \"sample\" (mode is "
+                                              f"{mode!r}; a grid or zip key takes an array of values)")
+        _check_key(key, known, error, f"sweep.{key}")
     keys = list(swept)
     for a in [*keys, *derived]:
         for b in [*keys, *derived]:
@@ -673,6 +784,26 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list, SweepLayout]
     layout = SweepLayout(mode, tuple(keys), tuple(axes), tuple(shape), tuple(derived), names, window, band,
                          method, n_cases if mode == "sample" else None, seed)
     return table, cases, layout
+
+
+def _dependency_order(derived: dict, error) -> dict:
+    """The derived keys ordered so that each comes after the derived keys it reads (``motion_end``
+    reads every derived ``motion.*`` key); the order of the table among independent keys. A
+    cycle is an error naming its keys."""
+    deps = {k: {d for d in derived if d != k and (d in e.names or (e.uses_motion_end and d.startswith("motion.")))}
+            for k, e in derived.items()}
+    for k, e in derived.items():
+        if k in e.names:
+            raise error(f"sweep.derived.{k}", "reads itself")
+    done: dict = {}
+    while len(done) < len(derived):
+        ready = [k for k in derived if k not in done and deps[k] <= set(done)]
+        if not ready:
+            cycle = [k for k in derived if k not in done]
+            raise error(f"sweep.derived.{cycle[0]}", f"the derived keys {', '.join(cycle)} depend on each other "
+                                                     f"(a cycle)")
+        done[ready[0]] = derived[ready[0]]
+    return done
 
 
 def _where(changes) -> str:
