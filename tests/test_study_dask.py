@@ -57,6 +57,22 @@ def test_dask_equals_the_local_run_bitwise(client, scenario, reference, tmp_path
         np.testing.assert_array_equal(a.s, b.s)
 
 
+def test_a_case_table_is_built_on_the_workers(client, scenario, reference, tmp_path):
+    from flexarm.scenario import ScenarioError
+    from flexarm.scenario.casetable import CaseTable
+
+    masses = np.array(BASE["sweep"]["tip.mass"])
+    table = CaseTable(scenario.base(), {"tip.mass": masses})
+    assert len(table.rows(8, 12)) == 4 and table.rows(8, 12).params(9) == table.params(9)
+    sw = run_sweep(table, chunk_size=4, dask=client, store=tmp_path / "t.zarr")
+    np.testing.assert_array_equal(store_cases(tmp_path / "t.zarr"), np.arange(24))
+    assert_same_rows(rows(sw), rows(reference))
+    bad = masses.copy()
+    bad[9] = -1.0
+    with pytest.raises(ScenarioError, match="case 9"):  # raised on a worker, named as locally
+        run_sweep(CaseTable(scenario.base(), {"tip.mass": bad}), chunk_size=4, dask=client)
+
+
 def test_worker_threads_keep_workers_times_threads_within_the_cores():
     assert worker_threads(2, cores=2) == 1 and worker_threads(1, cores=2) == 2
     assert worker_threads(3, cores=8) == 2 and worker_threads(16, cores=4) == 1

@@ -61,6 +61,7 @@ class CaseTable:
         self.keys = list(cols)
         self.mode = "zip"
         self._n = next(iter(sizes.values()))
+        self._offset = 0
         self._layout = SweepLayout("zip", tuple(self.keys), (tuple(self.keys),), (self._n,),
                                    metrics=tuple(metrics) if metrics is not None else None,
                                    window_start=window_start, settling_band=settling_band)
@@ -70,9 +71,21 @@ class CaseTable:
     def __len__(self) -> int:
         return self._n
 
+    def rows(self, lo: int, hi: int) -> "CaseTable":
+        """Cases ``lo .. hi-1`` as a small table of their own (the same case numbers: ``params``,
+        ``case`` and ``chunk`` take the indices of the whole table): what a Dask task carries, so
+        that a worker builds and validates its chunk's cases."""
+        obj = object.__new__(CaseTable)
+        obj.__dict__.update(self.__dict__)
+        a, b = lo - self._offset, hi - self._offset
+        obj._cols = {k: v[a:b].copy() for k, v in self._cols.items()}
+        obj._offset, obj._n = lo, hi - lo
+        return obj
+
     def params(self, i: int) -> dict:
         """Case ``i``'s values, ``{key: value}`` (plain Python numbers)."""
-        return {k: plain_value(a[i].item() if hasattr(a[i], "item") else a[i]) for k, a in self._cols.items()}
+        j = i - self._offset
+        return {k: plain_value(a[j].item() if hasattr(a[j], "item") else a[j]) for k, a in self._cols.items()}
 
     def case(self, i: int) -> Scenario:
         """Case ``i`` as a validated Scenario (ScenarioError naming the case when it is not valid)."""
@@ -90,7 +103,7 @@ class CaseTable:
         return params, [self.case(i) for i in range(lo, hi)]
 
     def column(self, key: str) -> np.ndarray:
-        """The values of one column (a read-only view)."""
+        """The values of one column (a read-only view; of this table's rows)."""
         a = self._cols[key].view()
         a.flags.writeable = False
         return a

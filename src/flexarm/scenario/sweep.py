@@ -594,7 +594,9 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
     def tasks():  # (lazily: a CaseTable's chunk is built when it is submitted)
         for j in todo:
             lo, hi = bounds[j]
-            if lazy:
+            if lazy and dask is not None:  # the worker builds and checks the cases (in parallel)
+                ps, cs = None, sc.rows(lo, hi)
+            elif lazy:
                 ps, cs = _lazy_chunk(sc, lo, hi, passthrough, t_start, backend, source)
             else:
                 ps, cs = params[lo:hi], scenarios[lo:hi]
@@ -725,7 +727,11 @@ def run_chunk(lo, params, cases, passthrough, t_start, step, backend, keep, sour
     tell the caller), then :func:`evaluate_chunk`. Returns ``(rows, results)``: ``rows`` maps
     ``case``, ``status``, ``message``, every metric and ``nfev`` to a 1-D array; ``results``
     the SimulationResults (None unless ``keep``). Module level: a Dask task pickles it by
-    reference, and runs it -- the integration and the metrics -- on a worker."""
+    reference, and runs it -- the integration and the metrics -- on a worker. ``cases`` may be
+    the rows of a :class:`~flexarm.scenario.casetable.CaseTable` (``params`` None): built and
+    checked here first."""
+    if not isinstance(cases, list):  # a CaseTable's rows
+        params, cases = _lazy_chunk(cases, lo, lo + len(cases), passthrough, t_start, backend, source)
     if backend == "batch":
         results = _run_batch(cases, passthrough, t_start, step)
     else:
