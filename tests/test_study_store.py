@@ -241,3 +241,15 @@ def test_command_line_store_resume_and_refusal(tmp_path):
     other["simulation"]["t_end"] = 0.25
     p.write_text(load_scenario(other).to_toml())
     assert main(["sweep", str(p), "--out", str(out), "-q", "--resume"]) == EXIT_INPUT  # another study
+
+
+def test_a_case_pickles_to_the_same_run(scenario):
+    """What a Dask task carries: a case scenario (its Model, drives) through pickle runs the same."""
+    import pickle
+
+    case = scenario.cases()[5][1]
+    back = pickle.loads(pickle.dumps(case))
+    assert back == case and back.model() == case.model()
+    a, b = case.run(), back.run()
+    np.testing.assert_array_equal(a.s, b.s)
+    np.testing.assert_array_equal(a.force, b.force)
