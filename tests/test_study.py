@@ -336,6 +336,9 @@ def test_custom_metric_and_dropped_series():
     assert sw.columns[-3:] == ["max_abs_torque", "peak_angle_rate", "nfev"]
     with pytest.raises(ValueError, match="not kept"):
         sw.to_xarray(series="tip_deflection")
+    kept = run_sweep(raw, keep_results=True)
+    with pytest.raises(ValueError, match="'summary' is not a time series"):
+        kept.to_xarray(series=["summary"])
 
 
 def test_study_plots(grid_sweep, tmp_path):
@@ -419,3 +422,18 @@ def test_monte_carlo_example_design():
     assert np.all(np.abs(ei / 756.65 - 1) <= 0.05 + 1e-12)
     sw = run_sweep(sc)
     assert sw.success and [m.name for m in sw.metrics][0] == "max_abs_tip_deflection"
+
+
+def test_a_large_study_rebuilds_its_cases_on_demand(monkeypatch):
+    from flexarm.scenario import scenario as scenario_module
+
+    raw = study({"mode": "sample", "n": 8, "seed": 4, "tip.mass": {"dist": "uniform", "low": 0.0, "high": 1.0},
+                 "derived": {"simulation.t_end": "motion_end + tip.mass / 10"}})
+    kept = load_scenario(raw)
+    monkeypatch.setattr(scenario_module, "KEEP_CASES_UP_TO", 4)
+    lazy = load_scenario(raw)
+    assert lazy.n_cases == kept.n_cases == 8
+    assert not any(isinstance(c, scenario_module.Scenario) for _, c in lazy._cases)
+    for (pa, a), (pb, b) in zip(kept.cases(2, 6), lazy.cases(2, 6)):
+        assert pa == pb and a == b
+    assert [p for p, _ in lazy.cases()] == [p for p, _ in kept.cases()]

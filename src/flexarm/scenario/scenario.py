@@ -49,7 +49,7 @@ from .tomlio import dump_toml, format_value, parse_toml
 from .validate import Validator
 
 __all__ = ["Scenario", "load_scenario", "run_scenario", "default_scenario", "split_overrides", "plain_value",
-           "SWEEP_MODES", "MAX_SWEEP_CASES", "SWEEP_SETTINGS", "SweepLayout"]
+           "SWEEP_MODES", "MAX_SWEEP_CASES", "KEEP_CASES_UP_TO", "SWEEP_SETTINGS", "SweepLayout"]
 
 
 # ----------------------------------------------------------------------------- Scenario
@@ -150,7 +150,7 @@ class Scenario:
         their sizes, derived keys, metric settings, the design of a sample), or None."""
         return self._layout
 
-    def cases(self) -> list[tuple[dict, "Scenario"]]:
+    def cases(self, start=None, stop=None) -> list[tuple[dict, "Scenario"]]:
         """The cases of the ``[sweep]`` table: a list of ``(params, scenario)``.
 
         ``params`` maps each swept (or sampled) dotted key, in the order of the table, then each
@@ -163,10 +163,28 @@ class Scenario:
         (:mod:`flexarm.scenario.design`). Derived keys (``[sweep.derived]``, expressions of
         :mod:`flexarm.scenario.expr`) are evaluated per case after the swept values, in order.
         Without a ``[sweep]`` table, one case: ``[({}, self)]``.
+
+        ``start``, ``stop``: the cases ``start`` .. ``stop - 1`` only (as a slice). Every case is
+        validated when the scenario is loaded; a study of more than :data:`KEEP_CASES_UP_TO` cases
+        keeps only their parameters and rebuilds the cases asked for (the same validated values:
+        ``base().replace`` of the swept and derived values), so that a chunk at a time needs
+        memory for that chunk only.
         """
         if self._cases is None:
-            return [({}, self)]
-        return [(copy.deepcopy(params), case) for params, case in self._cases]
+            return [({}, self)][start:stop]
+        out = []
+        for params, case in self._cases[start:stop]:
+            if not isinstance(case, Scenario):
+                with warnings.catch_warnings():  # (warned once on loading)
+                    warnings.simplefilter("ignore")
+                    case = self._base.replace(case)
+            out.append((copy.deepcopy(params), case))
+        return out
+
+    @property
+    def n_cases(self) -> int:
+        """The number of cases of the ``[sweep]`` table (1 without one)."""
+        return 1 if self._cases is None else len(self._cases)
 
     def model(self) -> Model:
         """The :class:`flexarm.Model` of ``[beam]``, ``[hub]``, ``[tip]``, ``[environment]``
@@ -497,7 +515,10 @@ def default_scenario() -> Scenario:
 #: the values of ``[sweep] mode``
 SWEEP_MODES = ("grid", "zip", "sample")
 #: the largest number of cases a ``[sweep]`` table may make (each case is validated on loading)
-MAX_SWEEP_CASES = 10_000
+MAX_SWEEP_CASES = 1_000_000
+#: up to this many cases a swept scenario keeps every validated case in memory (about 7 kB each);
+#: above, it keeps their parameters and rebuilds a case when asked (:meth:`Scenario.cases`)
+KEEP_CASES_UP_TO = 10_000
 #: the names of ``[sweep]`` that are settings, not swept keys (documented in the schema)
 SWEEP_SETTINGS = tuple(SWEEP_SETTING_DOCS)
 
@@ -771,7 +792,8 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list, SweepLayout]
                     normalized[k][j] = params[k]
         for k in derived:
             params[k] = _lookup(case._data, k, values[k])
-        cases.append((params, case))
+        # small studies keep their validated cases; large ones the changes that rebuild them
+        cases.append((params, case) if n_cases <= KEEP_CASES_UP_TO else (params, {**changes, **values}))
     for ci, text, category in seen.values():
         warnings.warn(f"sweep case {ci}: {text}", category, stacklevel=4)
     if normalized is not None:

@@ -30,7 +30,8 @@ from .schema import ScenarioError, covers, is_real, key_unit
 from .scenario import SweepLayout, load_scenario, split_overrides
 from .tomlio import format_value
 
-__all__ = ["SweepResult", "run_sweep", "study_metric_names", "evaluate_chunk", "netcdf_engine", "KEEP_RESULTS_UP_TO"]
+__all__ = ["SweepResult", "run_sweep", "study_metric_names", "evaluate_chunk", "netcdf_engine", "KEEP_RESULTS_UP_TO",
+           "SERIES"]
 
 
 class SweepResult:
@@ -207,9 +208,9 @@ class SweepResult:
         ``status``, ``nfev``, ``message``. Cases not run (an interrupted sweep) are NaN (status
         -9). Attributes: the title, mode, backend, number of cases and the scenario as TOML.
 
-        ``series``: None (default) or names of time series (``"tip_deflection"``, ``"length"``,
-        ``"angle"``, ``"force"``, ``"torque"``, ``"root_moment"``, ``"work"``, ``"dissipated"``,
-        ...: attributes of :class:`SimulationResult`) added along a common time dimension ``t``
+        ``series``: None (default) or names of time series (:data:`SERIES`: ``"tip_deflection"``,
+        ``"length"``, ``"angle"``, ``"force"``, ``"torque"``, ``"root_moment"``, the energies, ...:
+        attributes of :class:`SimulationResult`) added along a common time dimension ``t``
         [s] (the longest case's output grid; another grid is interpolated onto it; NaN after a
         case's last row). Needs the results (``run_sweep(keep_results=True)``).
         """
@@ -262,14 +263,12 @@ class SweepResult:
             coords["t"] = ("t", t, {"units": "s"})
             tol = 1e-9 * (t[-1] - t[0]) if len(t) > 1 else 0.0  # the same grid to round-off
             for name in names:
-                if not hasattr(SimulationResult, name) or name in ("t",):
-                    raise ValueError(f"to_xarray(series=...): {name!r} is not a time series of SimulationResult")
+                if name not in SERIES:
+                    raise ValueError(f"to_xarray(series=...): {name!r} is not a time series of SimulationResult "
+                                     f"(one of {', '.join(SERIES)})")
                 block = np.full((n, len(t)), math.nan)
                 for i, r in enumerate(self.results):
                     y = np.asarray(getattr(r, name), dtype=float)
-                    if y.ndim != 1:
-                        raise ValueError(f"to_xarray(series=...): {name!r} is not a 1-D time series "
-                                         f"(the modal coordinates: 'q1'.. are not attributes; use to_pandas per case)")
                     if len(r.t) <= len(t) and np.allclose(r.t, t[:len(r.t)], rtol=0, atol=tol):
                         block[i, :len(r.t)] = y
                     elif len(r.t):
@@ -401,6 +400,9 @@ def _coord(values) -> np.ndarray:
     return np.array([v if isinstance(v, str) else format_value(v) for v in values], dtype=object)
 
 
+#: the time series :meth:`SweepResult.to_xarray` can add along ``t`` (attributes of SimulationResult)
+SERIES = ("tip_deflection", "length", "angle", "length_rate", "angle_rate", "force", "torque", "root_moment", "work",
+          "dissipated", "kinetic_energy", "strain_energy", "gravity_energy", "centrifugal_energy", "jacobi_integral")
 #: run_sweep keeps every case's time series up to this many cases (keep_results=None)
 KEEP_RESULTS_UP_TO = 2000
 
