@@ -437,3 +437,13 @@ def test_a_large_study_rebuilds_its_cases_on_demand(monkeypatch):
     for (pa, a), (pb, b) in zip(kept.cases(2, 6), lazy.cases(2, 6)):
         assert pa == pb and a == b
     assert [p for p, _ in lazy.cases()] == [p for p, _ in kept.cases()]
+
+
+def test_linked_one_axis_grid_plots_one_line(tmp_path):
+    raw = study({"motion.length.duration": [0.1, 0.15, 0.2], "motion.angle.final": [0.01, 0.02, 0.03],
+                 "link": [["motion.length.duration", "motion.angle.final"]]})
+    sw = run_sweep(raw)
+    fig = sw.plot(tmp_path / "l.png")
+    (line,) = fig.axes[0].lines
+    np.testing.assert_array_equal(line.get_xdata(), [0.1, 0.15, 0.2])
+    np.testing.assert_allclose(line.get_ydata(), sw.values[sw.default_metric()] * 1e3)

@@ -223,7 +223,9 @@ def plot_sweep(sweep, ax=None, path=None, title=None, *, dpi=None, metric="max_a
         ax.set_xticks(range(len(labels)))
         ax.set_xticklabels(labels, rotation=20 if max(map(len, labels)) > 8 else 0, fontsize=8)
     groups: dict = {}
-    others = sweep.keys[1:] if sweep.mode == "grid" else []
+    layout = getattr(sweep, "layout", None)
+    first = tuple(layout.axes[0]) if layout is not None and layout.axes and sweep.keys else tuple(sweep.keys[:1])
+    others = [k for k in sweep.keys if k not in first] if sweep.mode == "grid" else []  # linked keys: one line
     units = {k: sweep.unit(k) for k in others}
     for i, p in enumerate(sweep.params):
         label = ", ".join(f"{k} = {fmt(p[k])}" + (f" {units[k]}" if units[k] and _is_real(p[k]) else "")
@@ -338,12 +340,12 @@ def draw_distribution(ax, values, *, label="", percentiles=(50, 95, 99)):
 def plot_study(sweep, metric, ax=None, path=None, title=None, *, dpi=None, kind=None):
     """The figure that fits a study (:class:`flexarm.scenario.SweepResult`) for one metric:
     ``"heatmap"`` (:func:`draw_heatmap`) for a grid of two numeric axes; ``"lines"``
-    (:func:`plot_sweep`) for one axis or more than two; ``"distribution"``
-    (:func:`draw_distribution`) for zip and sample studies. ``kind`` overrides the choice.
+    (:func:`plot_sweep`) for one axis or more than two and for zip; ``"distribution"``
+    (:func:`draw_distribution`) for samples. ``kind`` overrides the choice.
     Metres are shown in mm. Returns the figure (``ax``'s when given); writes it to ``path``."""
     layout = sweep.layout
     if kind is None:
-        if sweep.mode in ("zip", "sample") and len(sweep) > 1:
+        if sweep.mode == "sample" and len(sweep) > 1:
             kind = "distribution"
         elif sweep.mode == "grid" and len(layout.axes) == 2 and len(sweep) == sweep.n_planned and all(
                 all(_is_real(p[a[0]]) for p in sweep.params) for a in layout.axes):

@@ -331,8 +331,8 @@ class SweepResult:
     def plot(self, path=None, title=None, *, ax=None, dpi=None, metric=None, kind=None):
         """The study's figure (:func:`flexarm.plots.plot_study`): a heat map of ``metric`` for a
         2-D grid of numbers, lines against the first key for a 1-D grid (or a grid of 3+ axes,
-        one line per value of the others), a histogram with the empirical CDF and percentiles for
-        zip and sample; cases that stopped early marked. ``metric`` default
+        one line per value of the others; a zip), a histogram with the empirical CDF and percentiles
+        for a sample; cases that stopped early marked. ``metric`` default
         :meth:`default_metric`; ``kind`` "heatmap" | "lines" | "distribution" overrides the
         choice. Returns the matplotlib figure; writes it to ``path`` when given (without pyplot,
         as :mod:`flexarm.plots`)."""
