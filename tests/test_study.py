@@ -447,3 +447,16 @@ def test_linked_one_axis_grid_plots_one_line(tmp_path):
     (line,) = fig.axes[0].lines
     np.testing.assert_array_equal(line.get_xdata(), [0.1, 0.15, 0.2])
     np.testing.assert_allclose(line.get_ydata(), sw.values[sw.default_metric()] * 1e3)
+
+
+def test_window_metrics_without_a_motion_end_fail_before_running():
+    raw = study({"tip.mass": [0.0, 1.0], "metrics": ["residual_vibration"]})
+    raw["motion"]["angle"] = {"profile": "sinusoid", "initial": 0.0, "amplitude": 0.01, "frequency": 1.0}
+    with pytest.raises(ScenarioError, match="residual_vibration need a window start and case 0") as info:
+        load_scenario(raw)
+    assert info.value.key == "sweep.metrics"
+    raw["sweep"]["window_start"] = 0.1
+    assert load_scenario(raw).sweep_layout().window_start == 0.1
+    del raw["sweep"]["metrics"], raw["sweep"]["window_start"]
+    with pytest.raises(ScenarioError, match=r"case 0 \(tip.mass = 0.0\): metrics settling_time need a window"):
+        run_sweep(raw, metrics=["settling_time"])

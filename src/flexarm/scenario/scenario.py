@@ -754,6 +754,7 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list, SweepLayout]
     if band is not None:
         table["settling_band"] = band
 
+    needs_window = [m for m in (names or ()) if m in _metrics.WINDOW_METRICS]
     normalized = {k: [None] * len(swept[k]) for k in keys} if mode != "sample" else None
     index_of = {k: ai for ai, axis in enumerate(axes) for k in axis}
     cases = []
@@ -792,6 +793,10 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list, SweepLayout]
                     normalized[k][j] = params[k]
         for k in derived:
             params[k] = _lookup(case._data, k, values[k])
+        if needs_window and window is None and _metrics.case_motion_end(*case.drives()) is None:
+            raise error("sweep.metrics", f"{', '.join(needs_window)} need a window start and case {ci} "
+                                         f"({_where(changes)}) has none: a drive never stops moving (a free joint, "
+                                         f"a constant rate or a sinusoid); give sweep.window_start [s]")
         # small studies keep their validated cases; large ones the changes that rebuild them
         cases.append((params, case) if n_cases <= KEEP_CASES_UP_TO else (params, {**changes, **values}))
     for ci, text, category in seen.values():

@@ -516,6 +516,14 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
     if batch is True and reason is not None:
         raise ValueError(f"run_sweep(batch=True): the cases cannot run as one batch: {reason}")
     chosen = _metrics.resolve(study_metric_names(sc, scenarios) if metrics is None else metrics)
+    if any(m.window for m in chosen):
+        window = sc.sweep_layout().window_start if sc.sweep_layout() is not None else None
+        for i, case in enumerate(scenarios):  # before anything is integrated
+            if window is None and _metrics.case_motion_end(*case.drives()) is None:
+                names = ", ".join(m.name for m in chosen if m.window)
+                raise _case_failure(i, params[i], ValueError(
+                    f"metrics {names} need a window start and this case's drives never stop moving (a free joint, a "
+                    f"constant rate or a sinusoid): give [sweep] window_start [s]"), sc)
     keep = n <= KEEP_RESULTS_UP_TO if keep_results is None else bool(keep_results)
     layout = sc.sweep_layout()
     results: list = []
