@@ -180,3 +180,24 @@ def test_motion_end_of_a_table_profile():
     assert metrics.motion_end(table) == 1.25
     # after the last breakpoint the profile holds: no motion
     assert table.evaluate(2.0) == (0.3, 0.0, 0.0)
+
+
+def test_energy_amplitude_with_a_tip_mass_coupling_the_modes():
+    """With a tip mass the assumed modes couple (M = I + beta p p^T, eq 40): released in a frozen
+    eigenvector the beam vibrates in that one mode, a sinusoid whose half peak-to-peak (from the
+    time integration) is the energy amplitude read from the first state."""
+    import scipy.linalg
+
+    model = flexarm.Model(**BEAM, n_modes=3, tip_mass=0.6)
+    from flexarm.analysis import linearized_modal_matrices
+
+    M, _, K = linearized_modal_matrices(model, L0)
+    assert abs(M[0, 1]) > 0.1  # coupled
+    w2, V = scipy.linalg.eigh(K, M)
+    for j in (0, 1):
+        q0 = 1e-3 * V[:, j] / np.linalg.norm(V[:, j])
+        T = 2 * math.pi / math.sqrt(w2[j])
+        res = flexarm.simulate(model, Constant(L0), Constant(0.0), 4 * T, q0=q0, output_step=T / 2000,
+                               rtol=1e-11, atol=1e-14)
+        m = metrics.evaluate([res], ["residual_amplitude", "residual_vibration"], window_start=0.0)
+        assert m["residual_vibration"][0] == pytest.approx(m["residual_amplitude"][0], rel=1e-5)

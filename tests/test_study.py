@@ -245,7 +245,9 @@ def test_gravity_cases_start_in_their_static_equilibrium():
     sw = run_sweep(raw, keep_results=True)
     assert sw.backend == "batch"
     for (params, res), case in zip(sw, sw.scenarios):
-        q_star = flexarm.analysis.static_equilibrium(case.model(), 2.0, 0.3)
+        from flexarm.analysis import static_equilibrium
+
+        q_star = static_equilibrium(case.model(), 2.0, 0.3)
         assert res.start == "equilibrium"
         np.testing.assert_allclose(res.q[0], q_star, rtol=1e-12)
         # nothing moves: the beam stays in its sag (no residual vibration)
