@@ -406,8 +406,13 @@ def test_crane_boom_example_cases_and_a_corner():
     # the worst corner (4 s, 400 kg) and the mildest payload at 4 s
     corner = sc.replace({"sweep.motion.length.duration": [4.0], "sweep.motion.angle.duration": [4.0],
                          "sweep.tip.mass": [0.0, 400.0]})
-    sw = run_sweep(corner)
+    sw = run_sweep(corner, keep_results=True)
     assert sw.success and sw.keys == ["motion.length.duration", "motion.angle.duration", "tip.mass"]
+    from flexarm.analysis import static_equilibrium
+
+    for res, case in zip(sw.results, sw.scenarios):  # from the file: each case in its own sag
+        assert res.start == "equilibrium"
+        np.testing.assert_allclose(res.q[0], static_equilibrium(case.model(), 2.0, 0.0), rtol=1e-12)
     vib, amp = sw.values["residual_vibration"], sw.values["residual_amplitude"]
     assert vib[1] > 10 * vib[0] > 0
     # the undamped energy bound lies above the damped half peak-to-peak, by less than the decay
