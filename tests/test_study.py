@@ -11,7 +11,6 @@ import tomllib
 import numpy as np
 import pytest
 
-import flexarm
 from flexarm.scenario import ScenarioError, load_scenario, run_sweep
 from flexarm.scenario import expr
 
@@ -354,7 +353,7 @@ def test_study_plots(grid_sweep, tmp_path):
     ax = fig.subplots()
     v = np.arange(1.0, 101.0)
     artists = draw_distribution(ax, v)
-    bars, ecdf, *lines = artists
+    _, ecdf, *lines = artists
     assert [ln.get_xdata()[0] for ln in lines] == [np.percentile(v, p) for p in (50, 95, 99)]
     np.testing.assert_array_equal(ecdf.get_ydata(), np.arange(1, 101) / 100)
     # a sample draws the distribution, a 2-axis grid the heat map (linked key in the label)

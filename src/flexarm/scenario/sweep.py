@@ -191,7 +191,6 @@ class SweepResult:
         if self.mode == "grid" and self.keys:
             arrays = [[_plain(r[k]) for r in rows] for k in self.keys]
             index = pd.MultiIndex.from_arrays(arrays, names=self.keys)
-            data = {c: v for c, v in data.items()}
         else:
             index = pd.Index(data.pop("case"), name="case")
         df = pd.DataFrame(data, index=index)
