@@ -11,7 +11,6 @@ import tomllib
 import numpy as np
 import pytest
 
-import flexarm
 from flexarm.scenario import ScenarioError, load_scenario, run_sweep
 from flexarm.scenario import expr
 
@@ -245,7 +244,9 @@ def test_gravity_cases_start_in_their_static_equilibrium():
     sw = run_sweep(raw, keep_results=True)
     assert sw.backend == "batch"
     for (params, res), case in zip(sw, sw.scenarios):
-        q_star = flexarm.analysis.static_equilibrium(case.model(), 2.0, 0.3)
+        from flexarm.analysis import static_equilibrium
+
+        q_star = static_equilibrium(case.model(), 2.0, 0.3)
         assert res.start == "equilibrium"
         np.testing.assert_allclose(res.q[0], q_star, rtol=1e-12)
         # nothing moves: the beam stays in its sag (no residual vibration)
@@ -336,6 +337,9 @@ def test_custom_metric_and_dropped_series():
     assert sw.columns[-3:] == ["max_abs_torque", "peak_angle_rate", "nfev"]
     with pytest.raises(ValueError, match="not kept"):
         sw.to_xarray(series="tip_deflection")
+    kept = run_sweep(raw, keep_results=True)
+    with pytest.raises(ValueError, match="'summary' is not a time series"):
+        kept.to_xarray(series=["summary"])
 
 
 def test_study_plots(grid_sweep, tmp_path):
@@ -349,7 +353,7 @@ def test_study_plots(grid_sweep, tmp_path):
     ax = fig.subplots()
     v = np.arange(1.0, 101.0)
     artists = draw_distribution(ax, v)
-    bars, ecdf, *lines = artists
+    _, ecdf, *lines = artists
     assert [ln.get_xdata()[0] for ln in lines] == [np.percentile(v, p) for p in (50, 95, 99)]
     np.testing.assert_array_equal(ecdf.get_ydata(), np.arange(1, 101) / 100)
     # a sample draws the distribution, a 2-axis grid the heat map (linked key in the label)
@@ -401,8 +405,13 @@ def test_crane_boom_example_cases_and_a_corner():
     # the worst corner (4 s, 400 kg) and the mildest payload at 4 s
     corner = sc.replace({"sweep.motion.length.duration": [4.0], "sweep.motion.angle.duration": [4.0],
                          "sweep.tip.mass": [0.0, 400.0]})
-    sw = run_sweep(corner)
+    sw = run_sweep(corner, keep_results=True)
     assert sw.success and sw.keys == ["motion.length.duration", "motion.angle.duration", "tip.mass"]
+    from flexarm.analysis import static_equilibrium
+
+    for res, case in zip(sw.results, sw.scenarios):  # from the file: each case in its own sag
+        assert res.start == "equilibrium"
+        np.testing.assert_allclose(res.q[0], static_equilibrium(case.model(), 2.0, 0.0), rtol=1e-12)
     vib, amp = sw.values["residual_vibration"], sw.values["residual_amplitude"]
     assert vib[1] > 10 * vib[0] > 0
     # the undamped energy bound lies above the damped half peak-to-peak, by less than the decay
@@ -419,3 +428,41 @@ def test_monte_carlo_example_design():
     assert np.all(np.abs(ei / 756.65 - 1) <= 0.05 + 1e-12)
     sw = run_sweep(sc)
     assert sw.success and [m.name for m in sw.metrics][0] == "max_abs_tip_deflection"
+
+
+def test_a_large_study_rebuilds_its_cases_on_demand(monkeypatch):
+    from flexarm.scenario import scenario as scenario_module
+
+    raw = study({"mode": "sample", "n": 8, "seed": 4, "tip.mass": {"dist": "uniform", "low": 0.0, "high": 1.0},
+                 "derived": {"simulation.t_end": "motion_end + tip.mass / 10"}})
+    kept = load_scenario(raw)
+    monkeypatch.setattr(scenario_module, "KEEP_CASES_UP_TO", 4)
+    lazy = load_scenario(raw)
+    assert lazy.n_cases == kept.n_cases == 8
+    assert not any(isinstance(c, scenario_module.Scenario) for _, c in lazy._cases)
+    for (pa, a), (pb, b) in zip(kept.cases(2, 6), lazy.cases(2, 6)):
+        assert pa == pb and a == b
+    assert [p for p, _ in lazy.cases()] == [p for p, _ in kept.cases()]
+
+
+def test_linked_one_axis_grid_plots_one_line(tmp_path):
+    raw = study({"motion.length.duration": [0.1, 0.15, 0.2], "motion.angle.final": [0.01, 0.02, 0.03],
+                 "link": [["motion.length.duration", "motion.angle.final"]]})
+    sw = run_sweep(raw)
+    fig = sw.plot(tmp_path / "l.png")
+    (line,) = fig.axes[0].lines
+    np.testing.assert_array_equal(line.get_xdata(), [0.1, 0.15, 0.2])
+    np.testing.assert_allclose(line.get_ydata(), sw.values[sw.default_metric()] * 1e3)
+
+
+def test_window_metrics_without_a_motion_end_fail_before_running():
+    raw = study({"tip.mass": [0.0, 1.0], "metrics": ["residual_vibration"]})
+    raw["motion"]["angle"] = {"profile": "sinusoid", "initial": 0.0, "amplitude": 0.01, "frequency": 1.0}
+    with pytest.raises(ScenarioError, match="residual_vibration need a window start and case 0") as info:
+        load_scenario(raw)
+    assert info.value.key == "sweep.metrics"
+    raw["sweep"]["window_start"] = 0.1
+    assert load_scenario(raw).sweep_layout().window_start == 0.1
+    del raw["sweep"]["metrics"], raw["sweep"]["window_start"]
+    with pytest.raises(ScenarioError, match=r"case 0 \(tip.mass = 0.0\): metrics settling_time need a window"):
+        run_sweep(raw, metrics=["settling_time"])

@@ -31,7 +31,7 @@ from .scenario import SweepLayout, load_scenario, split_overrides
 from .tomlio import format_value
 
 __all__ = ["SweepResult", "run_sweep", "study_metric_names", "evaluate_chunk", "netcdf_engine", "KEEP_RESULTS_UP_TO",
-           "run_chunk", "default_chunk_size", "CHUNK_BYTES"]
+           "SERIES", "run_chunk", "default_chunk_size", "CHUNK_BYTES"]
 
 
 class SweepResult:
@@ -191,7 +191,6 @@ class SweepResult:
         if self.mode == "grid" and self.keys:
             arrays = [[_plain(r[k]) for r in rows] for k in self.keys]
             index = pd.MultiIndex.from_arrays(arrays, names=self.keys)
-            data = {c: v for c, v in data.items()}
         else:
             index = pd.Index(data.pop("case"), name="case")
         df = pd.DataFrame(data, index=index)
@@ -208,9 +207,9 @@ class SweepResult:
         ``status``, ``nfev``, ``message``. Cases not run (an interrupted sweep) are NaN (status
         -9). Attributes: the title, mode, backend, number of cases and the scenario as TOML.
 
-        ``series``: None (default) or names of time series (``"tip_deflection"``, ``"length"``,
-        ``"angle"``, ``"force"``, ``"torque"``, ``"root_moment"``, ``"work"``, ``"dissipated"``,
-        ...: attributes of :class:`SimulationResult`) added along a common time dimension ``t``
+        ``series``: None (default) or names of time series (:data:`SERIES`: ``"tip_deflection"``,
+        ``"length"``, ``"angle"``, ``"force"``, ``"torque"``, ``"root_moment"``, the energies, ...:
+        attributes of :class:`SimulationResult`) added along a common time dimension ``t``
         [s] (the longest case's output grid; another grid is interpolated onto it; NaN after a
         case's last row). Needs the results (``run_sweep(keep_results=True)``).
         """
@@ -263,14 +262,12 @@ class SweepResult:
             coords["t"] = ("t", t, {"units": "s"})
             tol = 1e-9 * (t[-1] - t[0]) if len(t) > 1 else 0.0  # the same grid to round-off
             for name in names:
-                if not hasattr(SimulationResult, name) or name in ("t",):
-                    raise ValueError(f"to_xarray(series=...): {name!r} is not a time series of SimulationResult")
+                if name not in SERIES:
+                    raise ValueError(f"to_xarray(series=...): {name!r} is not a time series of SimulationResult "
+                                     f"(one of {', '.join(SERIES)})")
                 block = np.full((n, len(t)), math.nan)
                 for i, r in enumerate(self.results):
                     y = np.asarray(getattr(r, name), dtype=float)
-                    if y.ndim != 1:
-                        raise ValueError(f"to_xarray(series=...): {name!r} is not a 1-D time series "
-                                         f"(the modal coordinates: 'q1'.. are not attributes; use to_pandas per case)")
                     if len(r.t) <= len(t) and np.allclose(r.t, t[:len(r.t)], rtol=0, atol=tol):
                         block[i, :len(r.t)] = y
                     elif len(r.t):
@@ -333,8 +330,8 @@ class SweepResult:
     def plot(self, path=None, title=None, *, ax=None, dpi=None, metric=None, kind=None):
         """The study's figure (:func:`flexarm.plots.plot_study`): a heat map of ``metric`` for a
         2-D grid of numbers, lines against the first key for a 1-D grid (or a grid of 3+ axes,
-        one line per value of the others), a histogram with the empirical CDF and percentiles for
-        zip and sample; cases that stopped early marked. ``metric`` default
+        one line per value of the others; a zip), a histogram with the empirical CDF and percentiles
+        for a sample; cases that stopped early marked. ``metric`` default
         :meth:`default_metric`; ``kind`` "heatmap" | "lines" | "distribution" overrides the
         choice. Returns the matplotlib figure; writes it to ``path`` when given (without pyplot,
         as :mod:`flexarm.plots`)."""
@@ -402,6 +399,9 @@ def _coord(values) -> np.ndarray:
     return np.array([v if isinstance(v, str) else format_value(v) for v in values], dtype=object)
 
 
+#: the time series :meth:`SweepResult.to_xarray` can add along ``t`` (attributes of SimulationResult)
+SERIES = ("tip_deflection", "length", "angle", "length_rate", "angle_rate", "force", "torque", "root_moment", "work",
+          "dissipated", "kinetic_energy", "strain_energy", "gravity_energy", "centrifugal_energy", "jacobi_integral")
 #: run_sweep keeps every case's time series up to this many cases (keep_results=None)
 KEEP_RESULTS_UP_TO = 2000
 
@@ -552,6 +552,14 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
     if reason is None:
         step = _shared_output_step(scenarios, t_start) if not lazy else _table_output_step(sc, t_start)
     chosen = _metrics.resolve(study_metric_names(sc, probe) if metrics is None else metrics)
+    if any(m.window for m in chosen):
+        window = sc.sweep_layout().window_start if sc.sweep_layout() is not None else None
+        for i, case in enumerate(probe):  # before anything is integrated (a CaseTable: its first cases)
+            if window is None and _metrics.case_motion_end(*case.drives()) is None:
+                names = ", ".join(m.name for m in chosen if m.window)
+                raise _case_failure(i, params[i] if params else sc.params(i), ValueError(
+                    f"metrics {names} need a window start and this case's drives never stop moving (a free joint, a "
+                    f"constant rate or a sinusoid): give [sweep] window_start [s]"), source)
     layout = sc.sweep_layout()
     columns = [*SweepResult.HEAD, *(m.name for m in chosen), *SweepResult.TAIL]
     if keep_results is None:
