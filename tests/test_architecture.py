@@ -39,7 +39,7 @@ FLOORS = [
     ("flexarm.dynamics", 5), ("flexarm.jacobian", 5), ("flexarm.analysis", 5), ("flexarm.fast", 5),
     ("flexarm.modes", 5), ("flexarm.integrals", 5),
     ("flexarm.scenario", 6), ("flexarm.campbell_io", 6), ("flexarm.linear", 6),
-    ("flexarm.paper", 7), ("flexarm.fmu", 7), ("flexarm.sampled", 7),
+    ("flexarm.paper", 7), ("flexarm.fmu", 7), ("flexarm.sampled", 7), ("flexarm.planning", 7),
     ("flexarm.measure", 8), ("flexarm.reproduce", 8),
     ("flexarm.cli", 9), ("flexarm.__main__", 10),
 ]
