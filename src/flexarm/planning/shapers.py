@@ -104,7 +104,10 @@ def residual_ratio(amplitudes, times, omega, zeta=0.0):
     """Residual vibration of a shaped step over the unshaped step's for a mode ``omega``
     [rad/s] (scalar or array), ``zeta`` [-] (Singer & Seering 1990, eq. 3):
 
-    V = exp(-zeta omega t_N) sqrt(C^2 + S^2), C, S = sum_i A_i exp(zeta omega t_i) (cos, sin)(omega_d t_i).
+    V = exp(-zeta omega t_N) sqrt(C^2 + S^2), C, S = sum_i A_i exp(zeta omega t_i) (cos, sin)(omega_d t_i):
+
+    the shaped command's residual amplitude over the unshaped command's t_N earlier (when each
+    command has just ended); at the same time the ratio is V exp(zeta omega t_N).
     """
     A = np.asarray(amplitudes, dtype=float)
     t = np.asarray(times, dtype=float)
