@@ -29,7 +29,7 @@ def design_mode(model: Model, length: float, angle: float = 0.0, mode: int = 0):
     if not 0 <= int(mode) < ma.frequencies.size:
         raise ValueError(f"mode must be in 0..{ma.frequencies.size - 1}, got {mode!r}")
     lam = ma.eigenvalues[int(mode)]
-    return float(abs(lam)), float(ma.damping_ratios[int(mode)])
+    return float(abs(lam)), max(0.0, float(ma.damping_ratios[int(mode)]))  # round-off: -1e-17 -> 0
 
 
 def length_schedule(model: Model, lengths, angle: float = 0.0, mode: int = 0):

@@ -3,10 +3,11 @@
 A shaped command of a built-in rest-to-rest profile (``Smooth``, ``RestToRest``, a
 ``PiecewisePolynomial``, ...) is represented as a :class:`flexarm.drives.PiecewisePolynomial`
 (quintic Hermite interpolation of its position, rate and acceleration, exact at the knots:
-``PiecewisePolynomial.from_profile``), so it runs in :func:`flexarm.simulate`,
-:func:`flexarm.simulate_batch` and scenario files like any built-in profile. The knots include
-every impulse time t_i + start and t_i + start + duration (where the base profile's jerk jumps),
-so each polynomial piece interpolates a smooth function.
+``PiecewisePolynomial.from_profile``, uniform knots, ``segments_per_second``), so it runs in
+:func:`flexarm.simulate`, :func:`flexarm.simulate_batch` and scenario files like any built-in
+profile. Where the base profile's jerk jumps (at t_i + start and t_i + end) the interpolation
+error is O(jump h^3) (h the knot spacing): below 1e-7 m for the benchmarks' moves at 40
+segments per second (checked against the Python evaluation in the tests).
 
 Length-scheduled shaping (deployment: the first frequency falls as L grows): the impulse times
 follow the frequency of the current length, t_i(t) = c_i Td(L(t)), where c_i = t_i/Td are the
@@ -116,8 +117,7 @@ def shape(base, shaper: Shaper, *, schedule=None, segments_per_second: float = 4
         Length-scheduled impulse times (module docstring): a spline from
         :func:`flexarm.planning.length_schedule` and the (unshaped) length command.
     segments_per_second, min_segments : float, int
-        Knot density of the quintic Hermite interpolation [1/s] (the knots also include every
-        t_i + start, t_i + end of the fixed shaper).
+        Knot density of the quintic Hermite interpolation [1/s] and the fewest segments.
     """
     from ..drives import PiecewisePolynomial
 
@@ -126,14 +126,9 @@ def shape(base, shaper: Shaper, *, schedule=None, segments_per_second: float = 4
     if t1 <= t0:
         return base
     n = max(int(min_segments), int(math.ceil(segments_per_second * (t1 - t0))))
-    knots = np.linspace(t0, t1, n + 1)
-    if schedule is None:
-        b0, b1 = profile_span(base)
-        extra = np.r_[np.asarray(shaper.times) + b0, np.asarray(shaper.times) + b1]
-        knots = np.unique(np.r_[knots, extra[(extra > t0) & (extra < t1)]])
-    else:
-        sig = np.array([1.0 - prof.delays(t)[1] for t in knots])
+    if schedule is not None:
+        sig = np.array([1.0 - prof.delays(t)[1] for t in np.linspace(t0, t1, n + 1)])
         if np.any(sig <= 0.0):
             raise ValueError("the length-scheduled impulse times move faster than time (1 - dt_i/dt <= 0): "
                              "the length command is too fast for this schedule")
-    return PiecewisePolynomial.from_profile(prof, knots)
+    return PiecewisePolynomial.from_profile(prof, t0, t1, n)

@@ -1,0 +1,622 @@
+"""``plan_motion``: rest-to-rest moves of both joints optimized on the nonlinear model.
+
+Parametrization: each moving joint follows a :class:`flexarm.drives.RestToRest` quintic
+B-spline from its initial to its final position over the duration T; its ``n_coefficients``
+free interior control points are the unknowns, written c_i = x0 + (x1 - x0) z_i with
+dimensionless z_i (the boundary conditions -- positions, zero rate and acceleration at both ends
+-- hold for any z). The start guess puts z_i at the Greville abscissae of the control points
+(the spline of the control polygon of a straight line: a smooth S-curve).
+
+Objective: the vibration left at T, from the final state of the nonlinear run
+(:class:`flexarm.planning.FinalStateResidual`: the free vibration of the frozen final
+configuration, exact to first order in the vibration): ``"energy"`` the elastic vibration energy
+[J], ``"tip"`` the sum of the squared modal tip amplitudes [m^2]. Both are smooth quadratic
+forms of the final modal state; ``PlanResult.residual`` reports the tip amplitude
+sum_j |u_j| a_j [m] (the half peak-to-peak the undamped tip vibration reaches).
+
+Gradients: forward finite differences, all n + 1 runs (times the uncertain cases) in ONE
+:func:`flexarm.simulate_batch` call per gradient (parallel over the cores). Optimizer: SciPy's
+SLSQP. Limits on the joint rates and accelerations are linear in z and checked on a time grid;
+limits on the drive force and torque are nonlinear, from the same batch on the output grid.
+
+Robust planning (``uncertain``): every objective evaluation runs all uncertain models in one
+batch; ``robust="worst"`` minimizes the worst case through the epigraph form (minimize s subject
+to s >= f_c(z) for every case c), ``robust="mean"`` the mean.
+
+Minimum time (``min_time=True``): the shortest T for which the optimized residual is at most
+``residual`` [m] under the limits: bisection over T between the kinematic lower bound of the
+limits (bang-bang in acceleration with the rate limit) and a feasible T, warm-started from the
+z of the nearest feasible duration (z is in normalized time).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import time
+
+import numpy as np
+
+from ..drives import Constant, RestToRest
+from ..model import Model
+from ..model.checks import check_real
+from .modal import FinalStateResidual
+
+__all__ = ["plan_motion", "PlanResult", "LIMIT_KEYS", "OBJECTIVES", "kinematic_min_duration"]
+
+#: the limits plan_motion takes (SI): rates [m/s, rad/s], accelerations [m/s^2, rad/s^2],
+#: drive force [N] and torque [N m]
+LIMIT_KEYS = ("length_rate", "angle_rate", "length_acceleration", "angle_acceleration", "force", "torque")
+OBJECTIVES = ("energy", "tip")
+ROBUST = ("worst", "mean")
+
+
+def _greville(n):
+    """Greville abscissae of the n interior control points of the RestToRest spline (degree 5,
+    clamped uniform knots with n interior knots)."""
+    d = 5
+    knots = np.concatenate([np.zeros(d + 1), np.arange(1, n + 1) / (n + 1), np.ones(d + 1)])
+    g = np.array([knots[j + 1:j + d + 1].mean() for j in range(n + 6)])
+    return g[3:3 + n]
+
+
+def _pp(drive):
+    from scipy.interpolate import PPoly
+
+    return PPoly(np.array(drive.ppoly_coefficients), np.array(drive.ppoly_breakpoints), extrapolate=True)
+
+
+def kinematic_min_duration(span, rate=None, acceleration=None) -> float:
+    """The shortest time [s] of any rest-to-rest move over ``span`` (|x1 - x0|) with |x'| <=
+    ``rate`` and |x''| <= ``acceleration``: bang-bang acceleration, capped by the rate
+    (2 sqrt(span/a), or span/v + v/a when the rate limit is reached); 0 without limits."""
+    span = abs(span)
+    if span == 0.0:
+        return 0.0
+    t = 0.0
+    if acceleration is not None:
+        t = 2.0 * math.sqrt(span / acceleration)
+        if rate is not None and rate * rate / acceleration < span:
+            t = span / rate + rate / acceleration
+    elif rate is not None:
+        t = span / rate
+    return t
+
+
+class _Joint:
+    """One joint: fixed (x0 == x1: Constant) or a RestToRest move with n free coefficients."""
+
+    def __init__(self, name, value, n):
+        if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
+            value = (value, value)
+        try:
+            x0, x1 = value
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name} must be (initial, final) or one number, got {value!r}") from exc
+        self.name = name
+        self.x0, self.x1 = check_real(f"{name}[0]", x0), check_real(f"{name}[1]", x1)
+        self.moves = self.x1 != self.x0
+        self.n = int(n) if self.moves else 0
+        self.window = None
+
+    def bounds(self, zb):
+        """(lower, upper) of each z_i: -zb .. 1 + zb, and for the length control points within
+        ``self.window`` [m] (the spline stays in the convex hull of its control points)."""
+        lo, hi = -zb, 1.0 + zb
+        if self.window is not None:
+            span = self.x1 - self.x0
+            a, b = sorted(((self.window[0] - self.x0) / span, (self.window[1] - self.x0) / span))
+            lo, hi = max(lo, a), min(hi, b)
+        return [(lo, hi)] * self.n
+
+    def drive(self, z, T):
+        if not self.moves:
+            return Constant(self.x0)
+        return RestToRest(self.x0, self.x1, T, tuple(self.x0 + (self.x1 - self.x0) * np.asarray(z)))
+
+    def kinematics(self, T, t):
+        """(offset, basis) of the rate and acceleration on the times t: value = offset + basis @ z."""
+        if not self.moves:
+            zero = np.zeros((2, t.size))
+            return zero, np.zeros((2, t.size, 0))
+        base = _pp(RestToRest(self.x0, self.x1, T, tuple([0.0] * self.n)))
+        off = np.array([base(t, 1), base(t, 2)])
+        B = np.empty((2, t.size, self.n))
+        for i in range(self.n):
+            e = np.zeros(self.n)
+            e[i] = self.x1 - self.x0  # d c_i / d z_i
+            pp = _pp(RestToRest(0.0, 0.0, T, tuple(e)))
+            B[0, :, i], B[1, :, i] = pp(t, 1), pp(t, 2)
+        return off, B
+
+
+class _Problem:
+    """The batch evaluations of one duration T: cached objective, loads and their FD Jacobians."""
+
+    def __init__(self, models, joints, T, objective, measures, need_loads, grid, sim_kw, fd_step):
+        self.models, self.joints, self.T = models, joints, T
+        self.objective, self.measures, self.need_loads = objective, measures, need_loads
+        self.grid, self.sim_kw, self.h = grid, sim_kw, fd_step
+        self.n = sum(j.n for j in joints)
+        self.cache = {}
+        self.evaluations = 0
+        self.batches = 0
+        self.scale = 1.0
+
+    def split(self, z):
+        a = self.joints[0].n
+        return z[:a], z[a:a + self.joints[1].n]
+
+    def drives(self, z):
+        zl, za = self.split(z)
+        return self.joints[0].drive(zl, self.T), self.joints[1].drive(za, self.T)
+
+    def run(self, Z):
+        """Objective values (len(Z), cases) and loads (len(Z), cases, 2, grid) of the points Z."""
+        from ..integrate.batch import simulate_batch
+
+        ms, Ls, As = [], [], []
+        for z in Z:
+            a, b = self.drives(z)
+            for m in self.models:
+                ms.append(m)
+                Ls.append(a)
+                As.append(b)
+        step = self.T / (self.grid - 1) if self.need_loads else self.T
+        res = simulate_batch(ms, Ls, As, self.T, output_step=step, **self.sim_kw)
+        self.evaluations += len(res)
+        self.batches += 1
+        nc = len(self.models)
+        F = np.empty((len(Z), nc))
+        loads = np.zeros((len(Z), nc, 2, self.grid if self.need_loads else 0))
+        for i, r in enumerate(res):
+            p, c = divmod(i, nc)
+            if r.status != 0:
+                raise RuntimeError(f"a planning run stopped early at t = {r.t[-1]:.4g} s: {r.message}")
+            S, SD = r.s[-1:], r.sdot[-1:]
+            meas = self.measures[c]
+            F[p, c] = float((meas.energy if self.objective == "energy" else meas.tip_squares)(S, SD)[0])
+            if self.need_loads:
+                loads[p, c, 0], loads[p, c, 1] = r.force, r.torque
+        return F / self.scale, loads
+
+    def point(self, z, grad):
+        key = np.asarray(z, dtype=float).tobytes()
+        hit = self.cache.get(key)
+        if hit is not None and (not grad or "dF" in hit):
+            return hit
+        z = np.asarray(z, dtype=float)
+        if hit is None:
+            if grad:
+                Z = [z] + [z + self.h * e for e in np.eye(self.n)]
+            else:
+                Z = [z]
+            F, loads = self.run(Z)
+            hit = dict(F=F[0], loads=loads[0])
+            if grad:
+                hit["dF"] = ((F[1:] - F[0]) / self.h).T  # (cases, n)
+                hit["dloads"] = np.moveaxis((loads[1:] - loads[0]) / self.h, 0, -1)  # (cases, 2, grid, n)
+        else:  # value cached, the gradient asked for now
+            F, loads = self.run([z + self.h * e for e in np.eye(self.n)])
+            hit["dF"] = ((F - hit["F"]) / self.h).T
+            hit["dloads"] = np.moveaxis((loads - hit["loads"]) / self.h, 0, -1)
+        self.cache[key] = hit
+        return hit
+
+
+@dataclasses.dataclass
+class PlanResult:
+    """The outcome of :func:`plan_motion`.
+
+    Attributes
+    ----------
+    length, angle : Drive
+        The planned drives (:class:`flexarm.drives.RestToRest`, or ``Constant`` for a joint
+        that does not move); ``coefficients`` the free control points [m, rad] of each.
+    duration : float
+        The move's duration T [s].
+    residual : float
+        Tip amplitude of the vibration left at T, sum_j |u_j| a_j [m] (worst case over the
+        uncertain models), from the final states of the planner's runs
+        (:class:`FinalStateResidual`); ``residuals`` one per model.
+    objective_ratio : float
+        The minimized objective (energy or squared tip amplitude; worst or mean) over its value
+        for the start guess [-].
+    peaks : dict
+        Peak |value| of length_rate, angle_rate [m/s, rad/s], length_acceleration,
+        angle_acceleration [m/s^2, rad/s^2] (from the profiles on a fine grid) and force,
+        torque [N, N m] (from the runs, worst case).
+    evaluations, batches, iterations : int
+        Simulated trajectories (state evaluations of the whole move), simulate_batch calls and
+        optimizer iterations (summed over the durations tried in minimum-time mode).
+    wall_time : float
+        Wall time of the whole planning [s].
+    success : bool, message : str
+        Whether the optimizer converged with the constraints met (and, for minimum time, the
+        residual bound met).
+    history : list of dict
+        Minimum-time mode: each duration tried (T, residual, feasible, evaluations, wall_time).
+    models : list of Model
+        The model(s) planned for (the first is the nominal one).
+    """
+
+    length: object
+    angle: object
+    duration: float
+    residual: float
+    residuals: np.ndarray
+    objective: str
+    objective_ratio: float
+    peaks: dict
+    evaluations: int
+    batches: int
+    iterations: int
+    wall_time: float
+    success: bool
+    message: str
+    models: list
+    limits: dict
+    history: list = dataclasses.field(default_factory=list)
+    start: str = "auto"
+
+    @property
+    def model(self) -> Model:
+        return self.models[0]
+
+    def simulate(self, t_end=None, model=None, **kw):
+        """Run the planned motion with :func:`flexarm.simulate` (default t_end = T + 5 s)."""
+        from ..integrate.simulate import simulate
+
+        t_end = self.duration + 5.0 if t_end is None else t_end
+        kw.setdefault("start", self.start)
+        return simulate(self.model if model is None else model, self.length, self.angle, t_end, **kw)
+
+    def to_scenario(self, base=None, t_end=None, output_step=None):
+        """The planned motion as a :class:`flexarm.scenario.Scenario` (``profile = "spline"``
+        for a moving joint): ``base`` (a Scenario) supplies the beam and the settings, otherwise
+        the nominal model's parameters are written. Default ``simulation.t_end`` = T + 5 s."""
+        from ..scenario.scenario import Scenario
+
+        def joint(d):
+            if isinstance(d, RestToRest):
+                return dict(profile="spline", initial=d.initial, final=d.final, duration=d.duration,
+                            coefficients=list(d.coefficients))
+            return dict(profile="constant", initial=d.initial)
+
+        t_end = self.duration + 5.0 if t_end is None else float(t_end)
+        if base is None:
+            base = scenario_of_model(self.model, start=self.start)
+        changes = {"motion.length": joint(self.length), "motion.angle": joint(self.angle), "simulation.t_end": t_end}
+        if output_step is not None:
+            changes["simulation.output_step"] = output_step
+        if not isinstance(base, Scenario):
+            raise ValueError(f"base must be a flexarm Scenario, got {type(base).__name__}")
+        return base.replace(changes)
+
+    def summary(self) -> str:
+        p = self.peaks
+        return (f"T = {self.duration:.4g} s, residual tip amplitude {self.residual * 1e3:.4g} mm, "
+                f"peak |L''| {p['length_acceleration']:.3g} m/s^2, |theta''| {p['angle_acceleration']:.3g} rad/s^2, "
+                f"{self.evaluations} runs in {self.batches} batches, {self.wall_time:.2f} s ({self.message})")
+
+
+def scenario_of_model(model: Model, start="auto"):
+    """A Scenario with ``model``'s parameters (beam, hub, tip, environment, model tables)."""
+    from ..scenario.scenario import default_scenario
+
+    sc = default_scenario()
+    ch = {"beam.total_length": model.total_length, "beam.mass_per_length": model.mass_per_length,
+          "beam.flexural_rigidity": model.flexural_rigidity, "hub.inertia": model.hub_inertia,
+          "tip.mass": model.tip_mass, "environment.gravity": model.gravity, "model.n_modes": model.n_modes,
+          "model.variant": model.variant, "initial.start": start}
+    return sc.replace(ch)
+
+
+def _models(model, uncertain):
+    if not isinstance(model, Model):
+        raise ValueError(f"model must be a flexarm.Model, got {type(model).__name__}")
+    if uncertain is None:
+        return [model]
+    if isinstance(uncertain, dict):
+        keys = list(uncertain)
+        names = {f.name for f in dataclasses.fields(Model)}
+        for k in keys:
+            if k not in names:
+                raise ValueError(f"uncertain: {k!r} is not a Model parameter (one of {sorted(names)})")
+            if np.size(uncertain[k]) < 1:
+                raise ValueError(f"uncertain[{k!r}] must be a non-empty sequence of values")
+        out = [dataclasses.replace(model, **dict(zip(keys, vals)))
+               for vals in itertools.product(*[list(np.atleast_1d(uncertain[k])) for k in keys])]
+        return out
+    out = list(uncertain)
+    for i, m in enumerate(out):
+        if not isinstance(m, Model):
+            raise ValueError(f"uncertain[{i}] must be a flexarm.Model (or give a dict of parameter values)")
+    return out
+
+
+def _limits(limits):
+    out = {}
+    for k, v in (limits or {}).items():
+        if k not in LIMIT_KEYS:
+            raise ValueError(f"limits: unknown key {k!r} (one of {list(LIMIT_KEYS)})")
+        if v is not None:
+            out[k] = check_real(f"limits[{k!r}]", v, positive=True)
+    return out
+
+
+def plan_motion(model: Model, length, angle, duration=None, *, limits=None, objective="energy", uncertain=None,
+                robust="worst", n_coefficients=6, min_time=False, residual=None, start="auto", rtol=1e-9,
+                atol=1e-12, max_iter=60, fd_step=1e-6, grid_points=121, initial=None, max_duration=None,
+                time_tolerance=0.02, z_bound=0.5) -> PlanResult:
+    """Plan a rest-to-rest move of both joints that leaves (nearly) no vibration.
+
+    Parameters
+    ----------
+    model : Model
+        The nominal model.
+    length, angle : (initial, final) or float
+        Free length L [m] and hub angle theta [rad] at the start and end of the move (one
+        number: the joint stays there).
+    duration : float
+        Duration T [s] of the move (``min_time``: the first duration tried, default 3x the
+        kinematic lower bound of the limits).
+    limits : dict, optional
+        Bounds on |L'| ``length_rate`` [m/s], |theta'| ``angle_rate`` [rad/s],
+        ``length_acceleration`` [m/s^2], ``angle_acceleration`` [rad/s^2] (checked on
+        ``grid_points`` times) and the drive ``force`` [N] and ``torque`` [N m] (on the
+        output grid of the runs, every uncertain case).
+    objective : {"energy", "tip"}
+        The vibration energy [J] or the squared modal tip amplitudes [m^2] left at T
+        (:class:`FinalStateResidual`).
+    uncertain : dict or sequence of Model, optional
+        The uncertain set: ``{"tip_mass": [0.5, 1.0, 1.5]}`` (the Cartesian product of the
+        given Model parameter values) or a list of models; every objective evaluation runs all
+        of them in one batch.
+    robust : {"worst", "mean"}
+        Minimize the worst case (epigraph form) or the mean over the uncertain set.
+    n_coefficients : int
+        Free control points per moving joint.
+    min_time : bool
+        Find the shortest T with residual <= ``residual`` [m] under the limits (module docstring).
+    start : {"auto", "rest", "equilibrium"}
+        The initial deflection (as in :func:`flexarm.simulate`; "auto" is the static equilibrium
+        under gravity in the consistent model). The residual is measured about the final
+        static equilibrium.
+    rtol, atol : float
+        Integrator tolerances of the planning runs.
+    max_iter : int
+        SLSQP iterations per duration.
+    fd_step : float
+        Forward-difference step in the dimensionless z.
+    initial : PlanResult or sequence, optional
+        Start values of z (a previous plan's, or an array).
+    z_bound : float
+        Bounds of the dimensionless control points: -z_bound <= z_i <= 1 + z_bound (keeps the
+        optimizer's trial moves within a plausible overshoot of the positions).
+
+    Returns
+    -------
+    PlanResult
+    """
+    from scipy.optimize import minimize
+
+    wall0 = time.perf_counter()
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {list(OBJECTIVES)}, got {objective!r}")
+    if robust not in ROBUST:
+        raise ValueError(f"robust must be one of {list(ROBUST)}, got {robust!r}")
+    if isinstance(n_coefficients, bool) or not isinstance(n_coefficients, (int, np.integer)) \
+            or not 1 <= n_coefficients <= 40:
+        raise ValueError(f"n_coefficients must be an int in [1, 40], got {n_coefficients!r}")
+    lim = _limits(limits)
+    models = _models(model, uncertain)
+    joints = [_Joint("length", length, n_coefficients), _Joint("angle", angle, n_coefficients)]
+    if not any(j.moves for j in joints):
+        raise ValueError("length and angle do not move: nothing to plan")
+    L1, th1 = joints[0].x1, joints[1].x1
+    for m in models:
+        m.check_length(joints[0].x0)
+        m.check_length(L1)
+    measures = [FinalStateResidual(m, L1, th1) for m in models]
+    if joints[0].moves:  # control points of L inside (min_length, total_length), 2 % margins
+        Lt = min(m.total_length for m in models)
+        joints[0].window = (max(0.05 * Lt, 0.5 * min(joints[0].x0, L1)) * 1.02, 0.98 * Lt)
+    sim_kw = dict(rtol=rtol, atol=atol, start=start)
+    n = sum(j.n for j in joints)
+    z0 = np.concatenate([_greville(j.n) for j in joints])
+    if initial is not None:
+        z0 = np.array(initial.z if isinstance(initial, PlanResult) else initial, dtype=float)
+        if z0.shape != (n,):
+            raise ValueError(f"initial must have {n} values, got shape {z0.shape}")
+    need_loads = "force" in lim or "torque" in lim
+    if min_time and residual is None:
+        raise ValueError("min_time needs the residual bound residual= [m]")
+    if residual is not None:
+        residual = check_real("residual", residual, positive=True)
+
+    counters = dict(evaluations=0, batches=0, iterations=0)
+
+    def solve(T, z_start):
+        T = check_real("duration", T, positive=True)
+        grid = int(grid_points)
+        prob = _Problem(models, joints, T, objective, measures, need_loads, grid, sim_kw, fd_step)
+        tg = np.linspace(0.0, T, 4 * grid)
+        # linear constraints of the kinematic limits: lim - |offset + B z| >= 0
+        A_rows, b_rows = [], []
+        for ji, (j, rk, ak) in enumerate(((joints[0], "length_rate", "length_acceleration"),
+                                          (joints[1], "angle_rate", "angle_acceleration"))):
+            if not j.moves:
+                continue
+            off, B = j.kinematics(T, tg)
+            cols = slice(0 if ji == 0 else joints[0].n, (0 if ji == 0 else joints[0].n) + j.n)
+            for d, key in enumerate((rk, ak)):
+                if key in lim:
+                    Bf = np.zeros((tg.size, n))
+                    Bf[:, cols] = B[d]
+                    for sgn in (1.0, -1.0):
+                        A_rows.append(-sgn * Bf / lim[key])
+                        b_rows.append(1.0 - sgn * off[d] / lim[key])
+        worst = robust == "worst" and len(models) > 1
+        nv = n + (1 if worst else 0)
+        prob.scale = max(1e-300, float(np.max(prob.point(z_start, False)["F"])))
+        prob.cache.clear()
+        cons = []
+        if A_rows:
+            A = np.vstack(A_rows)
+            bb = np.concatenate(b_rows)
+            if worst:
+                A = np.hstack([A, np.zeros((A.shape[0], 1))])
+            cons.append(dict(type="ineq", fun=lambda x, A=A, bb=bb: A @ x + bb, jac=lambda x, A=A: A))
+        load_keys = [(0, "force"), (1, "torque")]
+        if need_loads:
+            def load_con(x):
+                P = prob.point(x[:n], False)
+                out = []
+                for idx, key in load_keys:
+                    if key in lim:
+                        v = P["loads"][:, idx, :].ravel() / lim[key]
+                        out += [1.0 - v, 1.0 + v]
+                return np.concatenate(out)
+
+            def load_jac(x):
+                P = prob.point(x[:n], True)
+                out = []
+                for idx, key in load_keys:
+                    if key in lim:
+                        dv = P["dloads"][:, idx].reshape(-1, n) / lim[key]
+                        out += [-dv, dv]
+                J = np.vstack(out)
+                return np.hstack([J, np.zeros((J.shape[0], 1))]) if worst else J
+
+            cons.append(dict(type="ineq", fun=load_con, jac=load_jac))
+        if worst:
+            cons.append(dict(type="ineq", fun=lambda x: x[n] - prob.point(x[:n], False)["F"],
+                             jac=lambda x: np.hstack([-prob.point(x[:n], True)["dF"], np.ones((len(models), 1))])))
+
+            def fun(x):
+                return x[n]
+
+            def jac(x):
+                g = np.zeros(nv)
+                g[n] = 1.0
+                return g
+
+            x0 = np.r_[z_start, 1.0]
+        else:
+            def fun(x):
+                return float(np.mean(prob.point(x, False)["F"]))
+
+            def jac(x):
+                return np.mean(prob.point(x, True)["dF"], axis=0)
+
+            x0 = np.array(z_start, dtype=float)
+        bounds = [b for j in joints for b in j.bounds(z_bound)] + ([(0.0, None)] if worst else [])
+        sol = minimize(fun, x0, jac=jac, method="SLSQP", constraints=cons, bounds=bounds,
+                       options=dict(maxiter=int(max_iter), ftol=1e-14))
+        z = sol.x[:n]
+        P = prob.point(z, False)
+        # constraint check at the answer
+        viol = 0.0
+        for c in cons:
+            if c["fun"] is not None:
+                viol = max(viol, float(-np.min(c["fun"](sol.x)))) if c["fun"] is not fun else viol
+        counters["evaluations"] += prob.evaluations
+        counters["batches"] += prob.batches
+        counters["iterations"] += int(sol.nit)
+        return prob, z, sol, viol
+
+    def measure(prob, z):
+        """residuals per model, peaks (from a final batch with loads)."""
+        from ..integrate.batch import simulate_batch
+
+        a, b = prob.drives(z)
+        res = simulate_batch(models, [a] * len(models), [b] * len(models), prob.T,
+                             output_step=prob.T / (int(grid_points) - 1), **sim_kw)
+        counters["evaluations"] += len(res)
+        counters["batches"] += 1
+        resid = np.array([meas.tip_amplitude(r.s[-1:], r.sdot[-1:])[0] for meas, r in zip(measures, res)])
+        tg = np.linspace(0.0, prob.T, 2001)
+        peaks = {}
+        for d, (rk, ak) in zip((a, b), (("length_rate", "length_acceleration"), ("angle_rate", "angle_acceleration"))):
+            if isinstance(d, RestToRest):
+                pp = _pp(d)
+                peaks[rk], peaks[ak] = float(np.abs(pp(tg, 1)).max()), float(np.abs(pp(tg, 2)).max())
+            else:
+                peaks[rk] = peaks[ak] = 0.0
+        peaks["force"] = float(max(np.abs(r.force).max() for r in res))
+        peaks["torque"] = float(max(np.abs(r.torque).max() for r in res))
+        return a, b, resid, peaks
+
+    def within(peaks):
+        return all(peaks[k] <= v * (1 + 1e-6) for k, v in lim.items())
+
+    history = []
+    if not min_time:
+        if duration is None:
+            raise ValueError("duration is required (or min_time=True with residual=)")
+        prob, z, sol, viol = solve(duration, z0)
+        a, b, resid, peaks = measure(prob, z)
+        ok = bool(within(peaks)) and (residual is None or resid.max() <= residual)
+        T_best, z_best, sol_best = prob.T, z, sol
+        msg = sol.message if ok else f"{sol.message}; limits or residual bound not met"
+    else:
+        T_lo = max(kinematic_min_duration(joints[0].x1 - joints[0].x0, lim.get("length_rate"),
+                                          lim.get("length_acceleration")),
+                   kinematic_min_duration(joints[1].x1 - joints[1].x0, lim.get("angle_rate"),
+                                          lim.get("angle_acceleration")))
+        T_hi = float(duration) if duration is not None else (3.0 * T_lo if T_lo > 0 else None)
+        if T_hi is None:
+            raise ValueError("min_time needs limits or a duration to start from")
+        T_max = float(max_duration) if max_duration is not None else 4.0 * T_hi
+        best = None
+        zs = z0
+        # find a feasible upper duration
+        while True:
+            t0 = time.perf_counter()
+            e0 = counters["evaluations"]
+            prob, z, sol, viol = solve(T_hi, zs)
+            a, b, resid, peaks = measure(prob, z)
+            feas = within(peaks) and resid.max() <= residual
+            history.append(dict(T=T_hi, residual=float(resid.max()), feasible=bool(feas),
+                                evaluations=counters["evaluations"] - e0, wall_time=time.perf_counter() - t0))
+            if feas:
+                best = (T_hi, z, sol, a, b, resid, peaks)
+                break
+            zs = z
+            T_lo = T_hi
+            T_hi *= 1.5
+            if T_hi > T_max:
+                break
+        if best is not None:
+            zs = best[1]
+            while T_hi - T_lo > time_tolerance * T_hi:
+                T_mid = 0.5 * (T_lo + T_hi)
+                t0 = time.perf_counter()
+                e0 = counters["evaluations"]
+                prob, z, sol, viol = solve(T_mid, zs)
+                a, b, resid, peaks = measure(prob, z)
+                feas = within(peaks) and resid.max() <= residual
+                history.append(dict(T=T_mid, residual=float(resid.max()), feasible=bool(feas),
+                                    evaluations=counters["evaluations"] - e0, wall_time=time.perf_counter() - t0))
+                if feas:
+                    best = (T_mid, z, sol, a, b, resid, peaks)
+                    T_hi, zs = T_mid, z
+                else:
+                    T_lo = T_mid
+            T_best, z_best, sol_best, a, b, resid, peaks = best
+            ok = True
+            msg = f"shortest feasible duration within {time_tolerance:.0%} (bisection)"
+        else:
+            T_best, z_best, sol_best = T_hi, z, sol
+            ok = False
+            msg = f"no duration up to {T_max:.4g} s met the residual bound under the limits"
+    P_obj = float(sol_best.fun)
+    out = PlanResult(length=a, angle=b, duration=float(T_best), residual=float(resid.max()), residuals=resid,
+                     objective=objective, objective_ratio=P_obj, peaks=peaks, evaluations=counters["evaluations"],
+                     batches=counters["batches"], iterations=counters["iterations"],
+                     wall_time=time.perf_counter() - wall0, success=ok, message=str(msg), models=models, limits=lim,
+                     history=history, start=start)
+    out.z = np.asarray(z_best)
+    return out
