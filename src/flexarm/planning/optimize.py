@@ -50,6 +50,8 @@ __all__ = ["plan_motion", "PlanResult", "LIMIT_KEYS", "OBJECTIVES", "kinematic_m
 LIMIT_KEYS = ("length_rate", "angle_rate", "length_acceleration", "angle_acceleration", "force", "torque")
 OBJECTIVES = ("energy", "tip")
 ROBUST = ("worst", "mean")
+#: the objective (over its start value) of a trial point whose run left the valid domain
+FAILED = 1e3
 
 
 def _greville(n):
@@ -120,7 +122,7 @@ class _Joint:
         if not self.moves:
             zero = np.zeros((2, t.size))
             return zero, np.zeros((2, t.size, 0))
-        base = _pp(RestToRest(self.x0, self.x1, T, tuple([0.0] * self.n)))
+        base = _pp(RestToRest(self.x0, self.x1, T, tuple([self.x0] * self.n)))  # z = 0
         off = np.array([base(t, 1), base(t, 2)])
         B = np.empty((2, t.size, self.n))
         for i in range(self.n):
@@ -143,6 +145,7 @@ class _Problem:
         self.evaluations = 0
         self.batches = 0
         self.scale = 1.0
+        self.failed = 0
 
     def split(self, z):
         a = self.joints[0].n
@@ -172,8 +175,10 @@ class _Problem:
         loads = np.zeros((len(Z), nc, 2, self.grid if self.need_loads else 0))
         for i, r in enumerate(res):
             p, c = divmod(i, nc)
-            if r.status != 0:
-                raise RuntimeError(f"a planning run stopped early at t = {r.t[-1]:.4g} s: {r.message}")
+            if r.status != 0:  # left the valid domain (a wild trial point): a large value
+                F[p, c] = FAILED * self.scale
+                self.failed += 1
+                continue
             S, SD = r.s[-1:], r.sdot[-1:]
             meas = self.measures[c]
             F[p, c] = float((meas.energy if self.objective == "energy" else meas.tip_squares)(S, SD)[0])
