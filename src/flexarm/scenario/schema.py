@@ -175,6 +175,23 @@ PROFILES: dict[str, dict[str, Field]] = {
                        lo=_L["min_duration"], hi=_L["max_t_end"]),
         "initial": _F("number", "pos", "position at t = 0", default=0.0),
     },
+    "table": {
+        "times": _F("vector", "s", "increasing times of the table's rows (at least 2)", required=True,
+                    lo=-_L["max_t_end"], hi=_L["max_t_end"]),
+        "values": _F("vector", "pos", "the position (or, as a load, the force/torque) at each time", required=True),
+        "interpolation": _F("choice", "", "\"linear\" (a load only) or \"cubic\" (C2 spline, zero slope at both "
+                            "ends); the first/last value holds outside the times", default="linear",
+                            choices=_drives.TABLE_INTERPOLATIONS),
+    },
+    "spline": {
+        "initial": _F("number", "pos", "start position (at rest)", required=True),
+        "final": _F("number", "pos", "end position (at rest)", required=True),
+        "duration": _F("number", "s", "duration of the move", required=True, check="positive",
+                       lo=_L["min_duration"], hi=_L["max_t_end"]),
+        "start": _F("number", "s", "start time of the move", default=0.0, check="nonnegative", hi=_L["max_t_end"]),
+        "coefficients": _F("vector", "pos", "free interior control points of the clamped uniform quintic B-spline "
+                           "(none: the quintic 10t^3 - 15t^4 + 6t^5; flexarm.drives.RestToRest)", default=()),
+    },
     "free": {
         "initial": _F("number", "pos", "initial position", required=True),
         "rate": _F("number", "rate", "initial rate", default=0.0),
@@ -184,10 +201,12 @@ JOINT_INFO = {
     # joint: (description, position unit, rate unit, load key, load unit, load doc)
     "length": ("prismatic joint, coordinate L", "m", "m/s", "force", "N",
                "applied force F: a number, or a profile table (its position value is the force, e.g. "
-               "{ profile = \"smooth\", initial = 0, final = 5, duration = 1 }; compiled)"),
+               "{ profile = \"smooth\", initial = 0, final = 5, duration = 1 } or { profile = \"table\", "
+               "times = [0, 1, 2], values = [0, 5, 5] }; compiled)"),
     "angle": ("revolute joint, coordinate theta", "rad", "rad/s", "torque", "N m",
               "applied torque T: a number, or a profile table (its position value is the torque, e.g. "
-              "{ profile = \"sinusoid\", initial = 0, amplitude = 2, frequency = 1.5 }; compiled)"),
+              "{ profile = \"sinusoid\", initial = 0, amplitude = 2, frequency = 1.5 } or { profile = "
+              "\"table\", times = [0, 0.5, 1], values = [0, 2, 2] }; compiled)"),
 }
 DRIVE_CLASSES = {
     "constant": _drives.Constant,
@@ -195,6 +214,8 @@ DRIVE_CLASSES = {
     "smooth": _drives.Smooth,
     "sinusoid": _drives.Sinusoid,
     "spin_up": _drives.SpinUp,
+    "table": _drives.Table,
+    "spline": _drives.RestToRest,
 }
 MODEL_KEYS = {
     "total_length": "beam.total_length",
@@ -265,6 +286,8 @@ def scenario_keys() -> list[str]:
     for joint in JOINTS:
         keys.append(f"motion.{joint}")
         keys.extend(f"motion.{joint}.{k}" for k in ["profile", *profile_keys, JOINT_INFO[joint][3]])
+        load_keys = sorted({k for name, spec in PROFILES.items() if name != "free" for k in spec})
+        keys.extend(f"motion.{joint}.{JOINT_INFO[joint][3]}.{k}" for k in ["profile", *load_keys])
         degs = sorted({name + DEG_SUFFIX for spec in PROFILES.values() for name, f in spec.items()
                        if angle_unit(field_unit(f, joint))})
         keys.extend(f"motion.{joint}.{k}" for k in degs)
@@ -381,12 +404,14 @@ def _default_text(key: str, field: Field) -> str:
         return "(absent)"
     if isinstance(field.default, str):
         return f'"{field.default}"'
+    if isinstance(field.default, tuple):
+        return str(list(field.default))
     return f"{field.default:g}" if isinstance(field.default, float) else str(field.default)
 
 
 def _row(key, field, unit):
     unit_text = "" if unit in ("", "-") else unit
-    deg = angle_unit(unit)
+    deg = angle_unit(unit) if field.kind == "number" else None
     doc = field.doc + (f"; or `{key.rsplit('.', 1)[-1]}{DEG_SUFFIX}` in {deg}" if deg else "")
     return (f"| `{key}` | {_KIND_NAMES.get(field.kind, field.kind)} | {unit_text} | {_default_text(key, field)} "
             f"| {field_range(field, unit)} | {doc} |")
