@@ -92,7 +92,8 @@ def motion_end(drive) -> float | None:
     """The time [s] after which a drive no longer changes its motion, or None when it never
     stops: ``Constant`` 0; ``ConstantRate`` 0 with rate 0 (else None: it never stops);
     ``Smooth`` start + duration; ``SpinUp`` its duration (steady rotation after it);
-    ``Sinusoid`` 0 with amplitude 0, else None (periodic); a free joint, a user profile:
+    ``Sinusoid`` 0 with amplitude 0, else None (periodic); ``PiecewisePolynomial``,
+    ``RestToRest``, ``Table``: the last breakpoint; a free joint, a user profile:
     None (its motion is an output, give an explicit time)."""
     if isinstance(drive, (int, float)) and not isinstance(drive, bool):
         return 0.0  # a number is a locked joint
@@ -106,6 +107,8 @@ def motion_end(drive) -> float | None:
         return drive.duration
     if isinstance(drive, _drives.Sinusoid):
         return 0.0 if drive.amplitude == 0.0 else None
+    if isinstance(drive, (_drives.PiecewisePolynomial, _drives.RestToRest, _drives.Table)):
+        return float(drive.ppoly_breakpoints[-1])  # holds its end value from the last breakpoint on
     return None
 
 

@@ -292,7 +292,8 @@ class PlanResult:
         t_end = self.duration + 5.0 if t_end is None else float(t_end)
         if base is None:
             base = scenario_of_model(self.model, start=self.start)
-        changes = {"motion.length": joint(self.length), "motion.angle": joint(self.angle), "simulation.t_end": t_end}
+        changes = {"motion.length": joint(self.length), "motion.angle": joint(self.angle), "simulation.t_end": t_end,
+                   "initial.start": self.start}
         if output_step is not None:
             changes["simulation.output_step"] = output_step
         if not isinstance(base, Scenario):
@@ -306,16 +307,31 @@ class PlanResult:
                 f"{self.evaluations} runs in {self.batches} batches, {self.wall_time:.2f} s ({self.message})")
 
 
-def scenario_of_model(model: Model, start="auto"):
-    """A Scenario with ``model``'s parameters (beam, hub, tip, environment, model tables)."""
-    from ..scenario.scenario import default_scenario
+def scenario_of_model(model: Model, start="auto", title=None):
+    """A Scenario with ``model``'s parameters (every Model keyword through
+    :data:`flexarm.scenario.schema.MODEL_KEYS`), ``initial.start`` and still joints (the
+    planner replaces the motion)."""
+    from ..scenario.scenario import load_scenario
+    from ..scenario.schema import MODEL_KEYS
 
-    sc = default_scenario()
-    ch = {"beam.total_length": model.total_length, "beam.mass_per_length": model.mass_per_length,
-          "beam.flexural_rigidity": model.flexural_rigidity, "hub.inertia": model.hub_inertia,
-          "tip.mass": model.tip_mass, "environment.gravity": model.gravity, "model.n_modes": model.n_modes,
-          "model.variant": model.variant, "initial.start": start}
-    return sc.replace(ch)
+    data = {"title": title or "planned rest-to-rest motion (flexarm plan)"}
+    for name, key in MODEL_KEYS.items():
+        v = getattr(model, name)
+        if v is None:
+            continue
+        if isinstance(v, (tuple, list, np.ndarray)):
+            v = [float(x) for x in v]
+            if len(set(v)) == 1:
+                v = v[0]
+        elif isinstance(v, (np.floating, np.integer)):
+            v = v.item()
+        table, sub = key.split(".")
+        data.setdefault(table, {})[sub] = v
+    data["initial"] = {"start": start}
+    data["motion"] = {"length": {"profile": "constant", "initial": 0.5 * model.total_length},
+                      "angle": {"profile": "constant", "initial": 0.0}}
+    data["simulation"] = {"t_end": 1.0}
+    return load_scenario(data)
 
 
 def _models(model, uncertain):
