@@ -2,7 +2,8 @@
 
 Figures: :func:`plot_result` (one simulation), :func:`plot_paper_figure` (one of the paper's
 figures), :func:`plot_frequencies` (frequencies against a parameter), :func:`plot_sweep` (the
-cases of a sweep), :func:`plot_campbell` (a Campbell table) and :func:`animate` (GIF/MP4).
+cases of a sweep), :func:`plot_campbell` (a Campbell table), :func:`plot_plan` (planned motions
+side by side) and :func:`animate` (GIF/MP4).
 
 Conventions: matplotlib is imported inside the functions, so ``import flexarm`` and ``flexarm
 --help`` never pay for it. A figure written to a file is a plain
@@ -36,8 +37,8 @@ except ImportError:  # loaded by its path (the figure helper of flexarm.plot_wor
 #: the file formats the figures are written in (by the path's suffix)
 FORMATS = ("png", "pdf", "svg")
 
-__all__ = ["plot_result", "plot_paper_figure", "plot_frequencies", "plot_sweep", "plot_campbell", "animate",
-           "new_figure", "save_figure"]
+__all__ = ["plot_result", "plot_paper_figure", "plot_frequencies", "plot_sweep", "plot_campbell", "plot_plan",
+           "animate", "new_figure", "save_figure"]
 
 
 def new_figure(path, figsize):
@@ -344,3 +345,39 @@ def animate(res, path, scale=10.0, fps=20, n_frames=None, dpi=80):
     with atomic_path(path) as tmp:  # (the writers pick the format from the writer, not the name)
         anim.save(str(tmp), writer=writer, dpi=dpi)
     return len(idx)
+
+
+def plot_plan(results, ax=None, path=None, title=None, *, dpi=None):
+    """Planned motions side by side (``results``: label -> result, e.g. smooth / shaped /
+    optimized): the tip deflection [mm], the free length L [m] and the hub angle theta [deg]
+    against time, with each motion's end marked on the tip panel (``result.motion_end`` if the
+    result has it). ``ax``: three axes to draw into (else a new figure). Returns the figure;
+    writes it to ``path`` when given."""
+    if ax is None:
+        fig = new_figure(path, (8.0, 7.0))
+        axes = fig.subplots(3, 1, sharex=True)
+        own = True
+    else:
+        axes = list(ax)
+        if len(axes) != 3:
+            raise ValueError(f"ax must be three axes (tip, length, angle), got {len(axes)}")
+        fig, own = axes[0].figure, False
+    for label, res in results.items():
+        (line,) = axes[0].plot(res.t, np.asarray(res.tip_deflection) * 1e3, lw=1.0, label=label)
+        axes[1].plot(res.t, res.length, lw=1.0, color=line.get_color())
+        axes[2].plot(res.t, np.degrees(res.angle), lw=1.0, color=line.get_color())
+        end = getattr(res, "motion_end", None)
+        if end is not None:
+            axes[0].axvline(end, color=line.get_color(), lw=0.6, ls=":")
+    axes[0].set_ylabel("tip deflection [mm]")
+    axes[1].set_ylabel("L [m]")
+    axes[2].set_ylabel("theta [deg]")
+    axes[2].set_xlabel("t [s]")
+    for a in axes:
+        a.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=2)
+    if title:
+        axes[0].set_title(title, fontsize=9)
+    if own:
+        fig.tight_layout()
+    return save_figure(fig, path, 100 if dpi is None else dpi)
