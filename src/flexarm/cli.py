@@ -9,6 +9,16 @@
                      [--length-min L] [--length-max L] [--rate-min W] [--rate-max W]
     flexarm fmu SCENARIO.toml [--out FILE.fmu]            an FMI 2.0 Co-Simulation FMU of the scenario
     flexarm bench [--quick] [--json FILE]                 the benchmark suite (repository checkout)
+    flexarm plan SCENARIO.toml [--duration T | --min-time --residual R] [--limit KEY=VALUE ...]
+                 [--uncertain KEY=V1,V2,... ...] [--out DIR]  a rest-to-rest motion with no residual vibration
+
+``plan`` takes the joints' initial and final positions (and the duration) from the scenario's
+motion (``smooth``, ``spline`` or ``constant`` profiles), plans the move with
+:func:`flexarm.planning.plan_motion` and writes ``<name>_planned.toml`` (the scenario with the
+planned ``spline`` motion: ``flexarm run`` runs it), ``<name>_plan.csv`` and ``<name>_plan.png``
+(smooth vs ZV/ZVD/EI-shaped vs optimized, each re-simulated from its drives:
+:func:`flexarm.planning.compare`); exit code 1 when the plan misses a limit or the residual bound
+(the files are written all the same).
 
 ``run`` (and ``modes``, ``animate``, ``campbell``) on a file with a ``[sweep]`` table use its base
 case (the file without the table); ``run`` says so in a note on stderr (not with -q). ``sweep``
@@ -306,6 +316,91 @@ def cmd_reproduce(args) -> int:
     return EXIT_OK
 
 
+def _key_value(text, what):
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise _UserError(f"{what}: expected KEY=VALUE, got {text!r}")
+    return key.strip(), value
+
+
+def _cli_number(text, what, positive=False):
+    try:
+        return _number(text, positive=positive)
+    except argparse.ArgumentTypeError as exc:
+        raise _UserError(f"{what}: {exc}") from None
+
+
+def cmd_plan(args) -> int:
+    from . import drives as dr
+    from .planning import compare as cmp
+    from .planning.optimize import LIMIT_KEYS, plan_motion
+    from .plots import plot_plan
+
+    sc = _load(args.scenario).base()
+    stem = Path(args.scenario).stem
+    init = sc.data["initial"]
+    if any(k in init for k in ("tip_deflection", "q", "q_rate")):
+        raise _UserError("initial: flexarm plan starts from rest or the static equilibrium (initial.start); remove "
+                         "initial.tip_deflection / q / q_rate")
+    ends, durations = [], []
+    for name, d in zip(("motion.length", "motion.angle"), sc.drives()):
+        if isinstance(d, dr.Constant):
+            ends.append((d.initial, d.initial))
+        elif isinstance(d, (dr.Smooth, dr.RestToRest)):
+            ends.append((d.initial, d.final))
+            durations.append(d.duration)
+        else:
+            raise _UserError(f"{name}: flexarm plan needs a rest-to-rest profile (smooth, spline) or constant, "
+                             f"got {type(d).__name__}")
+    limits = {}
+    for text in args.limit or []:
+        key, value = _key_value(text, "--limit")
+        if key not in LIMIT_KEYS:
+            raise _UserError(f"--limit: unknown key {key!r} (one of {', '.join(LIMIT_KEYS)})")
+        limits[key] = _cli_number(value, f"--limit {key}", positive=True)
+    uncertain = {}
+    for text in args.uncertain or []:
+        key, value = _key_value(text, "--uncertain")
+        uncertain[key] = [_cli_number(v, f"--uncertain {key}") for v in value.split(",") if v.strip()]
+    if args.min_time and args.residual is None:
+        raise _UserError("--min-time needs --residual R (the bound on the residual tip amplitude [m])")
+    T = args.duration if args.duration is not None else (max(durations) if durations else None)
+    if T is None and not args.min_time:
+        raise _UserError("no duration: give --duration T (the scenario's joints do not move)")
+    start = init.get("start", "auto")
+    try:
+        plan = plan_motion(sc.model(), ends[0], ends[1], T, limits=limits, objective=args.objective,
+                           uncertain=uncertain or None, robust=args.robust, n_coefficients=args.coefficients,
+                           min_time=args.min_time, residual=args.residual, start=start, max_iter=args.max_iter)
+    except ValueError as exc:
+        raise _UserError(str(exc)) from None
+    out = _outdir(args)
+    toml_path = out.target(f"{stem}_planned.toml")
+    csv_path, png_path = out.target(f"{stem}_plan.csv"), out.target(f"{stem}_plan.{args.format}")
+    planned = plan.to_scenario(base=sc, t_end=plan.duration + args.window)
+    with out.atomic(toml_path.name) as tmp:
+        Path(tmp).write_text(planned.to_toml())
+    base = cmp.baseline_drives(ends[0], ends[1], plan.duration)
+    motions = {"smooth": base}
+    for name in ("zv", "zvd", "ei"):
+        motions[f"{name.upper()} shaped"] = cmp.shaped_drives(sc.model(), base, name)[0]
+    motions["optimized"] = (plan.length, plan.angle)
+    table = cmp.compare(sc.model(), motions, window=args.window, start=start,
+                        costs={"optimized": (plan.evaluations, plan.wall_time)},
+                        uncertain_models=plan.models[1:] if len(plan.models) > 1 else None)
+    table.to_csv(csv_path)
+    plot_plan(table.results, path=png_path, title=clean(sc.title or stem, 200), dpi=args.dpi)
+    _say(args, clean(sc.title or stem))
+    _say(args, plan.summary())
+    _say(args, table.table())
+    _say(args, f"wrote {toml_path}, {csv_path} and {png_path}")
+    _note(args, out.note())
+    if not plan.success:
+        print(f"flexarm: the plan does not meet its limits or residual bound: {clean(plan.message)}", file=sys.stderr)
+        return EXIT_EARLY_STOP
+    return EXIT_OK
+
+
 def cmd_modes(args) -> int:
     import numpy as np
 
@@ -594,6 +689,35 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quick", action="store_true", help="fewer repeats and cases (about a minute)")
     r.add_argument("--json", help="also write the table as JSON to this file")
     r.set_defaults(func=cmd_bench)
+
+    r = sub.add_parser("plan", parents=[quiet], help="plan a rest-to-rest motion with no residual vibration",
+                       description="Plan a rest-to-rest move of the scenario's joints (their initial and final "
+                                   "positions) that leaves (nearly) no vibration: optimized on the nonlinear "
+                                   "model (flexarm.planning.plan_motion). Writes <name>_planned.toml (runnable "
+                                   "with flexarm run), <name>_plan.csv and <name>_plan.png (smooth vs "
+                                   "ZV/ZVD/EI-shaped vs optimized) and prints the table.")
+    r.add_argument("scenario", help="scenario TOML file (smooth, spline or constant joint profiles)")
+    r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
+    g = r.add_mutually_exclusive_group()
+    g.add_argument("--duration", type=_positive, help="duration T of the move [s] (default: the scenario's)")
+    g.add_argument("--min-time", action="store_true", help="the shortest duration with residual <= --residual")
+    r.add_argument("--residual", type=_positive, help="bound on the residual tip amplitude [m]")
+    r.add_argument("--limit", action="append", metavar="KEY=VALUE",
+                   help="a limit, repeatable: length_rate [m/s], angle_rate [rad/s], length_acceleration "
+                        "[m/s^2], angle_acceleration [rad/s^2], force [N], torque [N m]")
+    r.add_argument("--uncertain", action="append", metavar="KEY=V1,V2,...",
+                   help="robust planning over Model parameter values, repeatable (e.g. tip_mass=0.5,1,1.5)")
+    r.add_argument("--robust", choices=("worst", "mean"), default="worst", help="robust objective (default worst)")
+    r.add_argument("--objective", choices=("energy", "tip"), default="energy",
+                   help="vibration energy or squared modal tip amplitudes left at T (default energy)")
+    r.add_argument("--coefficients", type=_ranged(1, 40, integer=True), default=6,
+                   help="free spline control points per moving joint (default 6)")
+    r.add_argument("--max-iter", type=_ranged(1, 10000, integer=True), default=60,
+                   help="optimizer iterations per duration (default 60)")
+    r.add_argument("--window", type=_positive, default=5.0,
+                   help="simulated time after the motion for the residual [s] (default 5)")
+    _figure_options(r, "figure")
+    r.set_defaults(func=cmd_plan)
 
     r = sub.add_parser("animate", parents=[quiet], help="animate a scenario (GIF, or MP4 with ffmpeg)",
                        description="Animate the arm in the inertial frame: hub, the part behind the hub, the "
