@@ -1,0 +1,184 @@
+"""plan_motion on small cases with known answers, verified by independent runs of the written
+scenario files (load_scenario(...).run() measured with flexarm.metrics), and the CLI.
+
+Known solution used: for a single undamped mode of frequency w, a cycloidal rest-to-rest move
+whose duration is an integer number m >= 2 of periods leaves no residual vibration (the Fourier
+transform of its acceleration sin(2 pi t/T) on [0, T] vanishes at w = 2 pi m/T), while half-integer
+multiples leave a large one. A planner that regressed would not find the near-zero residual at
+2.5 periods.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import flexarm
+from flexarm import metrics
+from flexarm.drives import Constant, Smooth
+from flexarm.planning import FinalStateResidual, design_mode, zv
+from flexarm.planning.optimize import kinematic_min_duration, plan_motion
+from flexarm.planning.shaping import ShapedProfile, shape
+
+BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)
+L, TH = 2.5, 0.05
+
+
+@pytest.fixture(scope="module")
+def one_mode():
+    m = flexarm.Model(**BEAM, n_modes=1)
+    w, _ = design_mode(m, L, TH)
+    return m, 2 * math.pi / w
+
+
+def residual_of(res, t_w):
+    return float(metrics.evaluate([res], ["residual_vibration"], window_start=t_w)["residual_vibration"][0])
+
+
+def test_design_frequency_is_the_cantilever_frequency():
+    m = flexarm.Model(**BEAM, n_modes=4)
+    w, z = design_mode(m, L)
+    # clamped-free first root 1.87510^2 (Blevins), EI/(rho L^4)
+    assert w == pytest.approx(1.8751041 ** 2 * math.sqrt(756.65 / (4.015 * L ** 4)), rel=2e-4)
+    assert z == 0.0
+
+
+def test_cycloid_premise_and_the_planner_finds_near_zero_residual(one_mode, tmp_path):
+    m, P = one_mode
+    # the premise, on the nonlinear model: 2 periods ~ 0, 2.5 periods large
+    r2 = flexarm.simulate(m, Constant(L), Smooth(0, TH, 2 * P), 5 * P)
+    r25 = flexarm.simulate(m, Constant(L), Smooth(0, TH, 2.5 * P), 5.5 * P)
+    big = residual_of(r25, 2.5 * P)
+    assert residual_of(r2, 2 * P) < 1e-3 * big and big > 1e-3
+    plan = plan_motion(m, L, (0, TH), 2.5 * P, n_coefficients=3, max_iter=30)
+    assert plan.success
+    assert plan.residual < 1e-4 * big
+    assert plan.evaluations > 0 and plan.batches > 0 and plan.wall_time > 0
+    # independent check: the written scenario file, loaded and run (not the planner's objective)
+    path = tmp_path / "planned.toml"
+    path.write_text(plan.to_scenario(t_end=5.5 * P).to_toml())
+    sc = flexarm.load_scenario(path)
+    res = sc.run(output_step=P / 200)
+    got = residual_of(res, 2.5 * P)
+    assert got < 1e-4 * big
+    assert got == pytest.approx(plan.residual, rel=0.05, abs=1e-9)
+    # the planner's final-state measure is metrics' modal-energy amplitude
+    amp = metrics.evaluate([res], ["residual_amplitude"], window_start=2.5 * P)["residual_amplitude"][0]
+    assert amp == pytest.approx(plan.residual, rel=1e-3, abs=1e-10)
+
+
+def test_final_state_residual_matches_metrics_and_a_long_run():
+    m = flexarm.Model(**BEAM, tip_mass=1.0, n_modes=3)
+    r = flexarm.simulate(m, Smooth(1.8, 2.6, 2.0), Smooth(0, 0.6, 2.0), 12.0, output_step=0.002)
+    R = FinalStateResidual(m, 2.6, 0.6)
+    i = np.searchsorted(r.t, 2.0)
+    amp = R.tip_amplitude(r.s[i], r.sdot[i])[0]
+    assert amp == pytest.approx(metrics.evaluate([r], ["residual_amplitude"], window_start=2.0)
+                                ["residual_amplitude"][0], rel=1e-9)
+    # over 10 s the modes come close to adding up: the half peak-to-peak approaches the bound
+    hp2p = residual_of(r, 2.0)
+    assert 0.9 * amp < hp2p <= amp * (1 + 1e-3)
+    # energy = kinetic + strain energy of the vibration (the run's own energies, no gravity)
+    E = R.energy(r.s[-1], r.sdot[-1])[0]
+    assert E == pytest.approx(r.kinetic_energy[-1] + r.strain_energy[-1], rel=1e-6)
+
+
+def test_zv_shaped_slew_on_the_nonlinear_model(one_mode):
+    m, P = one_mode
+    w, z = design_mode(m, L, TH)
+    base = Smooth(0, TH, 2.5 * P)
+    cmd = shape(base, zv(w, z))
+    py = ShapedProfile(base, zv(w, z))
+    t = np.linspace(0, 3.2 * P, 97)
+    a, b = np.array([cmd.evaluate(x) for x in t]), np.array([py.evaluate(x) for x in t])
+    # quintic Hermite: exact at the knots, O(h^3 jump) where the base's jerk jumps (its ends)
+    peak = np.abs(b).max(axis=0)
+    assert np.all(np.abs(a - b).max(axis=0) <= np.array([1e-6, 1e-4, 1e-2]) * peak)
+    end = 2.5 * P + 0.5 * P
+    r0 = flexarm.simulate(m, Constant(L), base, end + 3 * P)
+    r1 = flexarm.simulate(m, Constant(L), cmd, end + 3 * P)
+    assert residual_of(r1, end) < 2e-3 * residual_of(r0, end)
+
+
+def test_robust_plan_over_tip_mass(one_mode):
+    m, P = one_mode
+    masses = [0.0, 0.3]
+    robust = plan_motion(m, L, (0, TH), 2.5 * P, n_coefficients=4, uncertain={"tip_mass": masses}, max_iter=40)
+    nominal = plan_motion(m, L, (0, TH), 2.5 * P, n_coefficients=4, max_iter=40)
+    assert len(robust.residuals) == 2
+    worst_nominal = max(residual_of(nominal.simulate(5.5 * P, model=flexarm.Model(**BEAM, n_modes=1, tip_mass=mm)),
+                                    2.5 * P) for mm in masses)
+    worst_robust = max(residual_of(robust.simulate(5.5 * P, model=flexarm.Model(**BEAM, n_modes=1, tip_mass=mm)),
+                                   2.5 * P) for mm in masses)
+    assert worst_robust < 0.1 * worst_nominal
+    assert worst_robust == pytest.approx(robust.residual, rel=0.05, abs=1e-9)
+
+
+def test_min_time_under_limits(one_mode):
+    m, P = one_mode
+    lim = dict(angle_rate=0.08, angle_acceleration=0.2)
+    t_kin = kinematic_min_duration(TH, 0.08, 0.2)
+    assert t_kin == pytest.approx(TH / 0.08 + 0.08 / 0.2)  # rate-limited bang-bang
+    plan = plan_motion(m, L, (0, TH), None, limits=lim, min_time=True, residual=1e-6, n_coefficients=4,
+                       max_iter=30, time_tolerance=0.1)
+    assert plan.success
+    assert plan.duration >= t_kin
+    assert plan.peaks["angle_rate"] <= 0.08 * (1 + 1e-6) and plan.peaks["angle_acceleration"] <= 0.2 * (1 + 1e-6)
+    r = plan.simulate(plan.duration + 3 * P)
+    assert residual_of(r, plan.duration) <= 1.05e-6
+    shorter = [h for h in plan.history if h["T"] < plan.duration]
+    assert shorter and not any(h["feasible"] for h in shorter)
+
+
+def test_bad_input_names_the_parameter(one_mode):
+    m, P = one_mode
+    with pytest.raises(ValueError, match="objective"):
+        plan_motion(m, L, (0, TH), 1.0, objective="fast")
+    with pytest.raises(ValueError, match="limits"):
+        plan_motion(m, L, (0, TH), 1.0, limits={"speed": 1.0})
+    with pytest.raises(ValueError, match="uncertain"):
+        plan_motion(m, L, (0, TH), 1.0, uncertain={"mass": [1.0]})
+    with pytest.raises(ValueError, match="nothing to plan"):
+        plan_motion(m, L, TH, 1.0)
+    with pytest.raises(ValueError, match="residual"):
+        plan_motion(m, L, (0, TH), 1.0, min_time=True)
+    with pytest.raises(ValueError, match="angle"):
+        plan_motion(m, L, "up", 1.0)
+
+
+def test_cli_plan_writes_a_runnable_scenario(one_mode, tmp_path):
+    from flexarm.cli import main
+
+    m, P = one_mode
+    src = tmp_path / "slew.toml"
+    src.write_text(f"""title = "slew"
+[beam]
+total_length = 3.657
+mass_per_length = 4.015
+flexural_rigidity = 756.65
+[model]
+n_modes = 1
+[motion.length]
+profile = "constant"
+initial = {L}
+[motion.angle]
+profile = "smooth"
+initial = 0.0
+final = {TH}
+duration = {2.5 * P}
+[simulation]
+t_end = {5 * P}
+""")
+    out = tmp_path / "out"
+    assert main(["plan", str(src), "--coefficients", "3", "--window", str(3 * P), "--out", str(out), "-q"]) == 0
+    planned = out / "slew_planned.toml"
+    assert (out / "slew_plan.csv").exists() and (out / "slew_plan.png").exists()
+    res = flexarm.load_scenario(planned).run(output_step=P / 200)
+    base = flexarm.simulate(m, Constant(L), Smooth(0, TH, 2.5 * P), 5.5 * P)
+    assert residual_of(res, 2.5 * P) < 1e-4 * residual_of(base, 2.5 * P)
+    rows = (out / "slew_plan.csv").read_text().splitlines()
+    assert rows[0].startswith("motion,duration [s],residual_vibration [m]") and len(rows) == 6
+    assert main(["plan", str(src), "--limit", "speed=1", "--out", str(out), "-q"]) == 2
+    assert main(["plan", str(src), "--min-time", "--out", str(out), "-q"]) == 2
