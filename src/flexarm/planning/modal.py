@@ -91,6 +91,19 @@ class FinalStateResidual:
         etad = SD[:, 2:] @ self.M @ self.Phi
         return np.hypot(eta, etad / self.omega)
 
+    def vector(self, S, SD, kind="energy"):
+        """Per row a vector r (2k,) whose squared norm is :meth:`energy` (``kind="energy"``:
+        r = (omega_j eta_j, eta'_j)/sqrt(2)) or :meth:`tip_squares` (``"tip"``: r = u_j (eta_j,
+        eta'_j/omega_j)); linear in the final state (the optimizer's least-squares residual)."""
+        S, SD = np.atleast_2d(S), np.atleast_2d(SD)
+        eta = (S[:, 2:] - self.q_static) @ self.M @ self.Phi
+        etad = SD[:, 2:] @ self.M @ self.Phi
+        if kind == "energy":
+            return np.hstack([self.omega * eta, etad]) / np.sqrt(2.0)
+        if kind == "tip":
+            return np.hstack([self.tip * eta, self.tip * etad / self.omega])
+        raise ValueError(f"kind must be 'energy' or 'tip', got {kind!r}")
+
     def energy(self, S, SD):
         """sum_j E_j [J] per row."""
         return 0.5 * np.sum((self.omega * self.modal_amplitudes(S, SD)) ** 2, axis=1)

@@ -35,6 +35,7 @@ import dataclasses
 import itertools
 import math
 import time
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -50,6 +51,10 @@ __all__ = ["plan_motion", "PlanResult", "LIMIT_KEYS", "OBJECTIVES", "kinematic_m
 LIMIT_KEYS = ("length_rate", "angle_rate", "length_acceleration", "angle_acceleration", "force", "torque")
 OBJECTIVES = ("energy", "tip")
 ROBUST = ("worst", "mean")
+#: times of the kinematic-limit grid over [0, T], and the margin the constraints keep below a
+#: limit (relative) so that the peaks between the grid's times stay within it
+KIN_GRID = 801
+KIN_MARGIN = 1e-3
 #: the objective (over its start value) of a trial point whose run left the valid domain
 FAILED = 1e3
 
@@ -156,7 +161,8 @@ class _Problem:
         return self.joints[0].drive(zl, self.T), self.joints[1].drive(za, self.T)
 
     def run(self, Z):
-        """Objective values (len(Z), cases) and loads (len(Z), cases, 2, grid) of the points Z."""
+        """Residual vectors (len(Z), cases, 2k) (normalized: sum of squares = objective / scale)
+        and loads (len(Z), cases, 2, grid) of the points Z, in one simulate_batch call."""
         from ..integrate.batch import simulate_batch
 
         ms, Ls, As = [], [], []
@@ -171,43 +177,158 @@ class _Problem:
         self.evaluations += len(res)
         self.batches += 1
         nc = len(self.models)
-        F = np.empty((len(Z), nc))
+        k2 = 2 * self.models[0].n_modes
+        R = np.empty((len(Z), nc, k2))
         loads = np.zeros((len(Z), nc, 2, self.grid if self.need_loads else 0))
         for i, r in enumerate(res):
             p, c = divmod(i, nc)
             if r.status != 0:  # left the valid domain (a wild trial point): a large value
-                F[p, c] = FAILED * self.scale
+                R[p, c] = math.sqrt(FAILED / k2)
                 self.failed += 1
                 continue
-            S, SD = r.s[-1:], r.sdot[-1:]
-            meas = self.measures[c]
-            F[p, c] = float((meas.energy if self.objective == "energy" else meas.tip_squares)(S, SD)[0])
+            R[p, c] = self.measures[c].vector(r.s[-1:], r.sdot[-1:], self.objective)[0] / math.sqrt(self.scale)
             if self.need_loads:
                 loads[p, c, 0], loads[p, c, 1] = r.force, r.torque
-        return F / self.scale, loads
+        return R, loads
 
     def point(self, z, grad):
+        """{R (cases, 2k), F (cases,), loads} at z, with grad also dR (cases, 2k, n), dF (cases, n)
+        and dloads (cases, 2, grid, n) by forward differences (one batch of n + 1 points, or n
+        when the value is cached)."""
         key = np.asarray(z, dtype=float).tobytes()
         hit = self.cache.get(key)
         if hit is not None and (not grad or "dF" in hit):
             return hit
         z = np.asarray(z, dtype=float)
+        steps = [z + self.h * e for e in np.eye(self.n)] if grad else []
         if hit is None:
-            if grad:
-                Z = [z] + [z + self.h * e for e in np.eye(self.n)]
-            else:
-                Z = [z]
-            F, loads = self.run(Z)
-            hit = dict(F=F[0], loads=loads[0])
-            if grad:
-                hit["dF"] = ((F[1:] - F[0]) / self.h).T  # (cases, n)
-                hit["dloads"] = np.moveaxis((loads[1:] - loads[0]) / self.h, 0, -1)  # (cases, 2, grid, n)
+            R, loads = self.run([z] + steps)
+            hit = dict(R=R[0], F=np.sum(R[0] ** 2, axis=1), loads=loads[0])
+            R, loads = R[1:], loads[1:]
         else:  # value cached, the gradient asked for now
-            F, loads = self.run([z + self.h * e for e in np.eye(self.n)])
-            hit["dF"] = ((F - hit["F"]) / self.h).T
-            hit["dloads"] = np.moveaxis((loads - hit["loads"]) / self.h, 0, -1)
+            R, loads = self.run(steps)
+        if grad:
+            dR = np.moveaxis((R - hit["R"]) / self.h, 0, -1)  # (cases, 2k, n)
+            hit["dR"] = dR
+            hit["dF"] = 2.0 * np.einsum("cm,cmn->cn", hit["R"], dR)
+            hit["dloads"] = np.moveaxis((loads - hit["loads"]) / self.h, 0, -1)  # (cases, 2, grid, n)
         self.cache[key] = hit
         return hit
+
+
+def _gauss_newton(prob, z0, bounds, lin, load_rows, worst, max_iter, ftol=1e-12):
+    """Levenberg-Marquardt steps on the least-squares residual of the final state, with the
+    linear constraints ``lin`` = (A, b) (A z + b >= 0), the load limits linearized from the same
+    finite differences, and bounds. Each step solves the local model
+    min sum_c |r_c + J_c dz|^2 + mu |dz|^2 (robust worst: min s + mu |dz|^2 with
+    |r_c + J_c dz|^2 <= s) under the constraints with SLSQP (no simulation), then one batch
+    evaluates the trial point; accepted steps get their Jacobian from one more batch.
+    Returns (z, iterations, message)."""
+    from scipy.optimize import minimize
+
+    n = prob.n
+    lo = np.array([b[0] for b in bounds[:n]])
+    hi = np.array([b[1] for b in bounds[:n]])
+    z = np.clip(np.asarray(z0, dtype=float), lo, hi)
+    P = prob.point(z, True)
+
+    def merit(F):
+        return float(np.max(F)) if worst else float(np.mean(F))
+
+    def load_ok(P, tol=1e-6):
+        return all(np.all(np.abs(P["loads"][:, idx, :]) <= lim * (1 + tol)) for idx, lim in load_rows)
+
+    f = merit(P["F"])
+    JJ = np.einsum("cmn,cmk->nk", P["dR"], P["dR"])
+    mu = 1e-6 * max(1e-300, float(np.trace(JJ)) / n)
+    msg = "iteration limit reached"
+    it = 0
+    for it in range(1, int(max_iter) + 1):
+        r, J = P["R"], P["dR"]
+        nc = r.shape[0]
+        cons = []
+        if lin is not None:  # the rows near their limit now, more if the step violates others
+            A, b = lin
+            rows = np.flatnonzero(A @ z + b < 0.5)
+            lin_con = dict(type="ineq", fun=lambda d: A[rows] @ (z + d[:n]) + b[rows],
+                           jac=lambda d: np.hstack([A[rows], np.zeros((rows.size, d.size - n))]))
+            cons.append(lin_con)
+        for idx, lim in load_rows:
+            L0, dL = P["loads"][:, idx, :].reshape(-1), P["dloads"][:, idx].reshape(-1, n)
+
+            def lc(d, L0=L0, dL=dL, lim=lim):
+                v = (L0 + dL @ d[:n]) / lim
+                return np.r_[1.0 - v, 1.0 + v]
+
+            def lj(d, dL=dL, lim=lim):
+                Jl = np.vstack([-dL, dL]) / lim
+                return np.hstack([Jl, np.zeros((Jl.shape[0], d.size - n))])
+
+            cons.append(dict(type="ineq", fun=lc, jac=lj))
+        if worst:
+            def qc(d):
+                e = r + np.einsum("cmn,n->cm", J, d[:n])
+                return d[n] - np.sum(e * e, axis=1)
+
+            def qj(d):
+                e = r + np.einsum("cmn,n->cm", J, d[:n])
+                return np.hstack([-2.0 * np.einsum("cm,cmn->cn", e, J), np.ones((nc, 1))])
+
+            cons.append(dict(type="ineq", fun=qc, jac=qj))
+
+            def mfun(d):
+                return d[n] + mu * float(d[:n] @ d[:n])
+
+            def mjac(d):
+                return np.r_[2.0 * mu * d[:n], 1.0]
+
+            d0 = np.r_[np.zeros(n), f]
+            bnds = [(l_ - zi, h_ - zi) for l_, h_, zi in zip(lo, hi, z)] + [(0.0, None)]
+        else:
+            H = np.einsum("cmn,cmk->nk", J, J) / nc
+            g = np.einsum("cm,cmn->n", r, J) / nc
+            c0 = float(np.mean(np.sum(r * r, axis=1)))
+
+            def mfun(d):
+                return c0 + 2.0 * g @ d + d @ H @ d + mu * float(d @ d)
+
+            def mjac(d):
+                return 2.0 * g + 2.0 * H @ d + 2.0 * mu * d
+
+            d0 = np.zeros(n)
+            bnds = [(l_ - zi, h_ - zi) for l_, h_, zi in zip(lo, hi, z)]
+        for _ in range(6):
+            sub = minimize(mfun, d0, jac=mjac, method="SLSQP", constraints=cons, bounds=bnds,
+                           options=dict(maxiter=200, ftol=1e-16))
+            if lin is None:
+                break
+            bad = np.flatnonzero(A @ (z + sub.x[:n]) + b < -1e-9)
+            if bad.size == 0:
+                break
+            rows = np.union1d(rows, np.clip(np.r_[bad - 2, bad - 1, bad, bad + 1, bad + 2], 0, A.shape[0] - 1))
+        d = sub.x[:n]
+        e = r + np.einsum("cmn,n->cm", J, d)
+        pred = merit(np.sum(e * e, axis=1))
+        Pt = prob.point(z + d, False)
+        ft = merit(Pt["F"])
+        if ft < f and (not load_rows or load_ok(Pt) or not load_ok(P)):
+            rho = (f - ft) / max(f - pred, 1e-300)
+            small = (f - ft) <= 1e-6 * f
+            z, f = z + d, ft
+            P = prob.point(z, True)
+            mu = mu / 3.0 if rho > 0.75 else (mu * 2.0 if rho < 0.25 else mu)
+            if f <= ftol:
+                msg = f"objective below {ftol:g} of its start value"
+                break
+            if small:
+                msg = "converged (relative decrease below 1e-6)"
+                break
+        else:
+            mu = max(mu * 4.0, 1e-12)
+            if float(d @ d) < 1e-24:
+                msg = "converged (no step)"
+                break
+    return z, it, msg
 
 
 @dataclasses.dataclass
@@ -370,7 +491,7 @@ def _limits(limits):
 def plan_motion(model: Model, length, angle, duration=None, *, limits=None, objective="energy", uncertain=None,
                 robust="worst", n_coefficients=6, min_time=False, residual=None, start="auto", rtol=1e-9,
                 atol=1e-12, max_iter=60, fd_step=1e-6, grid_points=121, initial=None, max_duration=None,
-                time_tolerance=0.02, z_bound=0.5) -> PlanResult:
+                time_tolerance=0.02, z_bound=0.5, method="gauss-newton") -> PlanResult:
     """Plan a rest-to-rest move of both joints that leaves (nearly) no vibration.
 
     Parameters
@@ -413,6 +534,12 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
         Forward-difference step in the dimensionless z.
     initial : PlanResult or sequence, optional
         Start values of z (a previous plan's, or an array).
+    method : {"gauss-newton", "slsqp"}
+        ``"gauss-newton"`` (default): Levenberg-Marquardt steps on the final-state residual
+        vector (whose squared norm is the objective), each a small constrained subproblem
+        solved without simulations, one batch per trial point and one per Jacobian;
+        ``"slsqp"``: SciPy's SLSQP on the objective with its finite-difference gradient
+        (quasi-Newton; many more runs, kept for comparison: benchmarks/planning.py).
     z_bound : float
         Bounds of the dimensionless control points: -z_bound <= z_i <= 1 + z_bound (keeps the
         optimizer's trial moves within a plausible overshoot of the positions).
@@ -424,6 +551,8 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
     from scipy.optimize import minimize
 
     wall0 = time.perf_counter()
+    if method not in ("gauss-newton", "slsqp"):
+        raise ValueError(f"method must be 'gauss-newton' or 'slsqp', got {method!r}")
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {list(OBJECTIVES)}, got {objective!r}")
     if robust not in ROBUST:
@@ -463,7 +592,7 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
         T = check_real("duration", T, positive=True)
         grid = int(grid_points)
         prob = _Problem(models, joints, T, objective, measures, need_loads, grid, sim_kw, fd_step)
-        tg = np.linspace(0.0, T, 4 * grid)
+        tg = np.linspace(0.0, T, KIN_GRID)
         # linear constraints of the kinematic limits: lim - |offset + B z| >= 0
         A_rows, b_rows = [], []
         for ji, (j, rk, ak) in enumerate(((joints[0], "length_rate", "length_acceleration"),
@@ -476,9 +605,9 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
                 if key in lim:
                     Bf = np.zeros((tg.size, n))
                     Bf[:, cols] = B[d]
-                    for sgn in (1.0, -1.0):
+                    for sgn in (1.0, -1.0):  # (a margin for the peaks between the grid's times)
                         A_rows.append(-sgn * Bf / lim[key])
-                        b_rows.append(1.0 - sgn * off[d] / lim[key])
+                        b_rows.append(1.0 - KIN_MARGIN - sgn * off[d] / lim[key])
         worst = robust == "worst" and len(models) > 1
         nv = n + (1 if worst else 0)
         prob.scale = max(1e-300, float(np.max(prob.point(z_start, False)["F"])))
@@ -534,19 +663,42 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
 
             x0 = np.array(z_start, dtype=float)
         bounds = [b for j in joints for b in j.bounds(z_bound)] + ([(0.0, None)] if worst else [])
-        sol = minimize(fun, x0, jac=jac, method="SLSQP", constraints=cons, bounds=bounds,
-                       options=dict(maxiter=int(max_iter), ftol=1e-14))
-        z = sol.x[:n]
-        P = prob.point(z, False)
-        # constraint check at the answer
-        viol = 0.0
-        for c in cons:
-            if c["fun"] is not None:
-                viol = max(viol, float(-np.min(c["fun"](sol.x)))) if c["fun"] is not fun else viol
+        z_start = np.asarray(z_start, dtype=float)
+        if A_rows:  # a start inside the kinematic limits: the nearest point of the feasible set
+            A_all, b_all = np.vstack(A_rows), np.concatenate(b_rows)
+            if np.any(A_all @ z_start + b_all < 0):
+                lo_hi = bounds[:n]
+                proj = minimize(lambda x: float((x - z_start) @ (x - z_start)), np.clip(
+                    z_start, [q[0] for q in lo_hi], [q[1] for q in lo_hi]), jac=lambda x: 2.0 * (x - z_start),
+                    method="SLSQP", bounds=lo_hi, constraints=[dict(type="ineq", fun=lambda x: A_all @ x + b_all,
+                                                                    jac=lambda x: A_all)],
+                    options=dict(maxiter=200, ftol=1e-14))
+                if np.min(A_all @ proj.x + b_all) < -1e-6:  # no rest-to-rest spline meets the limits
+                    counters["evaluations"] += prob.evaluations
+                    counters["batches"] += prob.batches
+                    F = prob.point(z_start, False)["F"]
+                    return prob, z_start, SimpleNamespace(x=z_start, nit=0, fun=float(np.max(F)),
+                                                          message="the kinematic limits cannot be met"), 1.0
+                z_start = proj.x
+                if worst:
+                    x0 = np.r_[z_start, x0[n]]
+                else:
+                    x0 = z_start.copy()
+        if method == "slsqp":
+            sol = minimize(fun, x0, jac=jac, method="SLSQP", constraints=cons, bounds=bounds,
+                           options=dict(maxiter=int(max_iter), ftol=1e-14))
+            z, nit, message = sol.x[:n], int(sol.nit), str(sol.message)
+        else:
+            lin = (np.vstack(A_rows), np.concatenate(b_rows)) if A_rows else None
+            load_rows = [(idx, lim[key]) for idx, key in load_keys if key in lim]
+            z, nit, message = _gauss_newton(prob, z_start, bounds, lin, load_rows, worst, max_iter)
+        F = prob.point(z, False)["F"]
+        sol = SimpleNamespace(x=z, nit=nit, message=message,
+                              fun=float(np.max(F) if robust == "worst" else np.mean(F)))
         counters["evaluations"] += prob.evaluations
         counters["batches"] += prob.batches
-        counters["iterations"] += int(sol.nit)
-        return prob, z, sol, viol
+        counters["iterations"] += int(nit)
+        return prob, z, sol, 0.0
 
     def measure(prob, z):
         """residuals per model, peaks (from a final batch with loads)."""
