@@ -102,7 +102,7 @@ def run_case(key, figure_dir=None, verbose=True):
                      initial=p.z)
     plans["robust"] = pr
     say("robust:", pr.summary())
-    pm = plan_motion(model, length, angle, T, limits=MIN_TIME_LIMITS, start=start, min_time=True,
+    pm = plan_motion(model, length, angle, None, limits=MIN_TIME_LIMITS, start=start, min_time=True,
                      residual=RESIDUAL_BOUND, initial=p.z, max_iter=40)
     plans["min-time"] = pm
     say("min-time:", pm.summary())

@@ -55,6 +55,11 @@ ROBUST = ("worst", "mean")
 #: limit (relative) so that the peaks between the grid's times stay within it
 KIN_GRID = 801
 KIN_MARGIN = 1e-3
+#: minimum time: the first duration tried (without ``duration``) is this factor times the
+#: kinematic lower bound of the limits, and grows by it until the residual bound is met
+MIN_TIME_GROWTH = 1.25
+#: Gauss-Newton stops when the objective fell by less than STALL_DECREASE over STALL_STEPS steps
+STALL_STEPS, STALL_DECREASE = 5, 0.05
 #: the objective (over its start value) of a trial point whose run left the valid domain
 FAILED = 1e3
 
@@ -216,7 +221,7 @@ class _Problem:
         return hit
 
 
-def _gauss_newton(prob, z0, bounds, lin, load_rows, worst, max_iter, ftol=1e-12):
+def _gauss_newton(prob, z0, bounds, lin, load_rows, worst, max_iter, ftol=1e-8):
     """Levenberg-Marquardt steps on the least-squares residual of the final state, with the
     linear constraints ``lin`` = (A, b) (A z + b >= 0), the load limits linearized from the same
     finite differences, and bounds. Each step solves the local model
@@ -243,6 +248,7 @@ def _gauss_newton(prob, z0, bounds, lin, load_rows, worst, max_iter, ftol=1e-12)
     mu = 1e-6 * max(1e-300, float(np.trace(JJ)) / n)
     msg = "iteration limit reached"
     it = 0
+    hist = [f]
     for it in range(1, int(max_iter) + 1):
         r, J = P["R"], P["dR"]
         nc = r.shape[0]
@@ -315,6 +321,7 @@ def _gauss_newton(prob, z0, bounds, lin, load_rows, worst, max_iter, ftol=1e-12)
             rho = (f - ft) / max(f - pred, 1e-300)
             small = (f - ft) <= 1e-6 * f
             z, f = z + d, ft
+            hist.append(f)
             P = prob.point(z, True)
             mu = mu / 3.0 if rho > 0.75 else (mu * 2.0 if rho < 0.25 else mu)
             if f <= ftol:
@@ -322,6 +329,9 @@ def _gauss_newton(prob, z0, bounds, lin, load_rows, worst, max_iter, ftol=1e-12)
                 break
             if small:
                 msg = "converged (relative decrease below 1e-6)"
+                break
+            if len(hist) > STALL_STEPS and hist[-1] > (1.0 - STALL_DECREASE) * hist[-1 - STALL_STEPS]:
+                msg = f"stalled (less than {STALL_DECREASE:.0%} decrease over {STALL_STEPS} steps)"
                 break
         else:
             mu = max(mu * 4.0, 1e-12)
@@ -491,7 +501,7 @@ def _limits(limits):
 def plan_motion(model: Model, length, angle, duration=None, *, limits=None, objective="energy", uncertain=None,
                 robust="worst", n_coefficients=6, min_time=False, residual=None, start="auto", rtol=1e-9,
                 atol=1e-12, max_iter=60, fd_step=1e-6, grid_points=121, initial=None, max_duration=None,
-                time_tolerance=0.02, z_bound=0.5, method="gauss-newton") -> PlanResult:
+                time_tolerance=0.02, z_bound=0.5, method="gauss-newton", rel_tol=1e-8) -> PlanResult:
     """Plan a rest-to-rest move of both joints that leaves (nearly) no vibration.
 
     Parameters
@@ -502,8 +512,8 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
         Free length L [m] and hub angle theta [rad] at the start and end of the move (one
         number: the joint stays there).
     duration : float
-        Duration T [s] of the move (``min_time``: the first duration tried, default 3x the
-        kinematic lower bound of the limits).
+        Duration T [s] of the move (``min_time``: the first duration tried, default 1.25x the
+        kinematic lower bound of the limits, :func:`kinematic_min_duration`).
     limits : dict, optional
         Bounds on |L'| ``length_rate`` [m/s], |theta'| ``angle_rate`` [rad/s],
         ``length_acceleration`` [m/s^2], ``angle_acceleration`` [rad/s^2] (checked on
@@ -540,6 +550,10 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
         solved without simulations, one batch per trial point and one per Jacobian;
         ``"slsqp"``: SciPy's SLSQP on the objective with its finite-difference gradient
         (quasi-Newton; many more runs, kept for comparison: benchmarks/planning.py).
+    rel_tol : float
+        Gauss-Newton stops when the objective is below ``rel_tol`` times its value at the start
+        guess (1e-8: a residual amplitude 1e4 times smaller), when a step gains less than 1e-6
+        of it, or when 5 steps gained less than 5 % together.
     z_bound : float
         Bounds of the dimensionless control points: -z_bound <= z_i <= 1 + z_bound (keeps the
         optimizer's trial moves within a plausible overshoot of the positions).
@@ -691,7 +705,7 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
         else:
             lin = (np.vstack(A_rows), np.concatenate(b_rows)) if A_rows else None
             load_rows = [(idx, lim[key]) for idx, key in load_keys if key in lim]
-            z, nit, message = _gauss_newton(prob, z_start, bounds, lin, load_rows, worst, max_iter)
+            z, nit, message = _gauss_newton(prob, z_start, bounds, lin, load_rows, worst, max_iter, rel_tol)
         F = prob.point(z, False)["F"]
         sol = SimpleNamespace(x=z, nit=nit, message=message,
                               fun=float(np.max(F) if robust == "worst" else np.mean(F)))
@@ -739,7 +753,7 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
                                           lim.get("length_acceleration")),
                    kinematic_min_duration(joints[1].x1 - joints[1].x0, lim.get("angle_rate"),
                                           lim.get("angle_acceleration")))
-        T_hi = float(duration) if duration is not None else (3.0 * T_lo if T_lo > 0 else None)
+        T_hi = float(duration) if duration is not None else (MIN_TIME_GROWTH * T_lo if T_lo > 0 else None)
         if T_hi is None:
             raise ValueError("min_time needs limits or a duration to start from")
         T_max = float(max_duration) if max_duration is not None else 4.0 * T_hi
@@ -759,7 +773,7 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
                 break
             zs = z
             T_lo = T_hi
-            T_hi *= 1.5
+            T_hi *= MIN_TIME_GROWTH
             if T_hi > T_max:
                 break
         if best is not None:
