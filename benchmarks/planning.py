@@ -27,7 +27,10 @@ the planned scenario of case A is also written to a file and re-run with
 "evaluations") and its wall time, and their ratio to one baseline simulation (T + 5 s) timed in
 the same run.
 
-Run: ``python benchmarks/planning.py [--case A|B|all] [--figure DIR] [--json FILE]``
+With ``--slsqp`` the fixed-duration problem is also solved with ``method="slsqp"`` (SciPy's
+SLSQP on the objective and its finite-difference gradient) for the cost comparison.
+
+Run: ``python benchmarks/planning.py [--case A|B|all] [--figure DIR] [--json FILE] [--slsqp]``
 (~2-4 min on the project's 2-core machine).
 """
 
@@ -71,7 +74,7 @@ def kinematic_peaks(length, angle, T):
     return (2 * math.pi * abs(length[1] - length[0]) / T ** 2, 2 * math.pi * abs(angle[1] - angle[0]) / T ** 2)
 
 
-def run_case(key, figure_dir=None, verbose=True):
+def run_case(key, figure_dir=None, verbose=True, with_slsqp=False):
     c = CASES[key]
     model = flexarm.Model(**c["model"])
     T, length, angle, start = c["T"], c["length"], c["angle"], c["start"]
@@ -97,6 +100,10 @@ def run_case(key, figure_dir=None, verbose=True):
     p = plan_motion(model, length, angle, T, limits=lim2, start=start)
     plans["optimized"] = p
     say("optimized:", p.summary())
+    if with_slsqp:  # the same problem with SciPy's SLSQP on the objective (quasi-Newton)
+        ps = plan_motion(model, length, angle, T, limits=lim2, start=start, method="slsqp")
+        plans["optimized (SLSQP)"] = ps
+        say("optimized (SLSQP):", ps.summary())
     masses = np.linspace(*c["payload"], 3)
     pr = plan_motion(model, length, angle, T, limits=lim2, start=start, uncertain={"tip_mass": list(masses)},
                      initial=p.z)
@@ -109,16 +116,19 @@ def run_case(key, figure_dir=None, verbose=True):
     say("  durations tried:", ", ".join(f"{h['T']:.3f} s ({'ok' if h['feasible'] else 'no'}, "
                                         f"{h['residual'] * 1e3:.3g} mm)" for h in pm.history))
 
+    costs = {"optimized": (p.evaluations, p.wall_time), "robust (nominal)": (pr.evaluations, pr.wall_time),
+             "min-time": (pm.evaluations, pm.wall_time)}
     motions = {"smooth": base}
     for name in ("zv", "zvd", "ei"):
         motions[f"{name.upper()}"] = shaped_drives(model, base, name)[0]
     for name in ("zv", "zvd"):
         motions[f"{name.upper()} scheduled"] = shaped_drives(model, base, name, scheduled=True)[0]
     motions["optimized"] = (p.length, p.angle)
+    if with_slsqp:
+        motions["optimized (SLSQP)"] = (plans["optimized (SLSQP)"].length, plans["optimized (SLSQP)"].angle)
+        costs["optimized (SLSQP)"] = (plans["optimized (SLSQP)"].evaluations, plans["optimized (SLSQP)"].wall_time)
     motions["robust (nominal)"] = (pr.length, pr.angle)
     motions["min-time"] = (pm.length, pm.angle)
-    costs = {"optimized": (p.evaluations, p.wall_time), "robust (nominal)": (pr.evaluations, pr.wall_time),
-             "min-time": (pm.evaluations, pm.wall_time)}
     cmp = compare(model, motions, window=5.0, start=start, costs=costs)
     say(cmp.table())
     out["rows"] = cmp.rows
@@ -168,7 +178,7 @@ def run_case(key, figure_dir=None, verbose=True):
         from flexarm.plots import plot_plan
 
         fig_path = Path(figure_dir) / f"planning_case_{key.lower()}.png"
-        sel = {k: cmp.results[k] for k in ("smooth", "ZVD", "EI", "optimized", "min-time")}
+        sel = {k: cmp.results[k] for k in ("smooth", "ZV", "EI", "optimized", "min-time")}
         plot_plan(sel, path=fig_path, title=c["title"])
         say(f"wrote {fig_path}")
     return out
@@ -179,9 +189,10 @@ def main(argv=None):
     ap.add_argument("--case", choices=("A", "B", "all"), default="all")
     ap.add_argument("--figure", help="folder for planning_case_<x>.png")
     ap.add_argument("--json", help="write every number to this file")
+    ap.add_argument("--slsqp", action="store_true", help="also solve the fixed-T problem with method='slsqp'")
     args = ap.parse_args(argv)
     keys = ["A", "B"] if args.case == "all" else [args.case]
-    allout = [run_case(k, args.figure) for k in keys]
+    allout = [run_case(k, args.figure, with_slsqp=args.slsqp) for k in keys]
     if args.json:
         Path(args.json).write_text(json.dumps(allout, indent=1, default=float))
 
