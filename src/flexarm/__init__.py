@@ -54,6 +54,7 @@ __all__ = [
     "StrainRateFeedback",
     "LQR",
     "lqr_gains",
+    "plan_motion",
     "__version__",
 ]
 
@@ -77,6 +78,10 @@ def __getattr__(name):
         from . import sampled  # sampled controllers and sensors in the loop (numba, control on use)
 
         return getattr(sampled, name)
+    if name == "plan_motion":  # motion planning (flexarm.planning; SciPy's optimizers on use)
+        from .planning.optimize import plan_motion
+
+        return plan_motion
     if name in ("load_scenario", "run_scenario", "Scenario", "ScenarioError", "default_scenario", "run_sweep",
                 "SweepResult"):
         from . import scenario

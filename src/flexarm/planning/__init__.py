@@ -10,4 +10,6 @@
 """
 
 from .modal import FinalStateResidual, design_mode, length_schedule  # noqa: F401
+from .optimize import LIMIT_KEYS, PlanResult, kinematic_min_duration, plan_motion  # noqa: F401
 from .shapers import SHAPERS, Shaper, ei, residual_ratio, shaper, zv, zvd, zvdd  # noqa: F401
+from .shaping import ShapedProfile, shape  # noqa: F401

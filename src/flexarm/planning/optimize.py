@@ -58,6 +58,8 @@ KIN_MARGIN = 1e-3
 #: minimum time: the first duration tried (without ``duration``) is this factor times the
 #: kinematic lower bound of the limits, and grows by it until the residual bound is met
 MIN_TIME_GROWTH = 1.25
+#: with a residual bound, Gauss-Newton stops once the tip amplitude is below this share of it
+TARGET_SHARE = 0.5
 #: Gauss-Newton stops when the objective fell by less than STALL_DECREASE over STALL_STEPS steps
 STALL_STEPS, STALL_DECREASE = 5, 0.05
 #: the objective (over its start value) of a trial point whose run left the valid domain
@@ -196,6 +198,20 @@ class _Problem:
                 loads[p, c, 0], loads[p, c, 1] = r.force, r.torque
         return R, loads
 
+    def tip_amplitudes(self, R):
+        """The tip amplitude sum_j |u_j| a_j [m] of each case from normalized residual vectors R
+        (cases, 2k) (:meth:`FinalStateResidual.vector`)."""
+        out = np.empty(R.shape[0])
+        for c, meas in enumerate(self.measures):
+            k = meas.omega.size
+            x, y = R[c, :k] * math.sqrt(self.scale), R[c, k:] * math.sqrt(self.scale)
+            if self.objective == "energy":  # (omega eta, eta')/sqrt(2)
+                a = np.sqrt(2.0 * (x * x + y * y)) / meas.omega
+                out[c] = float(np.sum(np.abs(meas.tip) * a))
+            else:  # u (eta, eta'/omega)
+                out[c] = float(np.sum(np.hypot(x, y)))
+        return out
+
     def point(self, z, grad):
         """{R (cases, 2k), F (cases,), loads} at z, with grad also dR (cases, 2k, n), dF (cases, n)
         and dloads (cases, 2, grid, n) by forward differences (one batch of n + 1 points, or n
@@ -221,7 +237,7 @@ class _Problem:
         return hit
 
 
-def _gauss_newton(prob, z0, bounds, lin, load_rows, worst, max_iter, ftol=1e-8):
+def _gauss_newton(prob, z0, bounds, lin, load_rows, worst, max_iter, ftol=1e-8, target=None):
     """Levenberg-Marquardt steps on the least-squares residual of the final state, with the
     linear constraints ``lin`` = (A, b) (A z + b >= 0), the load limits linearized from the same
     finite differences, and bounds. Each step solves the local model
@@ -326,6 +342,9 @@ def _gauss_newton(prob, z0, bounds, lin, load_rows, worst, max_iter, ftol=1e-8):
             mu = mu / 3.0 if rho > 0.75 else (mu * 2.0 if rho < 0.25 else mu)
             if f <= ftol:
                 msg = f"objective below {ftol:g} of its start value"
+                break
+            if target is not None and np.max(prob.tip_amplitudes(P["R"])) <= target and load_ok(P):
+                msg = f"residual tip amplitude below {target:.3g} m"
                 break
             if small:
                 msg = "converged (relative decrease below 1e-6)"
@@ -532,6 +551,9 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
         Free control points per moving joint.
     min_time : bool
         Find the shortest T with residual <= ``residual`` [m] under the limits (module docstring).
+    residual : float, optional
+        Bound on the residual tip amplitude [m]: required with ``min_time``; with a fixed
+        duration the plan succeeds only if it is met (the optimizer stops at half of it).
     start : {"auto", "rest", "equilibrium"}
         The initial deflection (as in :func:`flexarm.simulate`; "auto" is the static equilibrium
         under gravity in the consistent model). The residual is measured about the final
@@ -553,7 +575,8 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
     rel_tol : float
         Gauss-Newton stops when the objective is below ``rel_tol`` times its value at the start
         guess (1e-8: a residual amplitude 1e4 times smaller), when a step gains less than 1e-6
-        of it, or when 5 steps gained less than 5 % together.
+        of it, or when 5 steps gained less than 5 % together; with ``residual`` also once the
+        tip amplitude is below half the bound.
     z_bound : float
         Bounds of the dimensionless control points: -z_bound <= z_i <= 1 + z_bound (keeps the
         optimizer's trial moves within a plausible overshoot of the positions).
@@ -705,7 +728,8 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
         else:
             lin = (np.vstack(A_rows), np.concatenate(b_rows)) if A_rows else None
             load_rows = [(idx, lim[key]) for idx, key in load_keys if key in lim]
-            z, nit, message = _gauss_newton(prob, z_start, bounds, lin, load_rows, worst, max_iter, rel_tol)
+            z, nit, message = _gauss_newton(prob, z_start, bounds, lin, load_rows, worst, max_iter, rel_tol,
+                                            None if residual is None else TARGET_SHARE * residual)
         F = prob.point(z, False)["F"]
         sol = SimpleNamespace(x=z, nit=nit, message=message,
                               fun=float(np.max(F) if robust == "worst" else np.mean(F)))
