@@ -394,6 +394,13 @@ class PlanResult:
         Minimum-time mode: each duration tried (T, residual, feasible, evaluations, wall_time).
     models : list of Model
         The model(s) planned for (the first is the nominal one).
+    limits : dict
+        The limits planned under.
+    start : str
+        The initial deflection rule of the runs ("auto", "rest", "equilibrium").
+    z : ndarray
+        The dimensionless coefficients (c_i = x0 + (x1 - x0) z_i, length's then angle's): a
+        warm start for another plan (``initial=``).
     """
 
     length: object
@@ -414,6 +421,7 @@ class PlanResult:
     limits: dict
     history: list = dataclasses.field(default_factory=list)
     start: str = "auto"
+    z: np.ndarray = None
 
     @property
     def model(self) -> Model:
@@ -520,7 +528,8 @@ def _limits(limits):
 def plan_motion(model: Model, length, angle, duration=None, *, limits=None, objective="energy", uncertain=None,
                 robust="worst", n_coefficients=6, min_time=False, residual=None, start="auto", rtol=1e-9,
                 atol=1e-12, max_iter=60, fd_step=1e-6, grid_points=121, initial=None, max_duration=None,
-                time_tolerance=0.02, z_bound=0.5, method="gauss-newton", rel_tol=1e-8) -> PlanResult:
+                time_tolerance=0.02, z_bound=0.5, method="gauss-newton", rel_tol=1e-12,
+                tol_residual=1e-7) -> PlanResult:
     """Plan a rest-to-rest move of both joints that leaves (nearly) no vibration.
 
     Parameters
@@ -572,11 +581,11 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
         solved without simulations, one batch per trial point and one per Jacobian;
         ``"slsqp"``: SciPy's SLSQP on the objective with its finite-difference gradient
         (quasi-Newton; many more runs, kept for comparison: benchmarks/planning.py).
-    rel_tol : float
-        Gauss-Newton stops when the objective is below ``rel_tol`` times its value at the start
-        guess (1e-8: a residual amplitude 1e4 times smaller), when a step gains less than 1e-6
-        of it, or when 5 steps gained less than 5 % together; with ``residual`` also once the
-        tip amplitude is below half the bound.
+    rel_tol, tol_residual : float
+        Gauss-Newton stops when the residual tip amplitude (worst case) is below
+        ``tol_residual`` [m] (default 0.1 um; with ``residual`` below half the bound if that is
+        larger), when the objective is below ``rel_tol`` times its value at the start guess,
+        when a step gains less than 1e-6 of it, or when 5 steps gained less than 5 % together.
     z_bound : float
         Bounds of the dimensionless control points: -z_bound <= z_i <= 1 + z_bound (keeps the
         optimizer's trial moves within a plausible overshoot of the positions).
@@ -729,7 +738,8 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
             lin = (np.vstack(A_rows), np.concatenate(b_rows)) if A_rows else None
             load_rows = [(idx, lim[key]) for idx, key in load_keys if key in lim]
             z, nit, message = _gauss_newton(prob, z_start, bounds, lin, load_rows, worst, max_iter, rel_tol,
-                                            None if residual is None else TARGET_SHARE * residual)
+                                            tol_residual if residual is None else
+                                            max(TARGET_SHARE * residual, tol_residual))
         F = prob.point(z, False)["F"]
         sol = SimpleNamespace(x=z, nit=nit, message=message,
                               fun=float(np.max(F) if robust == "worst" else np.mean(F)))
@@ -828,6 +838,5 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
                      objective=objective, objective_ratio=P_obj, peaks=peaks, evaluations=counters["evaluations"],
                      batches=counters["batches"], iterations=counters["iterations"],
                      wall_time=time.perf_counter() - wall0, success=ok, message=str(msg), models=models, limits=lim,
-                     history=history, start=start)
-    out.z = np.asarray(z_best)
+                     history=history, start=start, z=np.asarray(z_best))
     return out
