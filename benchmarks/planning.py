@@ -18,7 +18,9 @@ For each case:
 4. robust: the payload uncertain (A: 0.5..1.5 kg, B: 100..300 kg), three design points, worst
    case minimized; checked on 11 payloads against the baseline's worst case over the same 11;
 5. minimum time: the shortest T with residual <= 0.1 mm under |L'| <= 1 m/s, |theta'| <= 1.5
-   rad/s, |L''| <= 2 m/s^2, |theta''| <= 3 rad/s^2.
+   rad/s, |L''| <= 2 m/s^2, |theta''| <= 3 rad/s^2, starting the bisection at the baseline's T
+   from the fixed-T optimum (each shorter duration warm-started from the last feasible one: a
+   continuation; a direct start near the bound can stall in a poor local optimum).
 
 Every residual in the table is re-measured by an independent ``simulate_batch`` run of the drives
 until 5 s after the motion ends (:func:`flexarm.planning.compare`, with :mod:`flexarm.metrics`);
@@ -109,7 +111,7 @@ def run_case(key, figure_dir=None, verbose=True, with_slsqp=False):
                      initial=p.z)
     plans["robust"] = pr
     say("robust:", pr.summary())
-    pm = plan_motion(model, length, angle, None, limits=MIN_TIME_LIMITS, start=start, min_time=True,
+    pm = plan_motion(model, length, angle, T, limits=MIN_TIME_LIMITS, start=start, min_time=True,
                      residual=RESIDUAL_BOUND, initial=p.z, max_iter=40)
     plans["min-time"] = pm
     say("min-time:", pm.summary())
