@@ -168,6 +168,9 @@ def test_compiled_run_equals_plain_path_with_python_callables():
     for name in ("tip_deflection", "length", "angle", "force", "torque", "work"):
         x, y = getattr(a, name), getattr(b, name)
         assert np.max(np.abs(x - y)) <= 1e-7 * np.max(np.abs(y)), name
+    # the plain path takes the PPOLY drives themselves too (the kernel reads their data from P)
+    p = flexarm.simulate(model, L, th, 1.5, backend="plain", **TOL)
+    assert p.backend == "plain" and np.max(np.abs(p.angle - b.angle)) <= 1e-7 * np.max(np.abs(b.angle))
     # a cubic table as the prescribed hub angle, the same way
     c = flexarm.simulate(model, 2.0, Table([0, 0.5, 1.0], [0.0, 0.4, 0.1], "cubic"), 1.2, backend="fast", **TOL)
     d = flexarm.simulate(model, 2.0, UserProfile(Table([0, 0.5, 1.0], [0.0, 0.4, 0.1], "cubic").evaluate), 1.2,
@@ -296,3 +299,51 @@ def test_scenario_errors_name_the_key(tmp_path, length, angle, key):
     with pytest.raises(ScenarioError) as err:
         scenario(tmp_path, length, angle)
     assert err.value.key == key, str(err.value)
+
+
+def test_sum_shift_and_scale_are_pointwise(rng):
+    a = Table([0, 1, 2, 3], [0, 1, -1, 2], "cubic")
+    b = RestToRest(0.5, 2.0, 1.7, (1.0, 3.0), start=0.6)
+    s = a + b - 0.5 * a.shifted(0.3) + 1.0
+    for t in np.concatenate([rng.uniform(-1, 4, 300), s.ppoly_breakpoints]):
+        ref = np.array(a.evaluate(t)) + np.array(b.evaluate(t)) - 0.5 * np.array(a.evaluate(t - 0.3))
+        ref[0] += 1.0
+        np.testing.assert_allclose(s.evaluate(t), ref, atol=1e-9)
+
+
+def test_monotone_pieces_bracket_the_extremes(rng):
+    r = RestToRest(0.0, 1.0, 2.0, tuple(rng.normal(size=6) * 2.0))
+    t = np.linspace(-0.5, 2.5, 20001)
+    dense = xva(r, t)
+    for order in (0, 1):
+        pieces = r.monotone_pieces(order)
+        at = xva(r, pieces)[:, order]
+        assert at.max() >= dense[:, order].max() - 1e-9 and at.min() <= dense[:, order].min() + 1e-9
+
+
+def test_scenario_length_table_leaving_the_range_between_rows_is_refused(tmp_path):
+    # the rows stay inside (0.18, 3.657) m, the cubic spline overshoots above total_length between them
+    with pytest.raises(ScenarioError) as err:
+        scenario(tmp_path, 'profile = "table"\ntimes = [0.0, 0.1, 0.2, 0.5]\nvalues = [1.8, 3.6, 3.6, 1.8]\n'
+                           'interpolation = "cubic"')
+    assert err.value.key == "motion.length" and "beam.total_length" in str(err.value)
+
+
+def test_scenario_warns_of_a_hub_spline_faster_than_the_first_frequency(tmp_path):
+    # omega_1 = 1.875^2 sqrt(EI/(rho L^4)) = 14.9 rad/s at L = 1.8 m; the quintic's peak rate is
+    # 15/8 (final - initial)/duration = 37.5 rad/s
+    fast = 'profile = "spline"\ninitial = 0.0\nfinal = 1.0\nduration = 0.05'
+    with pytest.warns(flexarm.scenario.FlexarmWarning, match=r"motion.angle.duration: hub rate up to 37.5 rad/s"):
+        scenario(tmp_path, 'profile = "constant"\ninitial = 1.8', fast)
+
+
+@needs_numba
+def test_scenario_sweeps_coefficient_vectors_of_different_lengths(tmp_path):
+    sc = scenario(tmp_path, extra='[sweep]\nmode = "zip"\n"motion.length.coefficients" = [[1.9], [2.5, 2.6, 2.0]]\n'
+                                  '"motion.angle.torque.values" = [[0.0, 1.0, 1.0], [0.0, -1.0, 1.0]]')
+    sw = run_sweep(sc)
+    assert sw.backend == "batch" and len(sw.results) == 2
+    for (params, case), res in zip(sc.cases(), sw.results):
+        assert case.drives()[0].coefficients == tuple(params["motion.length.coefficients"])
+        one = flexarm.simulate(case.model(), *case.drives(), 0.5, **TOL)
+        assert np.max(np.abs(res.tip_deflection - one.tip_deflection)) <= 1e-6 * np.max(np.abs(one.tip_deflection))

@@ -77,11 +77,14 @@ class SimulationResult:
         Integration wall time [s].
     model : Model
         The model simulated.
+    controller : str or None
+        A sampled run (:func:`flexarm.simulate_sampled`): the controller that ran and its sample
+        time (None for other runs).
     """
 
     def __init__(self, *, model: Model, t, s, sdot, work, force, torque, status, message, dissipated=None,
                  nfev, njev, nlu, method, rtol, atol, wall_time=None, t_event=None, backend="plain",
-                 dynamic_modes=None, backend_reason=None, steps=None, start=None):
+                 dynamic_modes=None, backend_reason=None, steps=None, start=None, controller=None):
         self.model = model
         self.t = np.asarray(t, dtype=float)
         s = np.asarray(s, dtype=float).reshape(len(self.t), model.n_dof)
@@ -102,6 +105,7 @@ class SimulationResult:
         self.backend_reason = backend_reason
         self.steps = steps
         self.start = start  # "rest", "equilibrium", "q0", "tip_deflection" (integrate.initial_state)
+        self.controller = controller
         self._energies = None
 
     # --------------------------------------------------------------- state views
@@ -284,6 +288,28 @@ class SimulationResult:
                         start=getattr(self, "start", None))
         return df
 
+    def to_xarray(self):
+        """Every output as an ``xarray.Dataset`` along ``t`` [s]: the joint positions and rates,
+        tip deflection, root moment, force, torque, work, dissipated energy and the energies
+        (dimension ``t``), the modal coordinates ``q`` and rates ``q_rate`` (dimensions ``t``,
+        ``mode`` = 1..k); ``units`` in every variable's attrs, the run's status, message,
+        backend, start and method in the dataset's attrs."""
+        import xarray as xr
+
+        one = {"length": self.length, "angle": self.angle, "length_rate": self.length_rate,
+               "angle_rate": self.angle_rate, "tip_deflection": self.tip_deflection, "root_moment": self.root_moment,
+               "force": self.force, "torque": self.torque, "work": self.work, "dissipated": self.dissipated}
+        for name in ("kinetic_energy", "strain_energy", "gravity_energy", "centrifugal_energy", "jacobi_integral"):
+            one[name] = getattr(self, name)
+        units = dict(self.UNITS, root_moment="N m")
+        data = {name: ("t", np.asarray(v, dtype=float), {"units": units[name]}) for name, v in one.items()}
+        data["q"] = (("t", "mode"), self.q, {"units": units["q"]})
+        data["q_rate"] = (("t", "mode"), self.q_rate, {"units": units["q_rate"]})
+        attrs = {"status": self.status, "message": self.message, "backend": self.backend,
+                 "start": self.start or "", "method": str(self.method), "nfev": self.nfev}
+        return xr.Dataset(data, coords={"t": ("t", self.t, {"units": "s"}),
+                                        "mode": ("mode", np.arange(1, self.model.n_modes + 1))}, attrs=attrs)
+
     def summary(self) -> str:
         """A few lines: status, extremes, final state, energy balance."""
         lines = [f"status {self.status}: {self.message}"]
@@ -297,6 +323,7 @@ class SimulationResult:
                 f"t = {self.t[0]:g} .. {self.t[-1]:g} s, {len(self.t)} output points, nfev = {self.nfev}, "
                 f"path: {path}",
                 f"start: {self.start or 'given state'}",
+                *([f"controller: {self.controller}"] if self.controller else []),
                 f"max |tip deflection| = {np.max(np.abs(tip)) * 1e3:.4g} mm, max |F| = {np.max(np.abs(self.force)):.4g} N,"
                 f" max |T| = {np.max(np.abs(self.torque)):.4g} N m",
                 f"final L = {self.length[-1]:.6g} m, theta = {self.angle[-1]:.6g} rad, "
