@@ -113,3 +113,40 @@ def test_bad_input_names_the_parameter():
         ei(1.0, 0.0, 0.0)
     with pytest.raises(ValueError, match="shaper"):
         shaper("zz", 1.0)
+
+
+def test_length_scheduled_shaper():
+    from scipy.interpolate import CubicSpline
+
+    from flexarm.planning.shaping import shape
+
+    length = Smooth(1.0, 2.0, 2.0)
+    base = Smooth(0.0, 1.0, 2.0)
+    s = zvd(3.0, 0.05)
+    flat = CubicSpline([0.5, 1.0, 2.0, 3.0], [3.0] * 4)  # omega(L) constant: the fixed shaper
+    t = np.linspace(-0.1, 5.0, 53)
+    fixed = np.array([ShapedProfile(base, s).evaluate(x) for x in t])
+    sched = np.array([ShapedProfile(base, s, schedule=(flat, length)).evaluate(x) for x in t])
+    np.testing.assert_allclose(sched, fixed, atol=1e-12)
+    # omega falling with L: rate and acceleration are the derivatives of the position
+    w = CubicSpline([0.5, 1.0, 2.0, 3.0], [6.0, 4.0, 2.5, 2.0])
+    prof = ShapedProfile(base, s, schedule=(w, length))
+    h = 1e-5
+    for x in np.linspace(0.1, 4.0, 17):
+        p0, v0, a0 = prof.evaluate(x)
+        pm, vm, _ = prof.evaluate(x - h)
+        pp, vp, _ = prof.evaluate(x + h)
+        assert v0 == pytest.approx((pp - pm) / (2 * h), abs=1e-6)
+        assert a0 == pytest.approx((vp - vm) / (2 * h), abs=1e-5)
+    # after the length command: the shaper at the final frequency; the command ends there
+    end = 2.0 + s.times[-1] * 3.0 / 2.5  # omega(L1 = 2) = 2.5 rad/s
+    assert prof.span()[1] == pytest.approx(end)
+    assert prof.evaluate(end + 1e-9) == pytest.approx((1.0, 0.0, 0.0), abs=1e-9)
+    with pytest.raises(ValueError, match="too fast"):  # here t_N(t) grows almost as fast as t
+        shape(base, s, schedule=(w, length))
+    w = CubicSpline([0.5, 1.0, 2.0, 3.0], [5.0, 4.0, 3.2, 2.8])
+    prof = ShapedProfile(base, s, schedule=(w, length))
+    end = 2.0 + s.times[-1] * 3.0 / 3.2
+    cmd = shape(base, s, schedule=(w, length))
+    assert cmd.evaluate(end + 1.0) == pytest.approx((1.0, 0.0, 0.0), abs=1e-12)
+    assert cmd.evaluate(1.3)[0] == pytest.approx(prof.evaluate(1.3)[0], abs=1e-7)
