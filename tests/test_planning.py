@@ -180,5 +180,23 @@ t_end = {5 * P}
     assert residual_of(res, 2.5 * P) < 1e-3 * residual_of(base, 2.5 * P)
     rows = (out / "slew_plan.csv").read_text().splitlines()
     assert rows[0].startswith("motion,duration [s],residual_vibration [m]") and len(rows) == 6
+    out2 = tmp_path / "robust"
+    assert main(["plan", str(src), "--coefficients", "3", "--uncertain", "tip_mass=0,0.2", "--window", "1",
+                 "--out", str(out2), "-q"]) == 0
+    assert len((out2 / "slew_plan.csv").read_text().splitlines()) == 6
     assert main(["plan", str(src), "--limit", "speed=1", "--out", str(out), "-q"]) == 2
+    assert main(["plan", str(src), "--uncertain", "mass=1", "--out", str(out), "-q"]) == 2
     assert main(["plan", str(src), "--min-time", "--out", str(out), "-q"]) == 2
+
+
+def test_torque_limit_holds_in_an_independent_run(one_mode):
+    m0, P = one_mode
+    m = flexarm.Model(**BEAM, n_modes=1, hub_inertia=0.2)
+    free = plan_motion(m, L, (0, TH), 2.5 * P, n_coefficients=4, max_iter=30)
+    cap = 0.8 * free.peaks["torque"]
+    plan = plan_motion(m, L, (0, TH), 2.5 * P, n_coefficients=4, max_iter=30, limits={"torque": cap})
+    assert plan.success and plan.residual < 1e-7
+    r = plan.simulate(2.5 * P + 1.0, output_step=1e-3)
+    # limited on the planner's output grid (121 times): the fine run may exceed it by a hair
+    assert np.abs(r.torque).max() <= cap * (1 + 1e-3)
+    assert np.abs(free.simulate(2.5 * P + 1.0, output_step=1e-3).torque).max() > 1.2 * cap
