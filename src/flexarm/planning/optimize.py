@@ -720,9 +720,9 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
                                                                     jac=lambda x: A_all)],
                     options=dict(maxiter=200, ftol=1e-14))
                 if np.min(A_all @ proj.x + b_all) < -1e-6:  # no rest-to-rest spline meets the limits
+                    F = prob.point(z_start, False)["F"]
                     counters["evaluations"] += prob.evaluations
                     counters["batches"] += prob.batches
-                    F = prob.point(z_start, False)["F"]
                     return prob, z_start, SimpleNamespace(x=z_start, nit=0, fun=float(np.max(F)),
                                                           message="the kinematic limits cannot be met"), 1.0
                 z_start = proj.x
