@@ -200,3 +200,26 @@ def test_torque_limit_holds_in_an_independent_run(one_mode):
     # limited on the planner's output grid (121 times): the fine run may exceed it by a hair
     assert np.abs(r.torque).max() <= cap * (1 + 1e-3)
     assert np.abs(free.simulate(2.5 * P + 1.0, output_step=1e-3).torque).max() > 1.2 * cap
+
+
+def test_vertical_plane_from_and_to_static_equilibrium(tmp_path):
+    """Under gravity the move starts in the static equilibrium (the sag) and the residual is
+    measured about the final one: the written file re-run agrees and shows no drift."""
+    m = flexarm.Model(**BEAM, n_modes=2, tip_mass=0.2, gravity=9.81)
+    L1 = 1.2
+    w, _ = design_mode(m, L1, 0.3)
+    P = 2 * math.pi / w
+    T = 2.5 * P * 4  # a few periods of the first mode
+    base = flexarm.simulate(m, Constant(L1), Smooth(0.0, 0.3, T), T + 3 * P)
+    assert base.start == "equilibrium"
+    plan = plan_motion(m, L1, (0.0, 0.3), T, n_coefficients=4, max_iter=30)
+    assert plan.residual < 1e-2 * residual_of(base, T)
+    path = tmp_path / "vertical.toml"
+    path.write_text(plan.to_scenario(t_end=T + 3 * P).to_toml())
+    res = flexarm.load_scenario(path).run(output_step=P / 100)
+    assert res.start == "equilibrium"
+    assert residual_of(res, T) == pytest.approx(plan.residual, rel=0.05, abs=1e-9)
+    # the tip settles on the final static deflection (the sag at theta = 0.3)
+    from flexarm.analysis import static_equilibrium
+    u_star = flexarm.dynamics.tip_deflection(m, np.r_[L1, 0.3, static_equilibrium(m, L1, 0.3)])
+    assert np.abs(res.tip_deflection[res.t >= T] - u_star).max() <= plan.residual * 1.05 + 1e-9
