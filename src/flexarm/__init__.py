@@ -50,6 +50,7 @@ __all__ = [
     "StrainRateFeedback",
     "LQR",
     "lqr_gains",
+    "lqr_schedule",
     "__version__",
 ]
 
@@ -69,7 +70,7 @@ def __getattr__(name):
         from . import linear
 
         return getattr(linear, name)
-    if name in ("simulate_sampled", "Sensor", "PDTracking", "StrainRateFeedback", "LQR", "lqr_gains"):
+    if name in ("simulate_sampled", "Sensor", "PDTracking", "StrainRateFeedback", "LQR", "lqr_gains", "lqr_schedule"):
         from . import sampled  # sampled controllers and sensors in the loop (numba, control on use)
 
         return getattr(sampled, name)

@@ -37,10 +37,11 @@ import numpy as np
 from . import drives as _drives
 from .model import Model
 from .model.checks import check_real
+from .model.modes import cantilever_roots
 from .results import SimulationResult
 
 __all__ = ["Sensor", "SENSORS", "simulate_sampled", "SampledResult", "Controller", "PDTracking",
-           "StrainRateFeedback", "Sum", "LQR", "lqr_gains", "LQRGains", "lqr_states", "STATE_SENSORS"]
+           "StrainRateFeedback", "Sum", "LQR", "lqr_gains", "lqr_schedule", "LQRGains", "lqr_states", "STATE_SENSORS"]
 
 #: the sensors besides the modal coordinates q1..qk, q1_rate..qk_rate
 SENSORS = ("length", "angle", "length_rate", "angle_rate", "tip_deflection", "tip_velocity", "root_moment",
@@ -329,14 +330,30 @@ def _joint(joint):
 
 
 class PDTracking(Controller):
-    """PD tracking of a reference profile by a force-driven joint.
+    """PD tracking of a reference profile by a force-driven joint, optionally with the root strain
+    fed into the hub reference.
 
-    ``load = inertia * ref_acc + kp (ref - x) + kd (ref_rate - x_rate)`` with (ref, ref_rate,
-    ref_acc) = ``reference.evaluate(t)`` (any prescribed drive, e.g. :class:`flexarm.Smooth`),
-    x, x_rate the encoders ``joint`` and ``joint + '_rate'``; ``inertia`` (an estimate [kg] or
-    [kg m^2], default 0: no feed-forward) and ``bias`` (a constant load) are optional."""
+    ``load = bias + inertia * ref_acc + kp (ref - y) + kd (ref_rate - y_rate)`` with (ref,
+    ref_rate, ref_acc) = ``reference.evaluate(t)`` (any prescribed drive, e.g.
+    :class:`flexarm.Smooth`), y = x the encoder ``joint`` and y_rate = x_rate ``joint + '_rate'``;
+    ``inertia`` (an estimate [kg] or [kg m^2], default 0: no feed-forward) and ``bias`` (a
+    constant load) are optional.
 
-    def __init__(self, joint, reference, kp, kd, inertia=0.0, bias=0.0):
+    Strain into the reference (``strain_gain`` = a != 0, the hub only): the PD tracks the angle of
+    a point between the hub and the tip, y = theta + a w_f, instead of the hub angle theta.
+    w = u(L)/L [rad] is the tip's deflection angle estimated from the root strain eps by the
+    first cantilever mode (eq 3 with one mode: u(L)/u''(0) = L^2 phi_1(1)/phi_1''(0) = L^2 / beta_1^2,
+    u''(0) = 2 eps/h), so  w = 2 L eps / (beta_1^2 h)  with the measured length L: the gain is
+    scheduled on the length by the mode shape. w_f is w low-passed at ``strain_cutoff`` wc [rad/s]
+    (first order, exact discretization over each sample interval, started at the first reading)
+    and y_rate = theta_rate + a wc (w - w_f) (the filter's exact derivative). a = 1 would track
+    the tip, which is not a collocated loop: unfiltered it destabilizes the first flexible mode,
+    the low-pass keeps the correction to the slow hub-beam mode (the analysis and numbers in
+    ``docs/control.md``, "Why root-strain-rate feedback did not suppress"). Needs the sensors
+    ``length`` and ``root_strain`` and the gauge's ``section_height`` h [m]."""
+
+    def __init__(self, joint, reference, kp, kd, inertia=0.0, bias=0.0, *, strain_gain=0.0, strain_cutoff=None,
+                 section_height=None):
         self.joint = _joint(joint)
         if not isinstance(reference, _drives.Prescribed):
             raise ValueError(f"reference must be a prescribed drive (e.g. flexarm.Smooth), got {reference!r}")
@@ -344,14 +361,47 @@ class PDTracking(Controller):
         self.kp, self.kd, self.inertia = _gain("kp", kp), _gain("kd", kd), _gain("inertia", inertia)
         self.bias = check_real("bias", bias)
         self.key = _JOINT_LOAD[joint]
+        a = check_real("strain_gain", strain_gain)
+        if not math.isfinite(a):
+            raise ValueError(f"strain_gain must be finite, got {strain_gain!r}")
+        self.strain_gain = a
+        self.strain_cutoff = self.section_height = None
+        if a != 0.0:
+            if joint != "angle":
+                raise ValueError("strain_gain: the strain is fed into the hub reference only (joint = 'angle')")
+            for name, v in (("strain_cutoff", strain_cutoff), ("section_height", section_height)):
+                x = None if v is None else check_real(name, v)
+                if x is None or not 0.0 < x < math.inf:
+                    raise ValueError(f"{name} must be given (finite, > 0) with strain_gain != 0, got {v!r}")
+            self.strain_cutoff, self.section_height = float(strain_cutoff), float(section_height)
+            self._shape = 2.0 / (cantilever_roots(1)[0] ** 2 * self.section_height)  # w = shape L eps
+        self.reset()
+
+    def reset(self):
+        self._wf = None  # (t, w_f) of the strain filter
+
+    def tip_angle_estimate(self, m) -> float:
+        """w = u(L)/L [rad] estimated from the readings ``length`` and ``root_strain``."""
+        return self._shape * m["length"] * m["root_strain"]
 
     def __call__(self, t, m):
         r, rd, rdd = self.reference.evaluate(t)
         x, xd = m[self.joint], m[self.joint + "_rate"]
+        if self.strain_gain != 0.0:
+            w = self.tip_angle_estimate(m)
+            if self._wf is None or not t > self._wf[0]:
+                wf = w if self._wf is None else self._wf[1]
+            else:
+                wf = self._wf[1] + (1.0 - math.exp(-self.strain_cutoff * (t - self._wf[0]))) * (w - self._wf[1])
+            self._wf = (t, wf)
+            x = x + self.strain_gain * wf
+            xd = xd + self.strain_gain * self.strain_cutoff * (w - wf)
         return {self.key: self.bias + self.inertia * rdd + self.kp * (r - x) + self.kd * (rd - xd)}
 
     def __repr__(self):
-        return f"PDTracking({self.joint!r}, {self.reference!r}, kp={self.kp}, kd={self.kd}, inertia={self.inertia})"
+        extra = (f", strain_gain={self.strain_gain}, strain_cutoff={self.strain_cutoff}" if self.strain_gain else "")
+        return (f"PDTracking({self.joint!r}, {self.reference!r}, kp={self.kp}, kd={self.kd}, "
+                f"inertia={self.inertia}{extra})")
 
 
 class StrainRateFeedback(Controller):
@@ -451,41 +501,98 @@ def lqr_gains(model: Model, length: float, Q, R, *, hub="free", length_joint="lo
     return LQRGains(np.asarray(K), states, inputs, sys, E)
 
 
+def lqr_schedule(model: Model, lengths, Q, R, **kwargs) -> list:
+    """:func:`lqr_gains` at each length of ``lengths`` [m] (strictly increasing, at least two):
+    the schedule of a gain-scheduled :class:`LQR` (``LQR(lqr_schedule(...), lengths=lengths)``).
+    ``kwargs``: those of :func:`lqr_gains`."""
+    ls = _lengths(lengths)
+    return [lqr_gains(model, L, Q, R, **kwargs) for L in ls]
+
+
+def _lengths(lengths):
+    try:
+        ls = [check_real(f"lengths[{i}]", v) for i, v in enumerate(lengths)]
+    except TypeError:
+        raise ValueError(f"lengths must be a sequence of lengths [m], got {lengths!r}") from None
+    if len(ls) < 2 or not all(math.isfinite(v) and v > 0.0 for v in ls) or any(b <= a for a, b in zip(ls, ls[1:])):
+        raise ValueError(f"lengths must be two or more finite lengths > 0 [m], strictly increasing, got {lengths!r}")
+    return ls
+
+
 class LQR(Controller):
     """State feedback u = u_ff - K (x - x_ref) with the gains of :func:`lqr_gains`.
 
     Observer-free: the full state is measured (the encoders and the modal sensors q1.., q1_rate..,
     which :func:`simulate_sampled` reads from the simulation; a real arm needs an observer).
     ``references``: {joint: prescribed drive} for the free joints' reference positions and rates
-    (the modal references are 0), with ``inertia`` {joint: estimate} for feed-forward."""
+    (the modal references are 0), with ``inertia`` {joint: estimate} for feed-forward.
 
-    def __init__(self, gains: LQRGains, references=None, inertia=None):
-        if not isinstance(gains, LQRGains):
-            raise ValueError(f"gains must be an lqr_gains() result, got {gains!r}")
-        self.gains = gains
+    Gain scheduling: ``gains`` a sequence of :func:`lqr_gains` results (same states and inputs)
+    designed at ``lengths`` [m] (strictly increasing; :func:`lqr_schedule`); at every sample K,
+    the operating state x* and the holding load u* are interpolated linearly in the measured
+    ``length`` (the sensor must be among the run's sensors), held constant outside the schedule's
+    range. The modal coordinates of the model are those of the length (eq 3), so interpolating
+    gains between lengths is interpolating between models of the same named states."""
+
+    def __init__(self, gains, references=None, inertia=None, lengths=None):
+        if isinstance(gains, LQRGains):
+            if lengths is not None:
+                raise ValueError("lengths: give a sequence of lqr_gains() results (one per length) to schedule")
+            schedule = [gains]
+        else:
+            try:
+                schedule = list(gains)
+            except TypeError:
+                schedule = []
+            if not schedule or not all(isinstance(g, LQRGains) for g in schedule):
+                raise ValueError(f"gains must be an lqr_gains() result or a sequence of them, got {gains!r}")
+            if lengths is None:
+                raise ValueError("lengths must be given with a sequence of gains (the length of each design)")
+            lengths = _lengths(lengths)
+            if len(lengths) != len(schedule):
+                raise ValueError(f"lengths has {len(lengths)} entries for {len(schedule)} gains")
+            for g in schedule[1:]:
+                if g.states != schedule[0].states or g.inputs != schedule[0].inputs:
+                    raise ValueError("the scheduled gains must have the same states and inputs")
+        self.schedule = schedule
+        self.lengths = None if lengths is None else np.array(lengths)
+        self.gains = schedule[0]
         self.references = dict(references or {})
         self.inertia = dict(inertia or {})
         for j, d in self.references.items():
             _joint(j)
             if not isinstance(d, _drives.Prescribed):
                 raise ValueError(f"references[{j!r}] must be a prescribed drive, got {d!r}")
-        self.sensors = [STATE_SENSORS.get(s, s) for s in gains.states]
-        self.x0 = np.asarray(gains.sys.operating_point["x"], dtype=float)
-        self.u0 = np.asarray(gains.sys.operating_point["u"], dtype=float)
+        self.sensors = [STATE_SENSORS.get(s, s) for s in self.gains.states]
+        self._K = np.array([np.asarray(g.K, dtype=float) for g in schedule])
+        self._x0 = np.array([np.asarray(g.sys.operating_point["x"], dtype=float) for g in schedule])
+        self._u0 = np.array([np.asarray(g.sys.operating_point["u"], dtype=float) for g in schedule])
+        self.x0, self.u0 = self._x0[0], self._u0[0]
+
+    def scheduled(self, length=None):
+        """(K, x*, u*) at the measured ``length`` [m] (the single design's without a schedule)."""
+        if self.lengths is None:
+            return self._K[0], self._x0[0], self._u0[0]
+        ls = self.lengths
+        j = int(np.clip(np.searchsorted(ls, length) - 1, 0, len(ls) - 2))
+        f = min(1.0, max(0.0, (length - ls[j]) / (ls[j + 1] - ls[j])))
+        return tuple((1.0 - f) * a[j] + f * a[j + 1] for a in (self._K, self._x0, self._u0))
 
     def __call__(self, t, m):
-        x = np.array([m[s] for s in self.sensors]) - self.x0
+        K, x0, u0 = self.scheduled(None if self.lengths is None else m["length"])
+        x = np.array([m[s] for s in self.sensors]) - x0
         ff = np.zeros(len(self.gains.inputs))
         for joint, d in self.references.items():
             r, rd, rdd = d.evaluate(t)
             i, ir = self.sensors.index(joint), self.sensors.index(joint + "_rate")
-            x[i] -= r - self.x0[i]
-            x[ir] -= rd - self.x0[ir]
+            x[i] -= r - x0[i]
+            x[ir] -= rd - x0[ir]
             key = "F" if joint == "length" else "T"
             if key in self.gains.inputs:
                 ff[self.gains.inputs.index(key)] += self.inertia.get(joint, 0.0) * rdd
-        u = self.u0 + ff - self.gains.K @ x
+        u = u0 + ff - K @ x
         return {("force" if name == "F" else "torque"): float(v) for name, v in zip(self.gains.inputs, u)}
 
     def __repr__(self):
-        return f"LQR(states={self.gains.states}, inputs={self.gains.inputs})"
+        at = "" if self.lengths is None else f", scheduled at lengths={list(map(float, self.lengths))}"
+        return f"LQR(states={self.gains.states}, inputs={self.gains.inputs}{at})"

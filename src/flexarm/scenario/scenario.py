@@ -202,18 +202,24 @@ class Scenario:
             if c["type"] == "pd":
                 ref = v.reference_drive(f"{prefix}.reference", c["reference"])
                 parts.append(PDTracking(c["joint"], ref, kp=c["kp"], kd=c["kd"], inertia=c["inertia"],
-                                        bias=c["bias"]))
+                                        bias=c["bias"], strain_gain=c.get("strain_gain", 0.0),
+                                        strain_cutoff=c.get("strain_cutoff"),
+                                        section_height=control.get("section_height")))
             elif c["type"] == "strain_rate":
                 parts.append(StrainRateFeedback(c["gain"], sensor=c["sensor"], joint=c["joint"],
                                                 cutoff=c.get("cutoff")))
             else:
                 try:
-                    gains = lqr_gains(self._model, c["length"], c["Q"], c["R"], hub=c["hub"],
-                                      length_joint=c["length_joint"], angle=c["angle"], angle_rate=c["angle_rate"])
+                    kw = dict(hub=c["hub"], length_joint=c["length_joint"], angle=c["angle"],
+                              angle_rate=c["angle_rate"])
+                    if "lengths" in c:
+                        gains = [lqr_gains(self._model, Lc, c["Q"], c["R"], **kw) for Lc in c["lengths"]]
+                    else:
+                        gains = lqr_gains(self._model, c["length"], c["Q"], c["R"], **kw)
                 except Exception as exc:  # linearize's checks, control.lqr's (not stabilizable, ...)
                     raise v.error(prefix, f"cannot build the LQR: {type(exc).__name__}: {exc}") from exc
                 refs = {j: v.reference_drive(f"{prefix}.reference.{j}", r) for j, r in c.get("reference", {}).items()}
-                parts.append(LQR(gains, references=refs, inertia=c.get("inertia")))
+                parts.append(LQR(gains, references=refs, inertia=c.get("inertia"), lengths=c.get("lengths")))
         return parts[0] if len(parts) == 1 else Sum(*parts)
 
     def sampled_kwargs(self) -> dict:

@@ -230,6 +230,13 @@ CONTROLLERS: dict[str, dict[str, Field]] = {
                                            "added (kg on length, kg m^2 on angle)", default=0.0,
                       check="nonnegative"),
         "bias": _F("number", "load", "constant load added (N on length, N m on angle), e.g. a weight", default=0.0),
+        "strain_gain": _F("number", "-", "root strain into the hub reference: the PD tracks theta + strain_gain x "
+                                         "w_f, w = 2 L eps / (beta_1^2 h) the tip deflection angle u(L)/L estimated "
+                                         "from the root strain by the first mode, low-passed (joint = \"angle\" "
+                                         "only; needs control.section_height and strain_cutoff; 0: off)",
+                          default=0.0),
+        "strain_cutoff": _F("number", "rad/s", "corner of the first-order low-pass on the strain estimate w "
+                                               "(required with strain_gain != 0)", check="positive"),
     },
     "strain_rate": {  # flexarm.StrainRateFeedback
         "gain": _F("number", "N m s", "load = gain x the rate of the sensor's reading (backward difference; N m s "
@@ -242,7 +249,10 @@ CONTROLLERS: dict[str, dict[str, Field]] = {
                      check="positive"),
     },
     "lqr": {  # flexarm.lqr_gains + flexarm.LQR
-        "length": _F("number", "m", "operating free length L of the linear model", required=True, check="positive"),
+        "length": _F("number", "m", "operating free length L of the linear model (or lengths)", check="positive"),
+        "lengths": _F("vector", "m", "gain schedule: the LQR designed at each of these lengths (strictly "
+                                     "increasing, >= 2), K, x* and u* interpolated linearly in the measured length "
+                                     "(instead of length)"),
         "hub": _F("choice", "", "the hub in the linear model: \"free\" (its torque an input; motion.angle must "
                                 "be free) or \"locked\"", choices=("free", "locked")),
         "length_joint": _F("choice", "", "the prismatic joint in the linear model: \"free\" (its force an "
@@ -479,7 +489,9 @@ _DEFAULT_NOTES = {
     "simulation.dynamic_modes": '"{dynamic_modes}"',
     "control.active": "every controller", "control.controller.<name>.hub": '"free" if motion.angle is free',
     "control.controller.<name>.length_joint": '"free" if motion.length is free',
-    "control.controller.<name>.cutoff": "(absent: unfiltered)", "control.controller.<name>.inertia": "0",
+    "control.controller.<name>.cutoff": "(absent: unfiltered)",
+    "control.controller.<name>.length": "required unless lengths", "control.controller.<name>.lengths": "(absent: one design at length)",
+    "control.controller.<name>.strain_cutoff": "(required with strain_gain)", "control.controller.<name>.inertia": "0",
 }
 
 _KIND_NAMES = {"number": "number", "integer": "integer", "string": "string", "choice": "string (choice)",
@@ -579,12 +591,15 @@ def _control_reference(head: str) -> list[str]:
         "pd": "load = bias + inertia x r'' + kp (r - x) + kd (r' - x') with (r, r', r'') the reference "
               "profile `[control.controller.<name>.reference]` (a prescribed profile table as in "
               "`[motion.<joint>]`: `profile` and its keys, `_deg` spellings on the angle), x, x' the joint's "
-              "encoders.",
-        "strain_rate": "root-strain-rate (or root-moment-rate) feedback for vibration suppression; the sign of a "
-                       "positive gain is the damping one on a short beam with a stiff hub loop (docs/control.md).",
+              "encoders; with `strain_gain` the root strain is fed into the hub reference (x = theta + "
+              "strain_gain x the low-passed tip angle estimate; docs/control.md).",
+        "strain_rate": "root-strain-rate (or root-moment-rate) feedback; a positive gain damps the first flexible "
+                       "mode on a short beam but takes damping from the slow hub-beam mode on a long one: over a "
+                       "deployment use the pd's strain_gain (docs/control.md).",
         "lqr": "u = u* + feed-forward - K (x - x_ref), K from `control.lqr` on `flexarm.linearize` at the "
                "operating point; the full state is measured (the encoders and q1.., q1_rate..: no observer). "
-               "`[control.controller.<name>.reference.<joint>]`: a profile per tracked joint (as for \"pd\").",
+               "`[control.controller.<name>.reference.<joint>]`: a profile per tracked joint (as for \"pd\"). "
+               "`lengths = [...]` instead of `length`: gain-scheduled on the measured length.",
     }
     for kind, spec in CONTROLLERS.items():
         out += [f"#### type = \"{kind}\" (`{classes[kind]}`)", "", notes[kind], "", head]

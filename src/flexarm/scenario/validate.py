@@ -357,7 +357,7 @@ class Validator:
             allowed = ["type", *fields, *extra]
             allowed += [f + DEG_SUFFIX for f, fl in fields.items() if fl.kind == "number" and angle_unit(fl.unit)]
             self.unknown(prefix, spec, allowed)
-            plain = {f: fl for f, fl in fields.items() if fl.kind in ("number", "integer", "choice")}
+            plain = {f: fl for f, fl in fields.items() if fl.kind in ("number", "integer", "choice", "vector")}
             c = {"type": kind}
             c.update(self.fields(prefix, spec, plain))
             if kind == "pd":
@@ -367,12 +367,36 @@ class Validator:
                     raise self.error(f"{prefix}.reference", f"missing required table (the profile motion.{joint} "
                                                             f"tracks: profile = \"smooth\", ...)")
                 c["reference"] = self.reference(f"{prefix}.reference", spec["reference"], joint)
+                if c["strain_gain"] != 0.0:
+                    if joint != "angle":
+                        raise self.error(f"{prefix}.strain_gain", "the root strain is fed into the hub reference "
+                                                                  "only (joint = \"angle\")")
+                    if "strain_cutoff" not in c:
+                        raise self.error(f"{prefix}.strain_cutoff", "missing: strain_gain != 0 needs the low-pass "
+                                                                    "corner [rad/s] (docs/control.md)")
+                    if "section_height" not in table:
+                        raise self.error("control.section_height", f"missing: {prefix}.strain_gain reads the root "
+                                                                   f"strain gauge, which needs the section height h [m]")
             elif kind == "strain_rate":
                 self.controlled(f"{prefix}.joint", c["joint"], free, data)
             else:  # lqr
-                if c["length"] >= model.total_length:
-                    raise self.error(f"{prefix}.length", f"must be < beam.total_length = {model.total_length:g} m, "
-                                                         f"got {c['length']!r}")
+                if ("length" in c) == ("lengths" in c):
+                    raise self.error(f"{prefix}.length", "give one of length (one design) and lengths (a gain "
+                                                         "schedule)" + ("" if "length" in c else ": missing"))
+                if "lengths" in c:
+                    ls = c["lengths"]
+                    if len(ls) < 2:
+                        raise self.error(f"{prefix}.lengths", f"a schedule needs two or more lengths, got {ls!r}")
+                    for i, (a, b) in enumerate(zip(ls, ls[1:])):
+                        if not b > a:
+                            raise self.error(f"{prefix}.lengths[{i + 1}]", f"must be > lengths[{i}] = {a!r} "
+                                                                           f"(strictly increasing), got {b!r}")
+                for i, Lc in enumerate(c.get("lengths", [c.get("length")])):
+                    key = f"{prefix}.lengths[{i}]" if "lengths" in c else f"{prefix}.length"
+                    if not Lc > 0.0:
+                        raise self.error(key, f"must be > 0, got {Lc!r}")
+                    if Lc >= model.total_length:
+                        raise self.error(key, f"must be < beam.total_length = {model.total_length:g} m, got {Lc!r}")
                 for j, kkey in (("angle", "hub"), ("length", "length_joint")):
                     if kkey not in c:
                         c[kkey] = "free" if free[j] else "locked"
@@ -440,10 +464,11 @@ class Validator:
         from ..sampled import STATE_SENSORS, lqr_states
 
         if c["type"] == "pd":
-            return [c["joint"], c["joint"] + "_rate"]
+            return [c["joint"], c["joint"] + "_rate"] + (["length", "root_strain"] if c.get("strain_gain") else [])
         if c["type"] == "strain_rate":
             return [c["sensor"]]
-        return [STATE_SENSORS.get(s, s) for s in lqr_states(k, c["hub"], c["length_joint"])[0]]
+        states = [STATE_SENSORS.get(s, s) for s in lqr_states(k, c["hub"], c["length_joint"])[0]]
+        return states + (["length"] if "lengths" in c and "length" not in states else [])
 
     def controlled(self, key, joint, free, data) -> None:
         """A joint a controller drives must be force-driven (profile "free")."""
