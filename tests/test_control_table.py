@@ -287,16 +287,18 @@ def test_more_errors():
 
 
 # ----------------------------------------------------------------------------- files, sweep, CLI
-def test_example_file_round_trips_and_its_sweep_runs_the_three_controllers():
+def test_example_file_round_trips_and_its_sweep_runs_the_five_controllers():
     sc = load_scenario(EXAMPLE)
     again = Scenario(tomllib.loads(sc.to_toml()))
     assert again == sc and again.to_toml() == sc.to_toml()
-    assert [p["control.active"] for p, _ in sc.cases()] == [["pd"], ["pd", "strain"], ["lqr"]]
+    assert [p["control.active"] for p, _ in sc.cases()] == [["pd"], ["pd", "strain"], ["pd_strain"], ["lqr"],
+                                                            ["lqr_scheduled"]]
     for _, case in sc.cases():
         assert Scenario(tomllib.loads(case.to_toml())) == case
     sw = run_sweep(sc, t_end=0.05)
-    assert sw.backend == "loop" and "[control]" in sw.reason and len(sw) == 3
-    assert [r.controller.split("(")[0] for r in sw.results] == ["PDTracking", "PDTracking", "LQR"]
+    assert sw.backend == "loop" and "[control]" in sw.reason and len(sw) == 5
+    assert [r.controller.split("(")[0] for r in sw.results] == ["PDTracking", "PDTracking", "PDTracking", "LQR",
+                                                                "LQR"]
     assert all(r.success and r.t[1] == pytest.approx(1e-3) for r in sw.results)
 
 
