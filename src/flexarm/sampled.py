@@ -412,8 +412,10 @@ class StrainRateFeedback(Controller):
     the root curvature weights the higher modes by their phi''(0), which a raw difference at a
     fast sample rate feeds back out of phase). A positive gain [N m s] damps the first flexible
     mode on a short beam with a stiff hub loop (``tests/test_sampled.py``: 1.8 m, PD 120/60, gain
-    1000-2000: residual vibration / 1.7); it is not a collocated damper, and on a long beam
-    (3.6 m) the same sign takes damping from the slow hub-beam mode (``docs/control.md``).
+    1000-2000: residual vibration / 1.7); it is not a collocated damper: it lowers the slow
+    hub-beam mode's damping at every length and on a long beam (3.6 m) the first flexible mode's
+    too, so over a deployment it does not suppress (``docs/control.md``, "Why root-strain-rate
+    feedback did not suppress"; use :class:`PDTracking`'s ``strain_gain`` there).
     ``sensor`` may be ``"root_moment"`` (gain in [m s])."""
 
     def __init__(self, gain, sensor="root_strain", joint="angle", cutoff=None):
