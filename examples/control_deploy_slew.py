@@ -4,9 +4,8 @@ examples/control_deploy_slew.toml (its [control] table, run by flexarm.simulate_
 The paper's beam (L_t = 3.657 m, rho = 4.015 kg/m, EI = 756.65 N m^2) on a free hub with
 J_h = 1 kg m^2: the length is prescribed (Smooth 1.8 -> 3.6 m over 4 s) while the hub, driven by
 a torque sampled at 1 kHz, follows a Smooth 90 deg slew over the same 4 s. The file's [sweep] runs
-six controllers: PD alone (with the rigid inertia at mid-length as feed-forward), PD +
-root-strain-rate feedback, the PD with the low-passed root strain fed into its reference, the same
-with positive position feedback (PPF) of the root strain, an LQR on
+five controllers: PD alone (with the rigid inertia at mid-length as feed-forward), PD +
+root-strain-rate feedback, the PD with the low-passed root strain fed into its reference, an LQR on
 the linear model at mid-length and an LQR gain-scheduled on the length (full state measured, no
 observer). Prints peak and residual (t > 5 s, half peak-to-peak) tip vibration, peak torque and
 the length joint's peak drive force (the table of docs/control.md), and writes
@@ -25,7 +24,6 @@ from flexarm.plots import new_figure, save_figure
 
 SCENARIO = Path(__file__).with_name("control_deploy_slew.toml")
 LABELS = {("pd",): "PD", ("pd", "strain"): "PD + strain rate", ("pd_strain",): "PD, strain into ref.",
-          ("pd_strain", "ppf"): "PD, strain ref. + PPF",
           ("lqr",): "LQR (2.7 m)", ("lqr_scheduled",): "LQR scheduled"}
 
 sc = flexarm.load_scenario(SCENARIO)

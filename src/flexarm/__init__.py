@@ -48,7 +48,6 @@ __all__ = [
     "Sensor",
     "PDTracking",
     "StrainRateFeedback",
-    "StrainPPF",
     "LQR",
     "lqr_gains",
     "lqr_schedule",
@@ -71,8 +70,7 @@ def __getattr__(name):
         from . import linear
 
         return getattr(linear, name)
-    if name in ("simulate_sampled", "Sensor", "PDTracking", "StrainRateFeedback", "StrainPPF", "LQR", "lqr_gains",
-                "lqr_schedule"):
+    if name in ("simulate_sampled", "Sensor", "PDTracking", "StrainRateFeedback", "LQR", "lqr_gains", "lqr_schedule"):
         from . import sampled  # sampled controllers and sensors in the loop (numba, control on use)
 
         return getattr(sampled, name)

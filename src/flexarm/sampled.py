@@ -41,8 +41,7 @@ from .model.modes import cantilever_roots
 from .results import SimulationResult
 
 __all__ = ["Sensor", "SENSORS", "simulate_sampled", "SampledResult", "Controller", "PDTracking",
-           "StrainRateFeedback", "StrainPPF", "tip_angle_from_strain", "Sum", "LQR", "lqr_gains", "lqr_schedule",
-           "LQRGains", "lqr_states", "STATE_SENSORS"]
+           "StrainRateFeedback", "Sum", "LQR", "lqr_gains", "lqr_schedule", "LQRGains", "lqr_states", "STATE_SENSORS"]
 
 #: the sensors besides the modal coordinates q1..qk, q1_rate..qk_rate
 SENSORS = ("length", "angle", "length_rate", "angle_rate", "tip_deflection", "tip_velocity", "root_moment",
@@ -330,17 +329,6 @@ def _joint(joint):
     return joint
 
 
-def tip_angle_from_strain(length: float, strain: float, section_height: float) -> float:
-    """The tip's deflection angle w = u(L)/L [rad] estimated from the root strain eps [-] by the
-    first cantilever mode (eq 3 with one mode): u(L)/u''(0) = L^2 phi_1(1)/phi_1''(0) = L^2/beta_1^2
-    and u''(0) = 2 eps/h, so w = 2 L eps/(beta_1^2 h); ``length`` L [m] measured, ``section_height``
-    h [m] of the gauge."""
-    return 2.0 * length * strain / (_BETA1 ** 2 * section_height)
-
-
-_BETA1 = float(cantilever_roots(1)[0])
-
-
 class PDTracking(Controller):
     """PD tracking of a reference profile by a force-driven joint, optionally with the root strain
     fed into the hub reference.
@@ -354,8 +342,9 @@ class PDTracking(Controller):
     Strain into the reference (``strain_gain`` = a != 0, the hub only): the PD tracks the angle of
     a point between the hub and the tip, y = theta + a w_f, instead of the hub angle theta.
     w = u(L)/L [rad] is the tip's deflection angle estimated from the root strain eps by the
-    first cantilever mode (:func:`tip_angle_from_strain`: w = 2 L eps / (beta_1^2 h) with the
-    measured length L: the gain is scheduled on the length by the mode shape). w_f is w low-passed at ``strain_cutoff`` wc [rad/s]
+    first cantilever mode (eq 3 with one mode: u(L)/u''(0) = L^2 phi_1(1)/phi_1''(0) = L^2 / beta_1^2,
+    u''(0) = 2 eps/h), so  w = 2 L eps / (beta_1^2 h)  with the measured length L: the gain is
+    scheduled on the length by the mode shape. w_f is w low-passed at ``strain_cutoff`` wc [rad/s]
     (first order, exact discretization over each sample interval, started at the first reading)
     and y_rate = theta_rate + a wc (w - w_f) (the filter's exact derivative). a = 1 would track
     the tip, which is not a collocated loop: unfiltered it destabilizes the first flexible mode,
@@ -385,16 +374,21 @@ class PDTracking(Controller):
                 if x is None or not 0.0 < x < math.inf:
                     raise ValueError(f"{name} must be given (finite, > 0) with strain_gain != 0, got {v!r}")
             self.strain_cutoff, self.section_height = float(strain_cutoff), float(section_height)
+            self._shape = 2.0 / (cantilever_roots(1)[0] ** 2 * self.section_height)  # w = shape L eps
         self.reset()
 
     def reset(self):
         self._wf = None  # (t, w_f) of the strain filter
 
+    def tip_angle_estimate(self, m) -> float:
+        """w = u(L)/L [rad] estimated from the readings ``length`` and ``root_strain``."""
+        return self._shape * m["length"] * m["root_strain"]
+
     def __call__(self, t, m):
         r, rd, rdd = self.reference.evaluate(t)
         x, xd = m[self.joint], m[self.joint + "_rate"]
         if self.strain_gain != 0.0:
-            w = tip_angle_from_strain(m["length"], m["root_strain"], self.section_height)
+            w = self.tip_angle_estimate(m)
             if self._wf is None or not t > self._wf[0]:
                 wf = w if self._wf is None else self._wf[1]
             else:
@@ -453,67 +447,6 @@ class StrainRateFeedback(Controller):
 
     def __repr__(self):
         return f"StrainRateFeedback({self.gain}, sensor={self.sensor!r}, cutoff={self.cutoff})"
-
-
-class StrainPPF(Controller):
-    """Positive position feedback of the root strain to the hub torque (Fanson & Caughey, AIAA J.
-    28(4) 1990: a second-order filter tuned near a mode, driven by the structure's position).
-
-    xi'' + 2 zeta_f omega_f xi' + omega_f^2 xi = omega_f^2 w,  torque = -gain * xi  [N m],
-
-    w the tip angle estimated from the root strain (:func:`tip_angle_from_strain`, with the
-    measured length). The filter is discretized exactly for w held over each sample interval
-    (zero-order hold); the torque at t_k is -gain * xi(t_k), the filter then advances with the
-    reading w(t_k). Tuned to the first flexible mode, whose frequency changes little over the
-    deployment (19.5-22 rad/s for the example's arm from 1.8 to 3.6 m), it damps that mode at every
-    length, with gain > 0 [N m/rad] in this sign convention; the roll-off above omega_f leaves the
-    higher modes alone (``docs/control.md``). Needs the sensors ``length`` and ``root_strain``."""
-
-    def __init__(self, gain, frequency, damping, section_height, joint="angle"):
-        self.gain = check_real("gain", gain)
-        if not math.isfinite(self.gain):
-            raise ValueError(f"gain must be finite, got {gain!r}")
-        for name, v in (("frequency", frequency), ("damping", damping), ("section_height", section_height)):
-            x = check_real(name, v)
-            if not 0.0 < x < math.inf:
-                raise ValueError(f"{name} must be finite and > 0, got {v!r}")
-        self.frequency, self.damping, self.section_height = float(frequency), float(damping), float(section_height)
-        if _joint(joint) != "angle":
-            raise ValueError("joint: the strain filter acts on the hub torque only (joint = 'angle')")
-        self.key = "torque"
-        self._hold = {}
-        self.reset()
-
-    def reset(self):
-        self._x = None  # (t, [xi, xi'])
-
-    def _step(self, dt):
-        """(Phi, Gamma) of the filter over dt with its input held (matrix exponential)."""
-        if dt not in self._hold:
-            import scipy.linalg
-
-            wf, zf = self.frequency, self.damping
-            M = np.zeros((3, 3))
-            M[0, 1], M[1, 0], M[1, 1], M[1, 2] = 1.0, -wf * wf, -2.0 * zf * wf, wf * wf
-            E = scipy.linalg.expm(M * dt)
-            if len(self._hold) > 8:
-                self._hold.clear()
-            self._hold[dt] = (E[:2, :2], E[:2, 2])
-        return self._hold[dt]
-
-    def __call__(self, t, m):
-        w = tip_angle_from_strain(m["length"], m["root_strain"], self.section_height)
-        if self._x is None:
-            self._x = (t, np.array([w, 0.0]), w)  # started at rest on the first reading
-        t0, x, w0 = self._x
-        if t > t0:
-            Phi, Gam = self._step(t - t0)
-            x = Phi @ x + Gam * w0
-        self._x = (t, x, w)
-        return {self.key: -self.gain * float(x[0])}
-
-    def __repr__(self):
-        return f"StrainPPF({self.gain}, frequency={self.frequency}, damping={self.damping})"
 
 
 #: :func:`lqr_gains`: K (inputs x states), the state and input names, the linear model, and the

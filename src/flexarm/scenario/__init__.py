@@ -53,7 +53,7 @@ cases and :func:`run_sweep` (``flexarm sweep``) runs them all, in one parallel c
 
 Sampled control. The optional ``[control]`` table (``sample_time``, ``active``, ``seed``,
 ``section_height``, ``[control.sensors.<name>]`` with ``noise`` and ``delay``, named
-``[control.controller.<name>]`` tables of ``type`` "pd", "strain_rate", "strain_ppf" or "lqr") makes
+``[control.controller.<name>]`` tables of ``type`` "pd", "strain_rate" or "lqr") makes
 :meth:`Scenario.run` a :func:`flexarm.simulate_sampled` run of the built-in controllers
 (:meth:`Scenario.controller`, :meth:`Scenario.run_sampled`); the controlled joints must be
 ``free``. Keys inside the named tables may be swept (``"control.controller.pd.kp"``).

@@ -192,7 +192,7 @@ class Scenario:
         control = self._data.get("control")
         if control is None:
             return None
-        from ..sampled import LQR, PDTracking, StrainPPF, StrainRateFeedback, Sum, lqr_gains
+        from ..sampled import LQR, PDTracking, StrainRateFeedback, Sum, lqr_gains
 
         v = Validator(str(self._source) if self._source else None)
         parts = []
@@ -205,9 +205,6 @@ class Scenario:
                                         bias=c["bias"], strain_gain=c.get("strain_gain", 0.0),
                                         strain_cutoff=c.get("strain_cutoff"),
                                         section_height=control.get("section_height")))
-            elif c["type"] == "strain_ppf":
-                parts.append(StrainPPF(c["gain"], c["frequency"], c["damping"], control["section_height"],
-                                       joint=c["joint"]))
             elif c["type"] == "strain_rate":
                 parts.append(StrainRateFeedback(c["gain"], sensor=c["sensor"], joint=c["joint"],
                                                 cutoff=c.get("cutoff")))
@@ -362,7 +359,7 @@ class Scenario:
             if not isinstance(ctl, dict):
                 continue
             if parts[3:] == ["type"] and ctl.get("type") in CONTROLLERS:
-                table, keep = ctl, {"type", *CONTROLLERS[ctl["type"]]} | ({"reference"} if ctl["type"] in ("pd", "lqr")
+                table, keep = ctl, {"type", *CONTROLLERS[ctl["type"]]} | ({"reference"} if ctl["type"] != "strain_rate"
                                                                             else set())
             elif parts[3] == "reference" and parts[-1] == "profile" and len(parts) in (5, 6):
                 table = ctl.get("reference", {}) if len(parts) == 5 else ctl.get("reference", {}).get(parts[4])

@@ -248,16 +248,6 @@ CONTROLLERS: dict[str, dict[str, Field]] = {
         "cutoff": _F("number", "rad/s", "corner of the first-order low-pass on the rate (absent: unfiltered)",
                      check="positive"),
     },
-    "strain_ppf": {  # flexarm.StrainPPF
-        "gain": _F("number", "N m/rad", "torque = -gain x xi, xi the tip angle estimated from the root strain "
-                                        "(control.section_height), through the second-order filter",
-                   required=True),
-        "frequency": _F("number", "rad/s", "the filter's natural frequency omega_f (near the first flexible mode)",
-                        required=True, check="positive"),
-        "damping": _F("number", "-", "the filter's damping ratio zeta_f", required=True, check="positive"),
-        "joint": _F("choice", "", "the force-driven joint the load acts on (the hub only)", default="angle",
-                    choices=("angle",)),
-    },
     "lqr": {  # flexarm.lqr_gains + flexarm.LQR
         "length": _F("number", "m", "operating free length L of the linear model (or lengths)", check="positive"),
         "lengths": _F("vector", "m", "gain schedule: the LQR designed at each of these lengths (strictly "
@@ -595,7 +585,7 @@ def _control_reference(head: str) -> list[str]:
     out += ["", "### `[control.controller.<name>]` (at least one)", "",
             "`control.controller`: each controller is a table named by the file (`[control.controller.pd]`, errors say "
             "`control.controller.pd.kp: ...`) with a `type`:", ""]
-    classes = {"pd": "flexarm.PDTracking", "strain_rate": "flexarm.StrainRateFeedback", "strain_ppf": "flexarm.StrainPPF",
+    classes = {"pd": "flexarm.PDTracking", "strain_rate": "flexarm.StrainRateFeedback",
                "lqr": "flexarm.lqr_gains + flexarm.LQR"}
     notes = {
         "pd": "load = bias + inertia x r'' + kp (r - x) + kd (r' - x') with (r, r', r'') the reference "
@@ -606,9 +596,6 @@ def _control_reference(head: str) -> list[str]:
         "strain_rate": "root-strain-rate (or root-moment-rate) feedback; a positive gain damps the first flexible "
                        "mode on a short beam but takes damping from the slow hub-beam mode on a long one: over a "
                        "deployment use the pd's strain_gain (docs/control.md).",
-        "strain_ppf": "positive position feedback of the root strain: xi'' + 2 zeta_f omega_f xi' + omega_f^2 xi = "
-                      "omega_f^2 w, torque = -gain x xi, w = 2 L eps / (beta_1^2 h) the tip angle estimated from the "
-                      "root strain with the measured length (docs/control.md).",
         "lqr": "u = u* + feed-forward - K (x - x_ref), K from `control.lqr` on `flexarm.linearize` at the "
                "operating point; the full state is measured (the encoders and q1.., q1_rate..: no observer). "
                "`[control.controller.<name>.reference.<joint>]`: a profile per tracked joint (as for \"pd\"). "

@@ -379,11 +379,6 @@ class Validator:
                                                                    f"strain gauge, which needs the section height h [m]")
             elif kind == "strain_rate":
                 self.controlled(f"{prefix}.joint", c["joint"], free, data)
-            elif kind == "strain_ppf":
-                self.controlled(f"{prefix}.joint", c["joint"], free, data)
-                if "section_height" not in table:
-                    raise self.error("control.section_height", f"missing: {prefix} reads the root strain gauge, "
-                                                               f"which needs the section height h [m]")
             else:  # lqr
                 if ("length" in c) == ("lengths" in c):
                     raise self.error(f"{prefix}.length", "give one of length (one design) and lengths (a gain "
@@ -472,8 +467,6 @@ class Validator:
             return [c["joint"], c["joint"] + "_rate"] + (["length", "root_strain"] if c.get("strain_gain") else [])
         if c["type"] == "strain_rate":
             return [c["sensor"]]
-        if c["type"] == "strain_ppf":
-            return ["length", "root_strain"]
         states = [STATE_SENSORS.get(s, s) for s in lqr_states(k, c["hub"], c["length_joint"])[0]]
         return states + (["length"] if "lengths" in c and "length" not in states else [])
 
