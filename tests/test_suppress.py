@@ -93,6 +93,21 @@ def test_strain_into_the_reference_damps_the_slow_mode_at_each_length(L):
     assert poles.real.sum() == pytest.approx(np.linalg.eigvals(Apd).real.sum(), rel=1e-9)
 
 
+@pytest.mark.parametrize("L", (1.8, 3.6))
+def test_the_price_the_first_flexible_mode_loses_damping(L):
+    """The trade-off docs/control.md states: the damping the slow mode gains comes (partly) from the
+    first flexible mode (followed from the free-hub open loop's first bending pair through the PD
+    to the law), which stays stable."""
+    sys = plant(L)
+    e_open = np.linalg.eigvals(closed_loop(L, alpha=0.0, kp=0.0, kd=0.0))
+    _, e_pd = tracked(lambda s: closed_loop(L, alpha=0.0, kp=s * KP, kd=s * KD))
+    first = next(i for i in np.argsort(np.abs(e_open.imag)) if e_open[i].imag > 1e-6)
+    _, e_new = tracked(lambda s: closed_loop(L, alpha=s * ALPHA))
+    j = np.argmin(np.abs(np.linalg.eigvals(closed_loop(L, alpha=0.0)) - e_pd[first]))
+    assert 15.0 < abs(e_pd[first]) < 25.0 and sys.nstates == 8
+    assert 0.0 < zeta(e_new[j]) < zeta(e_pd[first])
+
+
 def test_strain_rate_feedback_takes_damping_from_the_slow_mode_on_the_long_beam():
     """The finding behind the old table: a positive strain-rate gain damps the first flexible mode at
     1.8 m but lowers the slow mode's damping at 3.6 m, where the residual lives; the trace changes
