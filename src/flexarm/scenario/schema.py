@@ -23,7 +23,7 @@ __all__ = [
     "ScenarioError", "FlexarmWarning", "LIMITS", "DEG_SUFFIX", "angle_unit", "reference_markdown", "Field", "TABLES", "TOP_SCALARS", "REQUIRED_TABLES", "JOINTS", "PROFILES", "JOINT_INFO",
     "DRIVE_CLASSES", "MODEL_KEYS", "RUN_ALIASES", "field_unit", "key_unit", "comments", "scenario_keys",
     "join_key", "covers", "is_real", "describe", "CONTROL", "SENSOR_FIELDS", "SENSOR_UNITS", "CONTROLLERS",
-    "CONTROL_UNITS", "is_scenario_key",
+    "CONTROL_UNITS", "is_scenario_key", "SWEEP_SETTING_DOCS",
 ]
 
 
@@ -176,6 +176,23 @@ PROFILES: dict[str, dict[str, Field]] = {
                        lo=_L["min_duration"], hi=_L["max_t_end"]),
         "initial": _F("number", "pos", "position at t = 0", default=0.0),
     },
+    "table": {
+        "times": _F("vector", "s", "increasing times of the table's rows (at least 2)", required=True,
+                    lo=-_L["max_t_end"], hi=_L["max_t_end"]),
+        "values": _F("vector", "pos", "the position (or, as a load, the force/torque) at each time", required=True),
+        "interpolation": _F("choice", "", "\"linear\" (a load only) or \"cubic\" (C2 spline, zero slope at both "
+                            "ends); the first/last value holds outside the times", default="linear",
+                            choices=_drives.TABLE_INTERPOLATIONS),
+    },
+    "spline": {
+        "initial": _F("number", "pos", "start position (at rest)", required=True),
+        "final": _F("number", "pos", "end position (at rest)", required=True),
+        "duration": _F("number", "s", "duration of the move", required=True, check="positive",
+                       lo=_L["min_duration"], hi=_L["max_t_end"]),
+        "start": _F("number", "s", "start time of the move", default=0.0, check="nonnegative", hi=_L["max_t_end"]),
+        "coefficients": _F("vector", "pos", "free interior control points of the clamped uniform quintic B-spline "
+                           "(none: the quintic 10t^3 - 15t^4 + 6t^5; flexarm.drives.RestToRest)", default=()),
+    },
     "free": {
         "initial": _F("number", "pos", "initial position", required=True),
         "rate": _F("number", "rate", "initial rate", default=0.0),
@@ -185,10 +202,12 @@ JOINT_INFO = {
     # joint: (description, position unit, rate unit, load key, load unit, load doc)
     "length": ("prismatic joint, coordinate L", "m", "m/s", "force", "N",
                "applied force F: a number, or a profile table (its position value is the force, e.g. "
-               "{ profile = \"smooth\", initial = 0, final = 5, duration = 1 }; compiled)"),
+               "{ profile = \"smooth\", initial = 0, final = 5, duration = 1 } or { profile = \"table\", "
+               "times = [0, 1, 2], values = [0, 5, 5] }; compiled)"),
     "angle": ("revolute joint, coordinate theta", "rad", "rad/s", "torque", "N m",
               "applied torque T: a number, or a profile table (its position value is the torque, e.g. "
-              "{ profile = \"sinusoid\", initial = 0, amplitude = 2, frequency = 1.5 }; compiled)"),
+              "{ profile = \"sinusoid\", initial = 0, amplitude = 2, frequency = 1.5 } or { profile = "
+              "\"table\", times = [0, 0.5, 1], values = [0, 2, 2] }; compiled)"),
 }
 # ----------------------------------------------------------------------------- [control]
 #: the scalar keys of the optional ``[control]`` table (a sampled controller in the loop:
@@ -277,6 +296,8 @@ DRIVE_CLASSES = {
     "smooth": _drives.Smooth,
     "sinusoid": _drives.Sinusoid,
     "spin_up": _drives.SpinUp,
+    "table": _drives.Table,
+    "spline": _drives.RestToRest,
 }
 MODEL_KEYS = {
     "total_length": "beam.total_length",
@@ -347,6 +368,8 @@ def scenario_keys() -> list[str]:
     for joint in JOINTS:
         keys.append(f"motion.{joint}")
         keys.extend(f"motion.{joint}.{k}" for k in ["profile", *profile_keys, JOINT_INFO[joint][3]])
+        load_keys = sorted({k for name, spec in PROFILES.items() if name != "free" for k in spec})
+        keys.extend(f"motion.{joint}.{JOINT_INFO[joint][3]}.{k}" for k in ["profile", *load_keys])
         degs = sorted({name + DEG_SUFFIX for spec in PROFILES.values() for name, f in spec.items()
                        if angle_unit(field_unit(f, joint))})
         keys.extend(f"motion.{joint}.{k}" for k in degs)
@@ -416,12 +439,29 @@ def comments(data: dict) -> dict[str, str]:
                     out[f"{prefix}.{key}"] = note(field, field_unit(field, joint if joint in JOINTS else None))
     sweep = data.get("sweep")
     if isinstance(sweep, dict):
-        out["sweep.mode"] = "\"grid\" (every combination, last key fastest) or \"zip\" (element-wise)"
-        for key in sweep:
-            if key != "mode":
+        out.update({f"sweep.{k}": v for k, v in SWEEP_SETTING_DOCS.items()})
+        for key, value in sweep.items():
+            if key not in SWEEP_SETTING_DOCS:
                 unit = key_unit(key, data)
-                out[f"sweep.{key}"] = f"[{unit}] swept" if unit else "swept"
+                what = "sampled" if isinstance(value, dict) else "swept"
+                out[f"sweep.{key}"] = f"[{unit}] {what}" if unit else what
     return out
+
+
+#: the settings of a ``[sweep]`` table (every other key in it is a swept dotted key) and their docs
+SWEEP_SETTING_DOCS = {
+    "mode": "\"grid\" (every combination, last axis fastest), \"zip\" (element-wise) or \"sample\" "
+            "(a design of experiments over distributions)",
+    "link": "grid: groups of swept keys that move together as one axis (equal-length arrays)",
+    "derived": "a table of key = \"expression\" evaluated per case (numbers, + - * / **, dotted keys, "
+               "motion_end, min, max, abs, sqrt, pi)",
+    "method": "sample: \"random\", \"lhs\" (Latin hypercube; default) or \"sobol\" (scrambled)",
+    "n": "sample: the number of cases",
+    "seed": "sample: the seed of the design (the same seed gives the same cases; default 0)",
+    "metrics": "the metrics of the sweep table (flexarm.metrics names; default: all that apply)",
+    "window_start": "[s] start of the residual-vibration window (default: the end of the last drive's motion)",
+    "settling_band": "[m] band of settling_time (default 2 % of the peak deviation after the window start)",
+}
 
 
 def key_unit(key: str, data: dict) -> str:
@@ -535,12 +575,14 @@ def _default_text(key: str, field: Field) -> str:
         return "(absent)"
     if isinstance(field.default, str):
         return f'"{field.default}"'
+    if isinstance(field.default, tuple):
+        return str(list(field.default))
     return f"{field.default:g}" if isinstance(field.default, float) else str(field.default)
 
 
 def _row(key, field, unit):
     unit_text = "" if unit in ("", "-") else unit
-    deg = angle_unit(unit)
+    deg = angle_unit(unit) if field.kind == "number" else None
     doc = field.doc + (f"; or `{key.rsplit('.', 1)[-1]}{DEG_SUFFIX}` in {deg}" if deg else "")
     return (f"| `{key}` | {_KIND_NAMES.get(field.kind, field.kind)} | {unit_text} | {_default_text(key, field)} "
             f"| {field_range(field, unit)} | {doc} |")
@@ -668,8 +710,22 @@ def reference_markdown() -> str:
         out.append("")
     out += _control_reference(head)
     out += ["## `[sweep]` (optional)", "",
-            "`mode = \"grid\"` (every combination, the last key fastest; default) or `\"zip\"` (element-wise); "
-            "every other key is a quoted dotted scenario key with a non-empty array of values "
-            "(`\"motion.length.rate\" = [0.05, 0.1]`, `\"motion.angle.final_deg\" = [45, 90]`). Each case is "
-            "validated on loading (at most 10,000 cases).", ""]
+            "`mode = \"grid\"` (every combination, the last axis fastest; default), `\"zip\"` (element-wise) or "
+            "`\"sample\"` (a design of experiments). In grid and zip every key that is not a setting below is a "
+            "quoted dotted scenario key with a non-empty array of values (`\"motion.length.rate\" = [0.05, 0.1]`, "
+            "`\"motion.angle.final_deg\" = [45, 90]`); in sample each is a distribution table "
+            "(`\"tip.mass\" = { dist = \"uniform\", low = 0.0, high = 2.0 }`; `uniform` low, high; `normal` mean, "
+            "std; `lognormal` median, sigma (of ln x); `truncnormal` mean, std, low, high). Each case is "
+            "validated on loading (at most 1,000,000 cases; up to 10,000 are kept in memory, a larger study keeps "
+            "their parameters and rebuilds a case when asked); errors name the key and the case. docs/studies.md "
+            "walks through the studies.", "",
+            "| setting | meaning |", "|---|---|"]
+    out += [f"| `{name}` | {doc} |" for name, doc in SWEEP_SETTING_DOCS.items()]
+    out += ["", "`[sweep.derived]` holds `\"<dotted key>\" = \"<expression>\"` pairs, evaluated per case after "
+            "the swept values, each after the derived keys it reads: numbers, `+ - * / **`, unary `-`, "
+            "parentheses, dotted scenario keys of the case (SI, or degrees for a `_deg` key), `pi`, `motion_end` "
+            "(the end of the last drive's motion [s]: smooth start + duration, spin_up its duration, constant 0; "
+            "a free joint, a constant rate or a sinusoid has none) and `min`, `max`, `abs`, `sqrt`; nothing else "
+            "(no attribute access, no other calls, never `eval`), e.g. `\"simulation.t_end\" = \"motion_end + 5\"`, "
+            "`\"motion.angle.duration\" = \"motion.length.duration\"`.", ""]
     return "\n".join(out)
