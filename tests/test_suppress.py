@@ -312,3 +312,13 @@ def test_scenario_builds_the_python_objects_and_their_sensors():
     text = sc.to_toml()
     assert "lengths = [1.8, 2.7, 3.6]" in text.replace("  # [m]", "") and "strain_cutoff = 5.0" in text
     assert Scenario(tomllib.loads(text)) == sc
+
+
+def test_a_sweep_switches_between_one_design_and_a_schedule():
+    sc = Scenario(data(active=["lqr"]))
+    case = sc.replace(**{"control.controller.lqr.lengths": [2.0, 3.0]})
+    c = case.control["controller"]["lqr"]
+    assert "length" not in c and c["lengths"] == [2.0, 3.0]
+    back = case.replace(**{"control.controller.lqr.length": 2.5})
+    assert back.control["controller"]["lqr"]["length"] == 2.5 and "lengths" not in back.control["controller"]["lqr"]
+    assert list(case.controller().lengths) == [2.0, 3.0]

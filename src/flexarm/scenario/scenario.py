@@ -387,6 +387,11 @@ class Scenario:
             ctl = data.get("control", {}).get("controller", {}).get(parts[2])
             if not isinstance(ctl, dict):
                 continue
+            if len(parts) == 4 and parts[3] in ("length", "lengths") and ctl.get("type") == "lqr":
+                other = "lengths" if parts[3] == "length" else "length"  # one design or a schedule
+                if ".".join(parts[:3] + [other]) not in changes:
+                    ctl.pop(other, None)
+                continue
             if parts[3:] == ["type"] and ctl.get("type") in CONTROLLERS:
                 table, keep = ctl, {"type", *CONTROLLERS[ctl["type"]]} | ({"reference"} if ctl["type"] != "strain_rate"
                                                                             else set())
