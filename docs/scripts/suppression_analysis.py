@@ -5,7 +5,11 @@ on the linear model (flexarm.linearize) at 1.8, 2.7 and 3.6 m, for root-strain-r
 tip angle estimated from the root strain, low-passed at wc). Each mode is followed from the PD
 alone as the gain grows (continuation), so "slow" and "first flexible" keep their identity.
 
-    PYTHONPATH=src python docs/scripts/suppression_analysis.py
+    PYTHONPATH=src python docs/scripts/suppression_analysis.py [--feedforward]
+
+With --feedforward it also runs the example's deployment with a length-scheduled feed-forward
+inertia J(L) = J_h + rho (L^3 + (L_t - L)^3)/3 in place of the mid-length one (a note of
+docs/control.md; not a built-in option).
 """
 
 import numpy as np
@@ -77,7 +81,40 @@ def table(name, values, law):
         print(f"| {L} first flexible | " + " | ".join(cells_f) + " |")
 
 
+def feedforward_runs():
+    import math
+    from pathlib import Path
+
+    from flexarm.sampled import PDTracking, Sum, simulate_sampled
+
+    sc = flexarm.load_scenario(Path(__file__).parents[2] / "examples" / "control_deploy_slew.toml")
+    model, (length, angle) = sc.model(), sc.drives()
+    ref = flexarm.Smooth(0.0, math.pi / 2, 4.0)
+    J_mid = 28.5155
+
+    def scheduled_ff(t, m):
+        L = m["length"]
+        J = model.hub_inertia + model.mass_per_length * (L ** 3 + (model.total_length - L) ** 3) / 3.0
+        return {"torque": (J - J_mid) * ref.evaluate(t)[2]}
+
+    for name, strain in (("PD", {}), ("PD, strain into the reference", dict(strain_gain=1.0, strain_cutoff=5.0,
+                                                                             section_height=H))):
+        for ff in (False, True):
+            pd = PDTracking("angle", ref, KP, KD, inertia=J_mid, **strain)
+            r = simulate_sampled(model, length, angle, 8.0, controller=Sum(pd, scheduled_ff) if ff else pd,
+                                 sample_time=1e-3, sensors=["length", "angle", "angle_rate", "root_strain"],
+                                 section_height=H)
+            u = r.result.tip_deflection
+            print(f"{name:32s} feed-forward {'J(L)' if ff else 'J(2.7 m)':8s}: peak |u| {1e3 * abs(u).max():6.1f} mm, "
+                  f"residual {1e3 * 0.5 * np.ptp(u[r.t > 5.0]):5.1f} mm, peak |T| {abs(r.commands['torque']).max():5.1f} N m")
+
+
 if __name__ == "__main__":
+    import sys
+
+    if "--feedforward" in sys.argv:
+        feedforward_runs()
+        sys.exit()
     for L in SYS:
         e_pd, slow, first = identify(L)
         s = SYS[L]
