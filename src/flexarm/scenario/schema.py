@@ -636,8 +636,8 @@ def _control_reference(head: str) -> list[str]:
               "encoders; with `strain_gain` the root strain is fed into the hub reference (x = theta + "
               "strain_gain x the low-passed tip angle estimate; docs/control.md).",
         "strain_rate": "root-strain-rate (or root-moment-rate) feedback; a positive gain damps the first flexible "
-                       "mode on a short beam but takes damping from the slow hub-beam mode on a long one: over a "
-                       "deployment use the pd's strain_gain (docs/control.md).",
+                       "mode on a short beam but lowers the slow hub-beam mode's damping (and on a long beam the "
+                       "first flexible mode's): over a deployment use the pd's strain_gain (docs/control.md).",
         "lqr": "u = u* + feed-forward - K (x - x_ref), K from `control.lqr` on `flexarm.linearize` at the "
                "operating point; the full state is measured (the encoders and q1.., q1_rate..: no observer). "
                "`[control.controller.<name>.reference.<joint>]`: a profile per tracked joint (as for \"pd\"). "
