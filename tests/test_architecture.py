@@ -42,7 +42,7 @@ FLOORS = [
     # the study store, the Dask runner and the lazy case table: with the scenario layer (the
     # runner and the store import nothing of run_sweep: it hands them its chunk function)
     ("flexarm.scenario.store", 6), ("flexarm.scenario.distributed", 6), ("flexarm.scenario.casetable", 6),
-    ("flexarm.paper", 7), ("flexarm.fmu", 7),
+    ("flexarm.paper", 7), ("flexarm.fmu", 7), ("flexarm.planning", 7),
     ("flexarm.measure", 8), ("flexarm.reproduce", 8),
     ("flexarm.cli", 9), ("flexarm.__main__", 10),
 ]

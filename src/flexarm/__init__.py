@@ -54,6 +54,8 @@ __all__ = [
     "StrainRateFeedback",
     "LQR",
     "lqr_gains",
+    "lqr_schedule",
+    "plan_motion",
     "__version__",
 ]
 
@@ -73,10 +75,14 @@ def __getattr__(name):
         from . import linear
 
         return getattr(linear, name)
-    if name in ("simulate_sampled", "Sensor", "PDTracking", "StrainRateFeedback", "LQR", "lqr_gains"):
+    if name in ("simulate_sampled", "Sensor", "PDTracking", "StrainRateFeedback", "LQR", "lqr_gains", "lqr_schedule"):
         from . import sampled  # sampled controllers and sensors in the loop (numba, control on use)
 
         return getattr(sampled, name)
+    if name == "plan_motion":  # motion planning (flexarm.planning; SciPy's optimizers on use)
+        from .planning.optimize import plan_motion
+
+        return plan_motion
     if name in ("load_scenario", "run_scenario", "Scenario", "ScenarioError", "default_scenario", "run_sweep",
                 "SweepResult"):
         from . import scenario
