@@ -143,3 +143,14 @@ def test_a_worker_killed_mid_study_loses_nothing(client, scenario, reference, tm
     np.testing.assert_array_equal(store_cases(tmp_path / "k.zarr"), np.arange(24))  # every case exactly once
     assert_same_rows(rows(sw), rows(reference))
     assert pid not in client.run(os.getpid).values()
+
+
+def test_command_line_without_a_scheduler_at_the_address(scenario, tmp_path, monkeypatch, capsys):
+    import flexarm.scenario.distributed as dist
+    from flexarm.cli import EXIT_INPUT, main
+
+    monkeypatch.setattr(dist, "CONNECT_TIMEOUT", 1)
+    p = tmp_path / "st.toml"
+    p.write_text(scenario.to_toml())
+    assert main(["sweep", str(p), "--out", str(tmp_path / "o"), "-q", "--scheduler", "tcp://127.0.0.1:1"]) == EXIT_INPUT
+    assert "flexarm: error: dask: " in capsys.readouterr().err

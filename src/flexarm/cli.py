@@ -270,7 +270,10 @@ def cmd_sweep(args) -> int:
         if dask is not None:
             from .scenario.distributed import DaskRunner
 
-            runner = DaskRunner(dask).__enter__()
+            try:
+                runner = DaskRunner(dask).__enter__()
+            except OSError as exc:  # no scheduler at the address, ...
+                raise _UserError(f"dask: {exc}") from None
             link = runner.dashboard_link
             _say(args, f"dask: {runner.n_workers} workers" + (f", dashboard {link}" if link else ""))
             dask = runner.client
@@ -278,10 +281,6 @@ def cmd_sweep(args) -> int:
                           chunk_size=args.chunk_size, keep_results=True if args.series else None)
     except ScenarioError as exc:
         raise _UserError(str(exc)) from None
-    except OSError as exc:
-        if runner is not None and not isinstance(exc, FileNotFoundError):  # e.g. no scheduler at the address
-            raise _UserError(f"dask: {exc}") from None
-        raise
     finally:
         if bar is not None:
             bar.close()

@@ -27,7 +27,10 @@ from __future__ import annotations
 import logging
 import os
 
-__all__ = ["DaskRunner", "worker_threads"]
+__all__ = ["DaskRunner", "worker_threads", "CONNECT_TIMEOUT"]
+
+#: how long connecting to a scheduler address may take [s] (then OSError)
+CONNECT_TIMEOUT = 10
 
 
 def worker_threads(n_workers: int, cores: int | None = None) -> int:
@@ -89,7 +92,7 @@ class DaskRunner:
                                          env={"NUMBA_NUM_THREADS": str(self._threads)})
             self.client, self._own_client = Client(self._cluster), True
         elif isinstance(spec, str):
-            self.client, self._own_client = Client(spec), True
+            self.client, self._own_client = Client(spec, timeout=CONNECT_TIMEOUT), True
         else:
             self.client = spec
         try:
