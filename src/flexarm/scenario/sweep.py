@@ -10,6 +10,13 @@ so a bad case fails before anything is integrated. The metrics of each chunk of 
 cases are computed by :func:`evaluate_chunk` (:func:`flexarm.metrics.evaluate`, the one place),
 after which a chunk's time series may be dropped (``keep_results``). The figure is drawn by
 :func:`flexarm.plots.plot_study`.
+
+Execution (docs/studies-scale.md): the cases go in chunks (:func:`default_chunk_size`), each
+one :func:`run_chunk` -- here, or as a Dask task (``dask=``,
+:class:`~flexarm.scenario.distributed.DaskRunner`); a finished chunk's rows go to the study
+store (``store=``, :class:`~flexarm.scenario.store.StudyStore`) before the progress callbacks,
+and ``resume=True`` skips the chunks the store has. A
+:class:`~flexarm.scenario.casetable.CaseTable` is built chunk by chunk.
 """
 
 from __future__ import annotations
