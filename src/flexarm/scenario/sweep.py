@@ -583,6 +583,8 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
         elif dask is not None:  # an address: not connected yet
             workers = 2
         size = default_chunk_size(n, workers, probe[0], t_start, step)
+        if backend == "loop":  # one case at a time gains nothing from big chunks: progress (and the store) per case
+            size = 1 if dask is None else max(1, math.ceil(n / (8 * workers)))
     elif isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
         raise ValueError(f"chunk_size must be an integer >= 1, got {size!r}")
     st = None
