@@ -439,7 +439,7 @@ def test_a_large_study_rebuilds_its_cases_on_demand(monkeypatch):
     monkeypatch.setattr(scenario_module, "KEEP_CASES_UP_TO", 4)
     lazy = load_scenario(raw)
     assert lazy.n_cases == kept.n_cases == 8
-    assert not any(isinstance(c, scenario_module.Scenario) for _, c in lazy._cases)
+    assert lazy.case_table() is not None and kept.case_table() is None
     for (pa, a), (pb, b) in zip(kept.cases(2, 6), lazy.cases(2, 6)):
         assert pa == pb and a == b
     assert [p for p, _ in lazy.cases()] == [p for p, _ in kept.cases()]

@@ -18,7 +18,7 @@ import itertools
 import math
 import os
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -49,7 +49,8 @@ from .tomlio import dump_toml, format_value, parse_toml
 from .validate import Validator
 
 __all__ = ["Scenario", "load_scenario", "run_scenario", "default_scenario", "split_overrides", "plain_value",
-           "SWEEP_MODES", "MAX_SWEEP_CASES", "KEEP_CASES_UP_TO", "SWEEP_SETTINGS", "SweepLayout"]
+           "SWEEP_MODES", "MAX_SWEEP_CASES", "KEEP_CASES_UP_TO", "SWEEP_SETTINGS", "SweepLayout",
+           "CaseRule", "build_sweep_case", "CaseTable", "CaseParams"]
 
 
 # ----------------------------------------------------------------------------- Scenario
@@ -164,22 +165,30 @@ class Scenario:
         :mod:`flexarm.scenario.expr`) are evaluated per case after the swept values, in order.
         Without a ``[sweep]`` table, one case: ``[({}, self)]``.
 
-        ``start``, ``stop``: the cases ``start`` .. ``stop - 1`` only (as a slice). Every case is
-        validated when the scenario is loaded; a study of more than :data:`KEEP_CASES_UP_TO` cases
-        keeps only their parameters and rebuilds the cases asked for (the same validated values:
-        ``base().replace`` of the swept and derived values), so that a chunk at a time needs
-        memory for that chunk only.
+        ``start``, ``stop``: the cases ``start`` .. ``stop - 1`` only (as a slice). A study of
+        up to :data:`KEEP_CASES_UP_TO` cases is validated case by case when the scenario is
+        loaded and keeps its cases; a larger one keeps only their values, as a
+        :class:`~flexarm.scenario.casetable.CaseTable` (:meth:`case_table`), and builds the cases
+        asked for, validating each (a grid or zip was validated case by case on loading as well;
+        a sample on loading only in its distributions, derived expressions, first and last case
+        and the cases holding each key's extreme values), so that a chunk at a time needs memory
+        for that chunk only.
         """
         if self._cases is None:
             return [({}, self)][start:stop]
-        out = []
-        for params, case in self._cases[start:stop]:
-            if not isinstance(case, Scenario):
-                with warnings.catch_warnings():  # (warned once on loading)
-                    warnings.simplefilter("ignore")
-                    case = self._base.replace(case)
-            out.append((copy.deepcopy(params), case))
-        return out
+        if not isinstance(self._cases, list):  # a CaseTable
+            lo, hi, _ = slice(start, stop).indices(len(self._cases))
+            with warnings.catch_warnings():  # (warned once on loading)
+                warnings.simplefilter("ignore")
+                params, cases = self._cases.chunk(lo, max(lo, hi))
+            return list(zip(params, cases))
+        return [(copy.deepcopy(params), case) for params, case in self._cases[start:stop]]
+
+    def case_table(self):
+        """The cases of a study of more than :data:`KEEP_CASES_UP_TO` cases as a
+        :class:`~flexarm.scenario.casetable.CaseTable` (each case built and validated when asked
+        for: what :func:`~flexarm.scenario.run_sweep` runs chunk by chunk), else None."""
+        return None if self._cases is None or isinstance(self._cases, list) else self._cases
 
     @property
     def n_cases(self) -> int:
@@ -698,8 +707,8 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list, SweepLayout]
         table.update(method=method, n=n_cases, seed=seed)
         table.update(specs)
         axes, shape = ((tuple(keys),), (n_cases,))
-        combos = [{k: float(columns[k][i]) for k in keys} for i in range(n_cases)]
-        positions = [None] * n_cases
+        combos = ({k: float(columns[k][i]) for k in keys} for i in range(n_cases))  # (lazily)
+        positions = itertools.repeat(None)
     else:
         method = seed = None
         for key, values in swept.items():
@@ -768,48 +777,49 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list, SweepLayout]
     needs_window = [m for m in (names or ()) if m in _metrics.WINDOW_METRICS]
     normalized = {k: [None] * len(swept[k]) for k in keys} if mode != "sample" else None
     index_of = {k: ai for ai, axis in enumerate(axes) for k in axis}
-    cases = []
+    rule = CaseRule(mode, tuple(keys), tuple(shape), index_of, derived, context, tuple(needs_window), window)
     seen: dict = {}
-    for ci, changes in enumerate(combos):
-        pos = positions[ci]
+
+    def built(ci, changes, pos):
+        """case ci, its warnings remembered (one per key, naming the first case)"""
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            try:
-                case = base.replace(changes)
-            except ScenarioError as exc:
-                raise _case_error(exc, keys, pos, index_of, ci, changes, context, mode) from None
-            values = {}
-            for key, e in derived.items():  # in order: a derived key sees the ones before it
-                where = f"sweep.derived.{key}"
-                try:
-                    values[key] = e.evaluate(_number_lookup(case._data),
-                                             lambda c=case: _metrics.case_motion_end(*c.drives()))
-                except ValueError as exc:
-                    raise error(where, f"{exc} (case {ci}: {_where(changes)})") from None
-                try:
-                    case = case.replace({key: values[key]})
-                except ScenarioError as exc:
-                    reason = exc.reason if exc.reason is not None else str(exc)
-                    detail = reason if exc.key == key else f"{exc.key}: {reason}"
-                    raise error(where, f"= {values[key]!r}: {detail} (case {ci}: {_where(changes)})") from None
-        for w in caught:  # one warning per key, naming the first case (not one per case)
+            params, case = build_sweep_case(base, changes, ci, rule, pos)
+        for w in caught:
             text = str(w.message)
             seen.setdefault(text.split(":", 1)[0], (ci, text, w.category))
-        params = {}
+        return params, case
+
+    if mode == "sample" and n_cases > KEEP_CASES_UP_TO:
+        # a large sample: the columns are kept (8 bytes per number) and every case is built and
+        # validated when its chunk is (CaseTable). Checked now: the distributions (above), the
+        # derived expressions (parsed), and the cases that hold each key's extreme values plus the
+        # first and the last case (the key and the case index named on failure).
+        probe = {0, n_cases - 1}
         for k in keys:
-            params[k] = _lookup(case._data, k, changes[k])
+            probe.update((int(np.argmin(columns[k])), int(np.argmax(columns[k]))))
+        for ci in sorted(probe):
+            built(ci, {k: float(columns[k][ci]) for k in keys}, None)
+        cases = _case_table(base, {k: np.asarray(columns[k], dtype=float) for k in keys}, rule, n_cases)
+    else:
+        cases = []
+        for ci, (changes, pos) in enumerate(zip(combos, positions)):
+            params, case = built(ci, changes, pos)
             if normalized is not None:
-                j = pos[index_of[k]]
-                if normalized[k][j] is None:
-                    normalized[k][j] = params[k]
-        for k in derived:
-            params[k] = _lookup(case._data, k, values[k])
-        if needs_window and window is None and _metrics.case_motion_end(*case.drives()) is None:
-            raise error("sweep.metrics", f"{', '.join(needs_window)} need a window start and case {ci} "
-                                         f"({_where(changes)}) has none: a drive never stops moving (a free joint, "
-                                         f"a constant rate or a sinusoid); give sweep.window_start [s]")
-        # small studies keep their validated cases; large ones the changes that rebuild them
-        cases.append((params, case) if n_cases <= KEEP_CASES_UP_TO else (params, {**changes, **values}))
+                for k in keys:
+                    j = pos[index_of[k]]
+                    if normalized[k][j] is None:
+                        normalized[k][j] = params[k]
+            # small studies keep their validated cases; large ones the values that rebuild them
+            cases.append((params, case) if n_cases <= KEEP_CASES_UP_TO else params)
+        if n_cases > KEEP_CASES_UP_TO:  # every case validated now; kept as columns (CaseTable)
+            cols = {}
+            for k in [*keys, *derived]:
+                col = np.empty(n_cases, dtype=object)
+                for ci, params in enumerate(cases):
+                    col[ci] = params[k]
+                cols[k] = col
+            cases = _case_table(base, cols, rule, n_cases)
     for ci, text, category in seen.values():
         warnings.warn(f"sweep case {ci}: {text}", category, stacklevel=4)
     if normalized is not None:
@@ -822,6 +832,78 @@ def _build_sweep(raw, base: Scenario, context) -> tuple[dict, list, SweepLayout]
     layout = SweepLayout(mode, tuple(keys), tuple(axes), tuple(shape), tuple(derived), names, window, band,
                          method, n_cases if mode == "sample" else None, seed)
     return table, cases, layout
+
+
+@dataclass(frozen=True)
+class CaseRule:
+    """How case ``ci`` of a ``[sweep]`` table is built from its swept values
+    (:func:`build_sweep_case`): the mode, the swept keys, the grid's shape and each key's axis
+    (``index_of``), the derived expressions in order, the file (``context``, for errors), the
+    window metrics asked for and the study's ``window_start``. Pickles (a Dask task carries it
+    with a chunk's values)."""
+
+    mode: str
+    keys: tuple
+    shape: tuple
+    index_of: dict
+    derived: dict
+    context: str | None
+    needs_window: tuple = ()
+    window: float | None = None
+
+    def position(self, ci: int) -> tuple | None:
+        """The grid position of case ``ci`` (the order of :func:`itertools.product`), None for a sample."""
+        if self.mode == "sample":
+            return None
+        if self.mode == "zip":
+            return (ci,)
+        return tuple(int(j) for j in np.unravel_index(ci, self.shape))
+
+
+def build_sweep_case(base: "Scenario", changes: dict, ci: int, rule: CaseRule, pos=None) -> tuple[dict, "Scenario"]:
+    """Case ``ci`` of a ``[sweep]`` table: ``base.replace(changes)``, then the derived keys in
+    order, validated; returns ``(params, scenario)`` (params: the swept then the derived keys,
+    normalized as in the case's data). The one construction of a sweep case, at load time and
+    when a chunk of a large study is built (:class:`~flexarm.scenario.casetable.CaseTable`). A
+    ScenarioError names the key (``sweep.<key>``, ``sweep.<key>[j]`` in a grid) and the case."""
+    from .. import metrics as _metrics
+
+    context, keys = rule.context, rule.keys
+    if pos is None and rule.mode != "sample":
+        pos = rule.position(ci)
+
+    def error(key, reason):
+        return ScenarioError(key, reason, context)
+
+    try:
+        case = base.replace(changes)
+    except ScenarioError as exc:
+        raise _case_error(exc, keys, pos, rule.index_of, ci, changes, context, rule.mode) from None
+    values = {}
+    for key, e in rule.derived.items():  # in order: a derived key sees the ones before it
+        where = f"sweep.derived.{key}"
+        try:
+            values[key] = e.evaluate(_number_lookup(case._data), lambda c=case: _metrics.case_motion_end(*c.drives()))
+        except ValueError as exc:
+            raise error(where, f"{exc} (case {ci}: {_where(changes)})") from None
+        try:
+            case = case.replace({key: values[key]})
+        except ScenarioError as exc:
+            reason = exc.reason if exc.reason is not None else str(exc)
+            detail = reason if exc.key == key else f"{exc.key}: {reason}"
+            raise error(where, f"= {values[key]!r}: {detail} (case {ci}: {_where(changes)})") from None
+    params = {k: _lookup(case._data, k, changes[k]) for k in keys}
+    params.update({k: _lookup(case._data, k, values[k]) for k in rule.derived})
+    if rule.needs_window and rule.window is None and _metrics.case_motion_end(*case.drives()) is None:
+        raise error("sweep.metrics", f"{', '.join(rule.needs_window)} need a window start and case {ci} "
+                                     f"({_where(changes)}) has none: a drive never stops moving (a free joint, "
+                                     f"a constant rate or a sinusoid); give sweep.window_start [s]")
+    return params, case
+
+
+def _case_table(base, columns: dict, rule: CaseRule, n: int):
+    """The cases of a large ``[sweep]`` table as a CaseTable (built chunk by chunk)."""
+    return CaseTable.from_rule(base, columns, rule, n)
 
 
 def _dependency_order(derived: dict, error) -> dict:
@@ -862,3 +944,203 @@ def _case_error(exc: ScenarioError, keys, pos, index_of, ci, changes, context, m
             return ScenarioError(f"sweep.{k}[{pos[index_of[k]]}]", text, context)
     what = f"{exc.key}: {reason}" if exc.key else reason
     return ScenarioError("sweep", f"case {ci} ({where}): {what}", context)
+
+
+# ----------------------------------------------------------------------------- CaseTable
+class CaseTable:
+    """The cases of a study as columns: case ``i`` is ``base.replace(**{k: columns[k][i]})``.
+
+    Parameters
+    ----------
+    base : Scenario, path or dict
+        The base case (without a ``[sweep]`` table; one given is ignored: its base is used).
+    columns : mapping of dotted key -> 1-D sequence
+        The values per case (all of one length), e.g. ``{"beam.flexural_rigidity": EI, "tip.mass":
+        m}`` from :mod:`scipy.stats.qmc` samples; numbers in SI as in the file.
+    metrics, window_start, settling_band : optional
+        The study's metric settings, as ``[sweep] metrics``, ``window_start`` [s] and
+        ``settling_band`` [m] of a file (:mod:`flexarm.metrics`).
+
+    Attributes
+    ----------
+    base : Scenario
+    keys : list of str
+    mode : str
+        ``"zip"`` (the i-th value of every column).
+    """
+
+    def __init__(self, base, columns, *, metrics=None, window_start=None, settling_band=None):
+        base = load_scenario(base).base()
+        if not columns:
+            raise ValueError("CaseTable: columns must name at least one key")
+        cols = {}
+        for key, values in dict(columns).items():
+            a = np.asarray(values)
+            if a.ndim != 1 or a.size == 0:
+                raise ValueError(f"CaseTable: column {key!r} must be a non-empty 1-D sequence, got shape {a.shape}")
+            cols[str(key)] = a
+        sizes = {k: a.size for k, a in cols.items()}
+        if len(set(sizes.values())) > 1:
+            raise ValueError(f"CaseTable: the columns must have one length, got {sizes}")
+        self.base, self._cols = base, cols
+        self.keys = list(cols)
+        self.mode = "zip"
+        self._n = next(iter(sizes.values()))
+        self._offset = 0
+        self._rule = None
+        self._layout = SweepLayout("zip", tuple(self.keys), (tuple(self.keys),), (self._n,),
+                                   metrics=tuple(metrics) if metrics is not None else None,
+                                   window_start=window_start, settling_band=settling_band)
+        self.case(0)  # the first and the last case now, every other when its chunk is built
+        self.case(self._n - 1)
+
+    @classmethod
+    def from_rule(cls, base: Scenario, columns: dict, rule: CaseRule, n: int) -> "CaseTable":
+        """The cases of a scenario file's large ``[sweep]`` table (:meth:`Scenario.case_table`):
+        ``columns`` the swept values per case (and, for a grid or zip, the derived keys' values,
+        known from the validation on loading), each case built by
+        :func:`~flexarm.scenario.scenario.build_sweep_case` with ``rule`` (the derived keys, the
+        errors naming ``sweep.<key>`` and the case) when its chunk is built. Nothing is validated
+        here (the scenario did on loading)."""
+        obj = object.__new__(cls)
+        obj.base, obj._cols, obj._rule = base, {k: np.asarray(v) for k, v in columns.items()}, rule
+        obj.keys = list(rule.keys)
+        obj.mode = rule.mode
+        obj._n, obj._offset = int(n), 0
+        obj._layout = None
+        return obj
+
+    def __len__(self) -> int:
+        return self._n
+
+    def rows(self, lo: int, hi: int) -> "CaseTable":
+        """Cases ``lo .. hi-1`` as a small table of their own (the same case numbers: ``params``,
+        ``case`` and ``chunk`` take the indices of the whole table): what a Dask task carries, so
+        that a worker builds and validates its chunk's cases."""
+        obj = object.__new__(CaseTable)
+        obj.__dict__.update(self.__dict__)
+        a, b = lo - self._offset, hi - self._offset
+        obj._cols = {k: v[a:b].copy() for k, v in self._cols.items()}
+        obj._offset, obj._n = lo, hi - lo
+        return obj
+
+    def params(self, i: int) -> dict:
+        """Case ``i``'s values, ``{key: value}`` (plain Python numbers)."""
+        j = i - self._offset
+        if self._rule is not None and any(k not in self._cols for k in self._rule.derived):
+            return self._build(i)[0]  # (a sample's derived values: from its case)
+        return {k: plain_value(a[j].item() if hasattr(a[j], "item") else a[j]) for k, a in self._cols.items()}
+
+    def _build(self, i: int) -> tuple[dict, Scenario]:
+        j = i - self._offset
+        changes = {k: plain_value(self._cols[k][j].item() if hasattr(self._cols[k][j], "item") else self._cols[k][j])
+                   for k in self._rule.keys}
+        with warnings.catch_warnings():  # (warned once, naming the first case, on loading)
+            warnings.simplefilter("ignore")
+            return build_sweep_case(self.base, changes, i, self._rule)
+
+    @property
+    def derived(self) -> list:
+        """The derived keys of the cases (a scenario file's ``[sweep.derived]``; none for a table
+        of columns)."""
+        return list(self._rule.derived) if self._rule is not None else []
+
+    def param_list(self, n: int | None = None) -> "CaseParams":
+        """The params of cases 0 .. n-1 (default all) as a sequence built on access (nothing held)."""
+        return CaseParams(self, self._n if n is None else n)
+
+    def case(self, i: int) -> Scenario:
+        """Case ``i`` as a validated Scenario (ScenarioError naming the case when it is not valid)."""
+        if self._rule is not None:
+            return self._build(i)[1]
+        p = self.params(i)
+        try:
+            return self.base.replace(p)
+        except ScenarioError as exc:
+            where = ", ".join(f"{k} = {format_value(v)}" for k, v in p.items())
+            raise ScenarioError("sweep", f"case {i} ({where}): {exc}",
+                                str(self.base.source) if self.base.source else None) from None
+
+    def chunk(self, lo: int, hi: int) -> tuple[list, list]:
+        """``(params, scenarios)`` of cases ``lo .. hi-1``."""
+        if self._rule is not None:
+            built = [self._build(i) for i in range(lo, hi)]
+            return [p for p, _ in built], [c for _, c in built]
+        params = [self.params(i) for i in range(lo, hi)]
+        return params, [self.case(i) for i in range(lo, hi)]
+
+    def column(self, key: str) -> np.ndarray:
+        """The values of one column (a read-only view; of this table's rows)."""
+        a = self._cols[key].view()
+        a.flags.writeable = False
+        return a
+
+    def cases(self) -> list:
+        """Every case as ``(params, scenario)`` (builds them all: for a partial result's labels;
+        a study runs them chunk by chunk)."""
+        return [(self.params(i), self.case(i)) for i in range(self._n)]
+
+    # ---- what SweepResult and the store read of a scenario
+    def sweep_layout(self) -> SweepLayout:
+        """A zip of the columns (:class:`~flexarm.scenario.scenario.SweepLayout`; None for the
+        cases of a scenario file: its own layout applies)."""
+        return self._layout
+
+    def to_toml(self) -> str:
+        """The base case as TOML (the columns are not written)."""
+        return self.base.to_toml()
+
+    @property
+    def sweep(self) -> dict:
+        return {"mode": "zip", **{k: self.column(k) for k in self.keys}}
+
+    @property
+    def data(self) -> dict:
+        """The base's data with the columns as its ``sweep`` table (arrays): the study's definition."""
+        d = self.base.data
+        d["sweep"] = self.sweep
+        lay = self._layout
+        d["sweep"].update(metrics=lay.metrics, window_start=lay.window_start, settling_band=lay.settling_band)
+        return d
+
+    @property
+    def source(self):
+        return self.base.source
+
+    @property
+    def title(self):
+        return self.base.title
+
+    def max_t_end(self) -> float:
+        """The largest ``simulation.t_end`` of the cases [s] (a sample whose t_end is derived:
+        every case is built for it, chunk by chunk, nothing kept)."""
+        if self._rule is not None and "simulation.t_end" in self._rule.derived and "simulation.t_end" not in self._cols:
+            return max(float(self.case(i).simulate_kwargs()["t_end"]) for i in range(self._offset, self._offset + self._n))
+        if "simulation.t_end" in self._cols:
+            return float(np.max(self._cols["simulation.t_end"]))
+        return float(self.base.simulate_kwargs()["t_end"])
+
+    def __repr__(self):
+        return f"CaseTable(cases={self._n}, keys={self.keys!r})"
+
+
+class CaseParams(Sequence):
+    """The params of a CaseTable's cases ``0 .. n-1`` as a read-only sequence: ``p[i]`` is
+    ``table.params(i)``, built when read (what a :class:`~flexarm.scenario.SweepResult` of a
+    large study holds instead of a list of n dicts)."""
+
+    def __init__(self, table: CaseTable, n: int):
+        self._table, self._n = table, int(n)
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            idx = range(self._n)[i]
+            if idx.step == 1 and idx.start == 0:
+                return CaseParams(self._table, len(idx))
+            return [self._table.params(j) for j in idx]
+        if not -self._n <= i < self._n:
+            raise IndexError(f"case {i} of {self._n}")
+        return self._table.params(i % self._n)

@@ -34,7 +34,7 @@ from ..metrics import DEFAULT_METRICS
 from ..results import SimulationResult
 from ..integrate.problem import DEFAULTS, check_initial_state, compiled_path_obstacle
 from .schema import ScenarioError, covers, is_real, key_unit
-from .scenario import SweepLayout, load_scenario, split_overrides
+from .scenario import CaseParams, CaseTable, SweepLayout, load_scenario, split_overrides
 from .tomlio import format_value
 
 __all__ = ["SweepResult", "run_sweep", "study_metric_names", "evaluate_chunk", "netcdf_engine", "KEEP_RESULTS_UP_TO",
@@ -99,7 +99,8 @@ class SweepResult:
         self.mode = self.layout.mode
         self.keys, self.derived = list(self.layout.keys), list(self.layout.derived)
         n = len(results)
-        self.params, self.scenarios, self.results = list(params)[:n], list(scenarios)[:n], list(results)
+        self.params = params[:n] if isinstance(params, CaseParams) else list(params)[:n]
+        self.scenarios, self.results = list(scenarios)[:n], list(results)
         self.backend, self.reason, self.wall_time = backend, reason, wall_time
         self.interrupted = bool(interrupted)
         self.n_planned = len(params) if n_planned is None else n_planned
@@ -518,12 +519,10 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
         An invalid override, or a case that :func:`flexarm.simulate` rejects before
         integrating (key ``sweep``, the message names the case and its values).
     """
-    from .casetable import CaseTable
-
-    lazy = isinstance(scenario, CaseTable)
-    sc = scenario if lazy else load_scenario(scenario)
+    given_table = isinstance(scenario, CaseTable)
+    sc = scenario if given_table else load_scenario(scenario)
     changes, passthrough = split_overrides(overrides)
-    if changes and lazy:
+    if changes and given_table:
         raise ValueError(f"run_sweep(CaseTable): scenario keys ({', '.join(changes)}) go into the table's base")
     if changes:
         lay = sc.sweep_layout()
@@ -534,13 +533,16 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
                     raise ScenarioError(f"sweep.{k}", f"is swept: it cannot also be overridden (by {key})",
                                         str(sc.source) if sc.source else None)
         sc = sc.replace(changes)
+    # the cases built chunk by chunk: a CaseTable, or a large file's (Scenario.case_table); else the kept cases
+    src = sc if given_table else sc.case_table()
+    lazy = src is not None
     wall0 = time.perf_counter()
     t_start = float(passthrough.get("t_start", 0.0))
     source = str(sc.source) if sc.source else None
     if lazy:  # built and checked chunk by chunk (_lazy_chunk); the rules from the first cases
-        n = len(sc)
+        n = len(src)
         params, scenarios = [], []
-        probe = sc.chunk(0, min(n, 16))[1]
+        probe = src.chunk(0, min(n, 16))[1]
     else:
         cases = sc.cases()
         params = [p for p, _ in cases]
@@ -557,14 +559,14 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
     backend = "batch" if reason is None else "loop"
     step = None
     if reason is None:
-        step = _shared_output_step(scenarios, t_start) if not lazy else _table_output_step(sc, t_start)
+        step = _shared_output_step(scenarios, t_start) if not lazy else _table_output_step(src, t_start)
     chosen = _metrics.resolve(study_metric_names(sc, probe) if metrics is None else metrics)
     if any(m.window for m in chosen):
         window = sc.sweep_layout().window_start if sc.sweep_layout() is not None else None
         for i, case in enumerate(probe):  # before anything is integrated (a CaseTable: its first cases)
             if window is None and _metrics.case_motion_end(*case.drives()) is None:
                 names = ", ".join(m.name for m in chosen if m.window)
-                raise _case_failure(i, params[i] if params else sc.params(i), ValueError(
+                raise _case_failure(i, params[i] if params else src.params(i), ValueError(
                     f"metrics {names} need a window start and this case's drives never stop moving (a free joint, a "
                     f"constant rate or a sinusoid): give [sweep] window_start [s]"), source)
     layout = sc.sweep_layout()
@@ -612,9 +614,9 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
         for j in todo:
             lo, hi = bounds[j]
             if lazy and dask is not None:  # the worker builds and checks the cases (in parallel)
-                ps, cs = None, sc.rows(lo, hi)
+                ps, cs = None, src.rows(lo, hi)
             elif lazy:
-                ps, cs = _lazy_chunk(sc, lo, hi, passthrough, t_start, backend, source)
+                ps, cs = _lazy_chunk(src, lo, hi, passthrough, t_start, backend, source)
             else:
                 ps, cs = params[lo:hi], scenarios[lo:hi]
             yield j, (lo, ps, cs, passthrough, t_start, step, backend, keep, source, chosen, layout)
@@ -664,8 +666,8 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
         results = [r for j in order for r in results_of[j]] if keep else None
     m = _prefix(rows["case"])  # the result: cases 0..m-1 (all of them unless interrupted)
     rows = {name: col[:m] for name, col in rows.items()}
-    if lazy:  # the params of the rows only; no scenario is kept
-        params = [sc.params(i) for i in range(m)]
+    if lazy:  # the params of the rows, built when read; no scenario is kept
+        params = src.param_list(m)
     out = SweepResult(sc, params, scenarios, results[:m] if results is not None else [None] * m, backend, reason,
                       time.perf_counter() - wall0, interrupted=interrupted, n_planned=n, metrics=chosen,
                       values={mt.name: rows[mt.name] for mt in chosen}, status=rows["status"],
@@ -705,7 +707,7 @@ def _lazy_chunk(table, lo, hi, passthrough, t_start, backend, source):
 def _table_output_step(table, t_start: float) -> float:
     """:func:`_shared_output_step` of a CaseTable (its largest t_end from the column, not the cases)."""
     kw = table.base.simulate_kwargs()
-    if kw.get("output_step") is not None and "simulation.output_step" not in table.keys:
+    if kw.get("output_step") is not None and "simulation.output_step" not in [*table.keys, *table.derived]:
         return kw["output_step"]
     return (table.max_t_end() - t_start) / DEFAULTS["output_points"]
 
