@@ -91,7 +91,7 @@ class Scenario:
             sweep = data["sweep"]
             data = {k: v for k, v in data.items() if k != "sweep"}
         self._data, self._model, self._drives = Validator(context).run(data)
-        self._base, self._cases, self._layout = self, None, None
+        self._base, self._cases, self._layout = None, None, None  # (None: itself, no reference cycle)
         if sweep is not None:
             base = Scenario._validated(copy.deepcopy(self._data), self._model, self._drives, self._source)
             self._data["sweep"], self._cases, self._layout = _build_sweep(sweep, base, context)
@@ -101,7 +101,7 @@ class Scenario:
     def _validated(cls, data, model, drives, source) -> "Scenario":
         obj = cls.__new__(cls)
         obj._source, obj._data, obj._model, obj._drives = source, data, model, drives
-        obj._base, obj._cases, obj._layout = obj, None, None
+        obj._base, obj._cases, obj._layout = None, None, None
         return obj
 
     # ---- construction
@@ -144,7 +144,7 @@ class Scenario:
 
     def base(self) -> "Scenario":
         """The base case: this scenario without its ``[sweep]`` table (itself if it has none)."""
-        return self._base
+        return self if self._base is None else self._base
 
     def sweep_layout(self) -> "SweepLayout | None":
         """The structure of the ``[sweep]`` table (:class:`SweepLayout`: mode, keys, grid axes and
@@ -285,7 +285,7 @@ class Scenario:
         ``overrides`` as in :meth:`run` (other keywords: ``progress``, ``t_start``,
         ``max_step``)."""
         changes, passthrough = split_overrides(overrides)
-        base = self._base
+        base = self.base()
         scenario = base.replace(changes) if changes else base
         if "control" not in scenario._data:
             raise ValueError("run_sampled: the scenario has no [control] table (use run())")
@@ -316,7 +316,7 @@ class Scenario:
         rows are the samples and whose ``controller`` says which controller ran).
         """
         changes, passthrough = split_overrides(overrides)
-        base = self._base
+        base = self.base()
         scenario = base.replace(changes) if changes else base
         if "control" in scenario._data:
             return scenario.run_sampled(**passthrough).result
