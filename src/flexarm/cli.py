@@ -212,7 +212,7 @@ def cmd_run(args) -> int:
         sc = _load(args.scenario)
         stem = Path(args.scenario).stem
         if sc.sweep is not None and not args.quiet:
-            print(f"flexarm: note: {clean(args.scenario)} has a [sweep] table ({len(sc.cases())} cases); this runs "
+            print(f"flexarm: note: {clean(args.scenario)} has a [sweep] table ({sc.n_cases} cases); this runs "
                   f"its base case only (`flexarm sweep {clean(args.scenario)}` runs the cases)", file=sys.stderr)
         out = _outdir(args)
         csv, png = out.target(f"{stem}.csv"), out.target(f"{stem}.{args.format}")
@@ -250,7 +250,7 @@ def cmd_sweep(args) -> int:
             raise _UserError(f"--metric {args.metric}: not a metric of this sweep (its metrics: {', '.join(names)})")
     out = _outdir(args)
     csv_path, png_path = out.target(f"{stem}_sweep.csv"), out.target(f"{stem}_sweep.{args.format}")
-    n = len(sc.cases())
+    n = sc.n_cases
     store = args.store
     if args.resume and store is None:  # the default store of a resumable study
         store = str(out.path / f"{stem}_sweep.zarr")

@@ -38,7 +38,7 @@ from .scenario import CaseParams, CaseTable, SweepLayout, load_scenario, split_o
 from .tomlio import format_value
 
 __all__ = ["SweepResult", "run_sweep", "study_metric_names", "evaluate_chunk", "netcdf_engine", "KEEP_RESULTS_UP_TO",
-           "SERIES", "run_chunk", "default_chunk_size", "CHUNK_BYTES"]
+           "SERIES", "run_chunk", "default_chunk_size", "CHUNK_BYTES", "probe_cases", "PROBE_CASES"]
 
 
 class SweepResult:
@@ -230,7 +230,10 @@ class SweepResult:
             shape = tuple(lay.shape)
         else:
             dims, shape = ["case"], (n,)
-        full = self.scenario.cases() if len(self) < n else None
+        all_params = self.params
+        if len(self) < n:  # (an interrupted study: the labels of every case)
+            table = self.scenario if isinstance(self.scenario, CaseTable) else self.scenario.case_table()
+            all_params = table.param_list() if table is not None else [p for p, _ in self.scenario.cases()]
 
         def grid(values, fill, dtype=None):
             arr = np.full(n, fill, dtype=dtype)
@@ -238,7 +241,6 @@ class SweepResult:
             return arr.reshape(shape)
 
         coords = {}
-        all_params = [p for p, _ in full] if full is not None else self.params
         if dims == ["case"]:
             coords["case"] = ("case", np.arange(n))
             for k in self.keys:
@@ -417,16 +419,32 @@ KEEP_RESULTS_UP_TO = 2000
 def study_metric_names(scenario, scenarios=None) -> list:
     """The metrics of a study's table: ``[sweep] metrics`` when given, else
     :data:`flexarm.metrics.DEFAULT_METRICS` plus the window metrics when every case has a
-    window start (``[sweep] window_start`` or the end of its drives' motion)."""
+    window start (``[sweep] window_start`` or the end of its drives' motion; for a study built
+    chunk by chunk, a CaseTable, every case of :func:`probe_cases`)."""
     lay = scenario.sweep_layout()
     if lay is not None and lay.metrics:
         return list(lay.metrics)
     names = list(_metrics.DEFAULT_METRICS)
-    cases = [c for _, c in scenario.cases()] if scenarios is None else scenarios
+    cases = scenarios
+    if cases is None:
+        table = scenario if isinstance(scenario, CaseTable) else scenario.case_table()
+        cases = [c for _, c in scenario.cases()] if table is None else probe_cases(table)
     if (lay is not None and lay.window_start is not None) or all(
             _metrics.case_motion_end(*c.drives()) is not None for c in cases):
         names += list(_metrics.WINDOW_METRICS)
     return names
+
+
+#: the first cases of a study built chunk by chunk that decide its backend, output step and metrics
+PROBE_CASES = 16
+
+
+def probe_cases(table) -> list:
+    """The first :data:`PROBE_CASES` cases of a CaseTable (built and validated): what decides
+    the batch (:func:`_batch_obstacle`), the chunk size and the default metrics of a study whose
+    cases are built chunk by chunk (a later case the batch cannot take fails when its chunk is
+    built, naming its cases)."""
+    return table.chunk(0, min(len(table), PROBE_CASES))[1]
 
 
 def evaluate_chunk(scenarios, results, metrics, layout) -> dict:
@@ -542,7 +560,7 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
     if lazy:  # built and checked chunk by chunk (_lazy_chunk); the rules from the first cases
         n = len(src)
         params, scenarios = [], []
-        probe = src.chunk(0, min(n, 16))[1]
+        probe = probe_cases(src)
     else:
         cases = sc.cases()
         params = [p for p, _ in cases]
