@@ -18,6 +18,14 @@ built chunk by chunk in every variant below). Measured in one run:
 Every variant's table is checked equal (bitwise) to the local baseline's. Run:
 ``python benchmarks/studies.py`` (10,000 and 100,000 cases: ~10 min on 2 cores);
 ``--cases 1000 --big 5000`` for a quick look; ``--json FILE`` writes the numbers.
+
+``--from-file 10000,100000`` instead measures the command line on a scenario file: for each n, a
+``[sweep] mode = "sample"`` file of n cases (the same Fig. 2 case, ``--t-end`` 0.2 s by default to
+keep 100,000 cases to minutes; EI uniform x [0.95, 1.05] and a tip mass uniform 0 .. 0.5 kg, LHS)
+runs as ``flexarm sweep FILE --store DIR/s.zarr -q`` (:func:`flexarm.cli.main`) in a fresh
+process, which reports its wall time, cases/s and peak RSS (VmHWM); the CSV is checked to hold n
+rows. Up to ``KEEP_CASES_UP_TO`` (10,000) cases the file keeps its validated cases; above, they
+are built chunk by chunk (a CaseTable).
 """
 
 from __future__ import annotations
@@ -89,6 +97,52 @@ def child(n: int, store: str) -> None:
                       "chunk_size": sw.store.chunk_size, "chunks": sw.store.n_chunks}))
 
 
+def sample_file(n: int, t_end: float, folder: str) -> str:
+    """A scenario file of the Fig. 2 case with a ``[sweep]`` sample of n cases; its path."""
+    text = CASE.read_text().replace("t_end = 3.6 ", f"t_end = {t_end!r} ")
+    assert f"t_end = {t_end!r}" in text
+    ei = 756.65
+    text += (f'\n[sweep]\nmode = "sample"\nmethod = "lhs"\nn = {n}\nseed = 11\n'
+             f'"beam.flexural_rigidity" = {{ dist = "uniform", low = {0.95 * ei!r}, high = {1.05 * ei!r} }}\n'
+             f'"tip.mass" = {{ dist = "uniform", low = 0.0, high = 0.5 }}\n')
+    path = os.path.join(folder, f"sample{n}.toml")
+    Path(path).write_text(text)
+    return path
+
+
+def child_cli(path: str, out: str) -> None:
+    """``flexarm sweep FILE --store`` in this (fresh) process; prints JSON: wall, peak RSS, rows."""
+    from flexarm import cli
+
+    rss0 = peak_rss_mb()
+    t0 = time.perf_counter()
+    code = cli.main(["sweep", path, "--out", out, "--store", os.path.join(out, "s.zarr"), "-q"])
+    wall = time.perf_counter() - t0
+    rows = sum(1 for _ in open(os.path.join(out, Path(path).stem + "_sweep.csv"))) - 1
+    print(json.dumps({"exit": code, "wall": wall, "rss_start_mb": rss0, "peak_rss_mb": peak_rss_mb(), "rows": rows}))
+
+
+def from_file(sizes, t_end: float, tmp: str) -> list:
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    subprocess.run([sys.executable, __file__, "--child-cli", sample_file(32, t_end, tmp), os.path.join(tmp, "w")],
+                   env=env, capture_output=True, text=True, check=True)  # (the kernel compiled, outside the clock)
+    out = []
+    for n in sizes:
+        path = sample_file(n, t_end, tmp)
+        res = subprocess.run([sys.executable, __file__, "--child-cli", path, os.path.join(tmp, f"o{n}")],
+                             env=env, capture_output=True, text=True, check=True)
+        r = json.loads(res.stdout.strip().splitlines()[-1])
+        assert r["exit"] == 0 and r["rows"] == n, r
+        r.update(cases=n, cases_per_s=n / r["wall"])
+        print(f"  flexarm sweep, {n:>7d} cases (t_end {t_end} s) {r['wall']:8.1f} s  {r['cases_per_s']:7.1f} cases/s  "
+              f"peak RSS {r['peak_rss_mb']:.0f} MB (after imports {r['rss_start_mb']:.0f} MB)", flush=True)
+        out.append(r)
+    if len(out) > 1:
+        print(f"  peak RSS {out[-1]['peak_rss_mb']:.0f} MB at {sizes[-1]} cases vs {out[0]['peak_rss_mb']:.0f} MB at "
+              f"{sizes[0]} (ratio {out[-1]['peak_rss_mb'] / out[0]['peak_rss_mb']:.2f})", flush=True)
+    return out
+
+
 def memory_run(n: int, tmp: str) -> dict:
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
     out = subprocess.run([sys.executable, __file__, "--child", str(n), os.path.join(tmp, f"mem{n}.zarr")],
@@ -107,10 +161,27 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="Dask worker processes (2)")
     ap.add_argument("--repeats", type=int, default=2, help="interleaved repeats of the three variants (2)")
     ap.add_argument("--json", help="write the numbers to this file")
+    ap.add_argument("--from-file", metavar="N,N,...", default=None,
+                    help="measure `flexarm sweep` on sample files of these case counts (e.g. 10000,100000)")
+    ap.add_argument("--t-end", type=float, default=0.2, help="t_end of the --from-file cases [s] (0.2)")
     ap.add_argument("--child", nargs=2, metavar=("N", "STORE"), help=argparse.SUPPRESS)
+    ap.add_argument("--child-cli", nargs=2, metavar=("FILE", "OUT"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         child(int(args.child[0]), args.child[1])
+        return 0
+    if args.child_cli:
+        child_cli(*args.child_cli)
+        return 0
+    if args.from_file:
+        sizes = [int(x) for x in args.from_file.split(",")]
+        print(f"flexarm studies benchmark, from a file: {CASE.name}, t_end {args.t_end} s, {os.cpu_count()} cores, "
+              f"load average {os.getloadavg()[0]:.2f}", flush=True)
+        with tempfile.TemporaryDirectory() as tmp:
+            runs = from_file(sizes, args.t_end, tmp)
+        print(f"load average at the end {os.getloadavg()[0]:.2f}")
+        if args.json:
+            Path(args.json).write_text(json.dumps({"t_end": args.t_end, "runs": runs}, indent=2))
         return 0
     import distributed
 

@@ -38,7 +38,8 @@ from .scenario import CaseParams, CaseTable, SweepLayout, load_scenario, split_o
 from .tomlio import format_value
 
 __all__ = ["SweepResult", "run_sweep", "study_metric_names", "evaluate_chunk", "netcdf_engine", "KEEP_RESULTS_UP_TO",
-           "SERIES", "run_chunk", "default_chunk_size", "CHUNK_BYTES", "probe_cases", "PROBE_CASES"]
+           "SERIES", "run_chunk", "default_chunk_size", "CHUNK_BYTES", "probe_cases", "PROBE_CASES",
+           "MAX_CHUNK_CASES"]
 
 
 class SweepResult:
@@ -739,14 +740,18 @@ def _concat_rows(parts: list, columns) -> dict:
 
 #: the memory a chunk may take for its output rows [bytes] (the batch's arrays and the results)
 CHUNK_BYTES = 64 * 2 ** 20
+#: the most cases per chunk: a chunk's built cases (a Scenario with its Model, ~7 kB each), its
+#: results and rows stay bounded whatever the number of cases, and progress moves at least this often
+MAX_CHUNK_CASES = 1000
 
 
 def default_chunk_size(n: int, workers: int = 1, case=None, t_start: float = 0.0, step=None) -> int:
     """Cases per chunk: about 8 chunks per worker (Ctrl-C is seen between chunks and loses at most
     the current one; the workers stay busy to the end), at least 16 cases (the cores stay busy),
-    and at most what keeps a chunk's output rows within :data:`CHUNK_BYTES` (estimated from
-    ``case``: its output rows x 2 (state, rates, work, loads) x 8 bytes, twice)."""
-    size = max(16, math.ceil(n / (8 * max(1, workers))))
+    at most :data:`MAX_CHUNK_CASES`, and at most what keeps a chunk's output rows within
+    :data:`CHUNK_BYTES` (estimated from ``case``: its output rows x 2 (state, rates, work,
+    loads) x 8 bytes, twice)."""
+    size = min(MAX_CHUNK_CASES, max(16, math.ceil(n / (8 * max(1, workers)))))
     if case is not None:
         kw = case.simulate_kwargs()
         step = kw.get("output_step", step)
