@@ -36,7 +36,7 @@ dataset (:meth:`flexarm.scenario.SweepResult.to_xarray`). Exit code 1 if any cas
 continues such a study (``--store`` or ``<out>/<name>_sweep.zarr``), a store of another study is
 refused (exit 2); ``--dask N`` runs the chunks on a Dask ``LocalCluster`` of N worker processes,
 ``--scheduler ADDRESS`` on an existing cluster (the dashboard address is printed); the bar
-advances per chunk (docs/studies-scale.md).
+advances per chunk (docs/studies.md, *Where it runs*).
 
 Exit codes: 0 success; 1 the simulation stopped early (left its valid domain, failed or was
 interrupted by Ctrl-C or SIGTERM: the data computed so far are still written); 2 invalid input

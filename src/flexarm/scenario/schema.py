@@ -716,8 +716,10 @@ def reference_markdown() -> str:
             "`\"motion.angle.final_deg\" = [45, 90]`); in sample each is a distribution table "
             "(`\"tip.mass\" = { dist = \"uniform\", low = 0.0, high = 2.0 }`; `uniform` low, high; `normal` mean, "
             "std; `lognormal` median, sigma (of ln x); `truncnormal` mean, std, low, high). Each case is "
-            "validated on loading (at most 1,000,000 cases; up to 10,000 are kept in memory, a larger study keeps "
-            "their parameters and rebuilds a case when asked); errors name the key and the case. docs/studies.md "
+            "validated on loading (at most 1,000,000 cases; up to 10,000 are kept in memory; a larger grid or zip "
+            "keeps their values, a larger sample is checked on loading in its distributions, derived expressions, "
+            "first and last case and each key's extreme values, and every case is validated when its chunk is "
+            "built); errors name the key and the case. docs/studies.md "
             "walks through the studies.", "",
             "| setting | meaning |", "|---|---|"]
     out += [f"| `{name}` | {doc} |" for name, doc in SWEEP_SETTING_DOCS.items()]

@@ -11,12 +11,14 @@ cases are computed by :func:`evaluate_chunk` (:func:`flexarm.metrics.evaluate`, 
 after which a chunk's time series may be dropped (``keep_results``). The figure is drawn by
 :func:`flexarm.plots.plot_study`.
 
-Execution (docs/studies-scale.md): the cases go in chunks (:func:`default_chunk_size`), each
-one :func:`run_chunk` -- here, or as a Dask task (``dask=``,
+Execution (docs/studies.md, *Where it runs*): the cases go in chunks
+(:func:`default_chunk_size`), each one :func:`run_chunk` -- here, or as a Dask task (``dask=``,
 :class:`~flexarm.scenario.distributed.DaskRunner`); a finished chunk's rows go to the study
 store (``store=``, :class:`~flexarm.scenario.store.StudyStore`) before the progress callbacks,
 and ``resume=True`` skips the chunks the store has. A
-:class:`~flexarm.scenario.casetable.CaseTable` is built chunk by chunk.
+:class:`~flexarm.scenario.casetable.CaseTable` -- given, or a large scenario file's cases
+(:meth:`Scenario.case_table`) -- is built and validated chunk by chunk (on a Dask worker: the
+task carries the chunk's rows of the table), and only the metric rows are kept.
 """
 
 from __future__ import annotations
