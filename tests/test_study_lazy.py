@@ -130,3 +130,21 @@ def test_a_large_file_on_dask_ships_table_rows(monkeypatch):
         remote = run_sweep(sc, chunk_size=4, dask=client)
     _same(local, remote)
     assert shipped == [scenario_module.CaseTable] * 3
+
+
+def test_flexarm_sweep_of_a_large_file_writes_the_same_csv(monkeypatch, tmp_path):
+    """The command line on a large file (built chunk by chunk, derived values rebuilt for the CSV)
+    writes the CSV of the all-at-once route byte for byte."""
+    from flexarm import cli
+    from flexarm.scenario.tomlio import dump_toml
+
+    raw = study({**copy.deepcopy(SAMPLE), "n": 12})
+    raw["simulation"]["t_end"] = 0.1
+    path = tmp_path / "big.toml"
+    path.write_text(dump_toml(raw, {}))
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "a"), "-q"]) == 0
+    monkeypatch.setattr(scenario_module, "KEEP_CASES_UP_TO", 5)
+    assert load_scenario(path).case_table() is not None
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "b"), "--chunk-size", "4", "-q"]) == 0
+    a, b = ((tmp_path / d / "big_sweep.csv").read_bytes() for d in "ab")
+    assert a == b and a.count(b"\n") == 13
