@@ -153,19 +153,22 @@ class SweepResult:
         ``message``, the metrics (:mod:`flexarm.metrics`, SI units: e.g.
         ``max_abs_tip_deflection`` [m], ``residual_vibration`` [m]) and ``nfev``. A case that
         stopped early gives the values up to its stop (NaN if it has no output point)."""
-        rows = []
+        return list(self.iter_rows())
+
+    def iter_rows(self):
+        """The rows of :meth:`table`, one at a time (what :meth:`to_csv` writes: a large study's
+        CSV without a list of every row)."""
         for i, params in enumerate(self.params):
             row = {"case": i, **params, "status": int(self.status[i]), "message": self.messages[i]}
             row.update({m.name: float(self.values[m.name][i]) for m in self.metrics})
             row["nfev"] = int(self.nfev[i])
-            rows.append(row)
-        return rows
+            yield row
 
     def to_csv(self, path) -> Path:
         """Write :meth:`table` as CSV (header: the column names; numbers in full precision,
         strings as they are, arrays and tables of swept values as TOML text)."""
         path = Path(path)
-        rows = self.table()
+        rows = self.iter_rows()
         names = self.columns
 
         def cell(v):
