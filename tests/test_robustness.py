@@ -226,3 +226,26 @@ def test_a_built_in_profile_as_a_load_stays_on_the_compiled_path(model):
     sim = flexarm.Simulator(hub, ConstantRate(1.8, 0.2), prof, tip_deflection=-0.002)
     out = sim.step(0.25, torque=1.0)
     assert out.torque == pytest.approx(1.0 + A * math.sin(2 * math.pi * f * 0.25), abs=1e-12)
+
+
+def test_an_interrupt_between_a_time_and_its_state_keeps_complete_rows(model, monkeypatch):
+    """Found by the SIGTERM sweep test: Ctrl-C landing after an output time was recorded but before
+    its state crashed the result assembly (a reshape error); the run now ends with status 2 and the
+    complete rows only."""
+    from flexarm.integrate import scipy_steps
+
+    real = scipy_steps._advance
+    calls = []
+
+    def advance(problem, solver, g_prev, i_out, ts, ys, progress_fn):
+        calls.append(1)
+        if len(calls) == 2:
+            ts.append(ts[-1] + 1e-3)  # a time recorded, its state not yet
+            raise KeyboardInterrupt
+        return real(problem, solver, g_prev, i_out, ts, ys, progress_fn)
+
+    monkeypatch.setattr(scipy_steps, "_advance", advance)
+    res = flexarm.simulate(model, ConstantRate(1.8, 0.1), 0.0, t_end=2.0, backend="plain", output_step=0.01)
+    assert res.status == 2
+    assert len(res.t) == res.s.shape[0] > 1
+    assert np.all(np.diff(res.t) > 0)

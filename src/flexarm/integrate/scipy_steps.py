@@ -65,6 +65,8 @@ def run(problem, progress=None) -> dict:
                     status, message = 1, event_message(CODE_MAX_WALL_TIME, problem.P, solver.t,
                                                        problem.max_wall_time)
     except KeyboardInterrupt:
+        # the interrupt may land between a time and its state being recorded: keep complete rows
+        del ts[len(ys):], ys[len(ts):]
         status, message = 2, MSG_INTERRUPTED.format(ts[-1] if ts else t0)
     wall = time.perf_counter() - wall0
     # full states and the joint loads at the outputs (inverse dynamics), by the kernel
@@ -131,8 +133,9 @@ def _advance(problem, solver, g_prev, i_out, ts, ys, progress_fn):
     while j < t_eval.size and t_eval[j] <= t_stop:
         j += 1
     if j > i_out:
+        states = sol(t_eval[i_out:j]).T  # evaluated before either list grows (an interrupt keeps them paired)
         ts.extend(t_eval[i_out:j])
-        ys.extend(sol(t_eval[i_out:j]).T)
+        ys.extend(states)
         i_out = j
     if status == 1 and (not ts or ts[-1] < t_event):
         ts.append(t_event)
