@@ -90,3 +90,46 @@ def test_against_mpmath_quadrature(i, j):
     }
     for name, value in ref.items():
         assert abs(getattr(I, name)[i - 1, j - 1] - float(value)) < 1e-12, name
+
+
+# ------------------------------------------------------------------ the table of pure constants
+@pytest.mark.parametrize("k", [1, 3, 7, 25, 60])
+def test_cached_integrals_equal_a_fresh_computation_bitwise(k):
+    """modal_integrals(k) keeps one result per k (model/integrals.py: _BY_N_MODES); it must be
+    the very numbers an uncached computation gives, element for element, and read-only."""
+    import dataclasses
+
+    from flexarm.model.integrals import compute_modal_integrals
+
+    cached, fresh = modal_integrals(k), compute_modal_integrals(k)
+    assert modal_integrals(k) is cached and fresh is not cached
+    for f in dataclasses.fields(cached):
+        a, b = getattr(cached, f.name), getattr(fresh, f.name)
+        assert a.shape == b.shape and a.dtype == b.dtype, f.name
+        np.testing.assert_array_equal(a, b, err_msg=f.name)
+        assert not a.flags.writeable, f.name
+        with pytest.raises(ValueError):
+            a.flat[0] = 1.0
+    assert cached.n == k
+
+
+def test_a_model_uses_the_shared_integrals_and_packs_the_same_terms():
+    import flexarm
+    from flexarm.model.integrals import compute_modal_integrals
+    from flexarm.model.terms import build_terms
+
+    a = flexarm.Model(3.657, 4.015, 756.65, tip_mass=0.4, n_modes=5, modal_damping=0.02)
+    b = a.replace(flexural_rigidity=700.0, mass_per_length=3.9)
+    assert a.integrals is b.integrals is modal_integrals(5)
+    # the same model with integrals computed afresh packs bitwise the same coefficient vector
+    fresh = flexarm.Model(3.657, 4.015, 756.65, tip_mass=0.4, n_modes=5, modal_damping=0.02)
+    object.__setattr__(fresh, "integrals", compute_modal_integrals(5))
+    np.testing.assert_array_equal(build_terms(fresh), a.terms)
+
+
+def test_bad_n_modes_is_not_stored():
+    from flexarm.model import integrals as mi
+
+    with pytest.raises(ValueError, match="n_modes"):
+        modal_integrals(0)
+    assert 0 not in mi._BY_N_MODES and all(isinstance(k, int) and k >= 1 for k in mi._BY_N_MODES)

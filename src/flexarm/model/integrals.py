@@ -1,8 +1,16 @@
-"""Dimensionless modal integrals of the paper's eqs (30)-(39), computed once per model.
+"""Dimensionless modal integrals of the paper's eqs (30)-(39), computed once per number of modes.
 
 With Y_i = phi_i(xi)/sqrt(rho L), xi = x/L, every integral of eqs (30)-(39) is a power of
 L (and of rho) times a pure number. This module computes the pure numbers by composite
 Gauss-Legendre quadrature on xi in [0, 1]; the equations of motion only scale them.
+
+The pure numbers depend on the number of modes k alone (the roots eps_i of eq 5, the unit-norm
+shapes phi_i and the quadrature rule are functions of k only; rho, L, Lt, EI, m_e, Jh, g and the
+effect switches enter only when :mod:`flexarm.model.terms` scales and packs them). So
+:func:`modal_integrals` keeps the one :class:`ModalIntegrals` per k it has computed in a
+module-level table (:data:`_BY_N_MODES`): pure constants of mathematics, read-only arrays, never
+a model's state or scratch -- every :class:`~flexarm.model.Model` with k modes shares the same
+object. :func:`compute_modal_integrals` is the uncached computation (tests compare the two).
 
 Notation (all dimensionless, ``g_i(xi) = -phi_i/2 + (1 - xi) phi_i'`` is the shape of the
 material derivative dY_i/dt = (Ldot/L) g_i / sqrt(rho L), eq 11):
@@ -28,13 +36,14 @@ H[i, j]    int (1 - xi) phi_i' phi_j'                 foreshortening w = -1/2 in
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
 
 from .modes import cantilever_roots, mode_shapes
 
-__all__ = ["ModalIntegrals", "modal_integrals", "quadrature_rule"]
+__all__ = ["ModalIntegrals", "modal_integrals", "compute_modal_integrals", "quadrature_rule"]
 
 
 def quadrature_rule(n_modes: int) -> tuple[np.ndarray, np.ndarray]:
@@ -78,8 +87,31 @@ class ModalIntegrals:
         return self.eps.size
 
 
+#: k -> the ModalIntegrals of k modes (pure dimensionless constants; filled by modal_integrals)
+_BY_N_MODES: dict[int, ModalIntegrals] = {}
+_LOCK = threading.Lock()
+
+
 def modal_integrals(n_modes: int) -> ModalIntegrals:
-    """Compute all dimensionless modal integrals for ``n_modes`` modes (no L dependence)."""
+    """All dimensionless modal integrals for ``n_modes`` modes (no L, rho or EI dependence).
+
+    Computed on the first call for each ``n_modes`` (:func:`compute_modal_integrals`) and then
+    shared: the result is immutable (a frozen dataclass of read-only arrays), so every caller,
+    thread and model with ``n_modes`` modes gets the same object. Equal, element for element, to
+    :func:`compute_modal_integrals` (``tests/test_integrals.py``).
+    """
+    k = int(n_modes)
+    found = _BY_N_MODES.get(k)
+    if found is None:
+        found = compute_modal_integrals(k)  # raises for k < 1 (nothing stored)
+        with _LOCK:
+            found = _BY_N_MODES.setdefault(k, found)
+    return found
+
+
+def compute_modal_integrals(n_modes: int) -> ModalIntegrals:
+    """Compute all dimensionless modal integrals for ``n_modes`` modes afresh (no table; see
+    :func:`modal_integrals`, which callers should use)."""
     eps = cantilever_roots(n_modes)
     xi, w = quadrature_rule(n_modes)
     phi = mode_shapes(eps, xi, 0)
