@@ -37,7 +37,9 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["build_terms", "offsets", "NS", "N_MATS", "N_VECS"]
+from .integrals import ModalIntegrals, modal_integrals
+
+__all__ = ["build_terms", "modal_block", "offsets", "NS", "N_MATS", "N_VECS"]
 
 # model scalars
 K, RHO, LT, ME, JH, MB, EI, G, PTIP, CF, CP, AX, GA, GT, BK, DAMPED = range(16)
@@ -63,6 +65,31 @@ def offsets(k: int) -> tuple[int, int, int, int]:
     return om, ov, oz, oz + k
 
 
+#: k -> the packed modal block P[om:oz] of modal_integrals(k) (read-only; pure dimensionless
+#: constants like the table of :func:`flexarm.model.integrals.modal_integrals` it is packed from)
+_MODAL_BLOCKS: dict[int, np.ndarray] = {}
+
+
+def _pack_modal(I: ModalIntegrals) -> np.ndarray:
+    """The transposed matrices M, S, N, P, H then the vectors d, phi(1), phi'(1), c, a, eps^2."""
+    return np.concatenate([np.stack([I.M.T, I.S.T, I.N.T, I.P.T, I.H.T]).ravel(),
+                           np.stack([I.d, I.tip, I.tip_slope, I.c, I.a, I.eps**2]).ravel()])
+
+
+def modal_block(I: ModalIntegrals) -> np.ndarray:
+    """``P[om:oz]`` for the integrals ``I``: packed once per k when ``I`` is the shared
+    :func:`~flexarm.model.integrals.modal_integrals` result, else packed afresh."""
+    k = I.n
+    if modal_integrals(k) is not I:
+        return _pack_modal(I)
+    block = _MODAL_BLOCKS.get(k)
+    if block is None:
+        block = _pack_modal(I)
+        block.flags.writeable = False
+        block = _MODAL_BLOCKS.setdefault(k, block)
+    return block
+
+
 def build_terms(model) -> np.ndarray:
     """The packed, read-only coefficient vector of ``model`` (module docstring)."""
     I = model.integrals
@@ -84,8 +111,7 @@ def build_terms(model) -> np.ndarray:
     # neutral run slots: all modes dynamic, no limits (a Problem sets its own)
     P[LMIN], P[RATIO], P[ND], P[QSTOL], P[LFLOOR] = 0.0, np.inf, k, 1e-11, 1e-6 * model.total_length
     P[DRIVE0 + LOAD_KIND] = P[DRIVE1 + LOAD_KIND] = -1.0  # no load profile
-    P[om:ov] = np.stack([I.M.T, I.S.T, I.N.T, I.P.T, I.H.T]).ravel()
-    P[ov:oz] = np.stack([I.d, I.tip, I.tip_slope, I.c, I.a, I.eps**2]).ravel()
+    P[om:oz] = modal_block(I)
     P[oz:] = np.asarray(model.modal_damping, dtype=float)
     P.flags.writeable = False
     return P

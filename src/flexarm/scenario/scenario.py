@@ -92,7 +92,7 @@ class Scenario:
         self._data, self._model, self._drives = Validator(context).run(data)
         self._base, self._cases, self._layout = self, None, None
         if sweep is not None:
-            base = Scenario._validated(copy.deepcopy(self._data), self._model, self._drives, self._source)
+            base = Scenario._validated(_plain_copy(self._data), self._model, self._drives, self._source)
             self._data["sweep"], self._cases, self._layout = _build_sweep(sweep, base, context)
             self._base = base
 
@@ -112,7 +112,7 @@ class Scenario:
     # ---- views
     @property
     def data(self) -> dict:
-        return copy.deepcopy(self._data)
+        return _plain_copy(self._data)
 
     @property
     def source(self) -> Path | None:
@@ -131,7 +131,7 @@ class Scenario:
         """The normalized ``[sweep]`` table (``{"mode": ..., "<dotted key>": [values], ...}``,
         a copy), or None when the scenario has none."""
         sweep = self._data.get("sweep")
-        return copy.deepcopy(sweep) if sweep is not None else None
+        return _plain_copy(sweep) if sweep is not None else None
 
     @property
     def control(self) -> dict | None:
@@ -139,7 +139,7 @@ class Scenario:
         ``section_height`` when given, ``sensors`` {name: {noise, delay}} with every sensor the
         active controllers read, ``controller`` {name: {type, ...}}), or None."""
         control = self._data.get("control")
-        return copy.deepcopy(control) if control is not None else None
+        return _plain_copy(control) if control is not None else None
 
     def base(self) -> "Scenario":
         """The base case: this scenario without its ``[sweep]`` table (itself if it has none)."""
@@ -178,7 +178,7 @@ class Scenario:
                 with warnings.catch_warnings():  # (warned once on loading)
                     warnings.simplefilter("ignore")
                     case = self._base.replace(case)
-            out.append((copy.deepcopy(params), case))
+            out.append((_plain_copy(params), case))
         return out
 
     @property
@@ -333,7 +333,7 @@ class Scenario:
         """
         changes = dict(overrides or {})
         changes.update(dotted)
-        data = copy.deepcopy(self._data)
+        data = _plain_copy(self._data)
         context = f"{self._source} with overrides" if self._source else "overrides"
         for key, value in changes.items():
             if key == "sweep" or (isinstance(key, str) and key.startswith("sweep.")):
@@ -522,6 +522,22 @@ def default_scenario() -> Scenario:
     return Scenario(data, source)
 
 
+_ATOMS = (str, int, float, bool, type(None))
+
+
+def _plain_copy(value):
+    """A deep copy of normalized scenario data (nested dicts and lists of str, int, float, bool):
+    the same result as :func:`copy.deepcopy` for these types at a fraction of its cost (it is
+    paid per case of a study); anything else goes to :func:`copy.deepcopy`."""
+    if type(value) is dict:
+        return {k: (v if type(v) in _ATOMS else _plain_copy(v)) for k, v in value.items()}
+    if type(value) is list:
+        return [v if type(v) in _ATOMS else _plain_copy(v) for v in value]
+    if type(value) in _ATOMS:
+        return value
+    return copy.deepcopy(value)
+
+
 # ----------------------------------------------------------------------------- [sweep] expansion
 #: the values of ``[sweep] mode``
 SWEEP_MODES = ("grid", "zip", "sample")
@@ -566,7 +582,7 @@ def _lookup(data: dict, key: str, default):
             node = node[part]
     except (KeyError, TypeError):
         return default
-    return copy.deepcopy(node)
+    return _plain_copy(node)
 
 
 def _number_lookup(data: dict):

@@ -1,0 +1,169 @@
+#!/usr/bin/env python
+"""Case set-up cost of a study: building N cases, and a whole sweep of N Fig-2-size cases,
+for two flexarm revisions measured side by side in one invocation.
+
+    python benchmarks/case_setup.py [BASE] [HEAD] [--n N] [--rounds R] [--quick] [--json FILE]
+
+BASE (default ``main``) and HEAD (default: the working tree) are git revisions of this
+repository. Each is exported with ``git archive`` into a temporary directory, and every
+measurement runs in its own subprocess with ``PYTHONPATH=<tree>/src`` and that revision's own
+numba cache, the two revisions alternating (BASE, HEAD, BASE, HEAD, ...) so that drift on the
+shared machine hits both alike (the machinery of ``benchmarks/compare_commits.py``, reused).
+
+The study: ``src/flexarm/data/paper/fig2_fast.toml`` (paper beam, k = 3, L = 1.8 + 0.5 t,
+t_end = 3.6 s) with a ``[sweep]`` grid of ``beam.flexural_rigidity`` (EI +-5 %) x
+``motion.length.rate`` (0.3 .. 0.5 m/s), N cases in all (default 2,000 = 40 x 50). Measured:
+
+``model``  ``Model.replace(flexural_rigidity=...)`` N times: the model build alone [models/s].
+``build``  ``Scenario(data)`` of the swept scenario: every case expanded and validated (the
+           load-time check of issue 11), then ``Scenario.cases()`` [cases/s].
+``sweep``  ``run_sweep`` of the same scenario from the loaded file's data: load + validate +
+           set-up + the compiled batch over both cores + the metrics [cases/s]; the kernel is
+           compiled (or loaded from the cache) by a 4-case warm-up sweep before the clock starts.
+
+Reported: the best of ``--rounds`` rounds per revision and the ratio HEAD/BASE of the rates.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from compare_commits import MARK, Interrupted, Runner, git, machine_info, prepare  # noqa: E402
+
+WORKER = r'''
+import json, os, sys, time
+MARK = "@@FLEXARM-CMP@@"
+spec = json.loads(sys.argv[1])
+out = {}
+try:
+    import numpy as np
+    import flexarm
+    from flexarm.scenario import Scenario, load_scenario, run_sweep
+    src = os.path.realpath(spec["src"])
+    assert os.path.realpath(flexarm.__file__).startswith(src), (flexarm.__file__, src)
+    base = load_scenario(os.path.join(src, "flexarm", "data", "paper", "fig2_fast.toml"))
+    data = base.data
+    n = int(spec["N"])
+    n_ei = max(1, int(round((n / 1.25) ** 0.5)))
+    n_rate = max(1, n // n_ei)
+    ei = np.linspace(0.95, 1.05, n_ei) * data["beam"]["flexural_rigidity"]
+    rate = np.linspace(0.3, 0.5, n_rate)
+    swept = dict(data, sweep={"mode": "grid", "beam.flexural_rigidity": ei.tolist(),
+                              "motion.length.rate": rate.tolist()})
+    out["N"] = N = n_ei * n_rate
+    what = spec["what"]
+    if what == "model":
+        m = base.model()
+        t0 = time.perf_counter()
+        for v in np.resize(ei, N):
+            m.replace(flexural_rigidity=float(v))
+        out["seconds"] = time.perf_counter() - t0
+    elif what == "build":
+        t0 = time.perf_counter()
+        sc = Scenario(swept)
+        cases = sc.cases()
+        out["seconds"] = time.perf_counter() - t0
+        assert len(cases) == N
+    elif what == "sweep":
+        warm = dict(data, sweep={"mode": "grid", "beam.flexural_rigidity": ei[:2].tolist(),
+                                 "motion.length.rate": rate[:2].tolist()})
+        run_sweep(Scenario(warm))
+        t0 = time.perf_counter()
+        res = run_sweep(Scenario(swept))
+        out["seconds"] = time.perf_counter() - t0
+        out["sweep_wall_time"] = res.wall_time
+        assert len(res) == N and res.success, res.summary()
+        col = res.default_metric()
+        vals = [row[col] for row in res.table()]
+        out["metric"] = col
+        out["checksum"] = float(np.sum(np.abs(vals)))
+    out["rate"] = N / out["seconds"]
+except Exception as exc:  # noqa: BLE001
+    import traceback
+    out["error"] = f"{type(exc).__name__}: {exc} | " + traceback.format_exc().strip().splitlines()[-3]
+print(MARK + json.dumps(out), flush=True)
+'''
+
+WHATS = ("model", "build", "sweep")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description="case set-up cost of a study, two revisions side by side")
+    ap.add_argument("base", metavar="BASE", nargs="?", default="main", help="git revision (default main)")
+    ap.add_argument("head", metavar="HEAD", nargs="?", help="git revision (default: the working tree)")
+    ap.add_argument("--n", type=int, default=2000, help="cases per measurement (default 2000)")
+    ap.add_argument("--rounds", type=int, default=3, help="rounds (default 3; --quick 1)")
+    ap.add_argument("--quick", action="store_true", help="1 round of 400 cases (smoke run)")
+    ap.add_argument("--json", metavar="FILE", help="write the raw numbers to FILE")
+    ap.add_argument("--timeout", type=float, default=600.0, help="timeout per subprocess [s]")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.n, args.rounds = min(args.n, 400), 1
+    repo = Path(git(HERE, "rev-parse", "--show-toplevel"))
+    tmp = Path(tempfile.mkdtemp(prefix="flexarm-setup-"))
+    old_term = signal.signal(signal.SIGTERM, lambda s, f: (_ for _ in ()).throw(Interrupted("SIGTERM")))
+    runner = None
+    results: dict = {}
+    try:
+        revs = [prepare(repo, args.base, tmp, "base"), prepare(repo, args.head, tmp, "head")]
+        runner = Runner(tmp, args.timeout)
+        runner.worker = tmp / "setup_worker.py"
+        runner.worker.write_text(WORKER)
+        info = machine_info()
+        print(f"flexarm case_setup: {info['date_utc']}, N = {args.n}, {args.rounds} round(s), load {info['loadavg_start']}")
+        for r in revs:
+            print(f"  {r['name'].upper()}: {r['describe']}", flush=True)
+            results[r["name"]] = {w: [] for w in WHATS}
+        for rnd in range(args.rounds):
+            for what in WHATS:
+                for r in revs:
+                    out = runner.measure(r, what, r["cache"], N=args.n)
+                    results[r["name"]][what].append(out)
+                    msg = f"error: {out['error']}" if "error" in out else f"{out['rate']:9.0f} /s  ({out['seconds']:.3f} s)"
+                    print(f"  round {rnd + 1} {what:<6} {r['name']:<4} {msg}", flush=True)
+    except (KeyboardInterrupt, Interrupted):
+        if runner is not None:
+            runner.kill()
+        shutil.rmtree(tmp, ignore_errors=True)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
+        shutil.rmtree(tmp, ignore_errors=True)
+
+    print(f"\nbest of {args.rounds} round(s), N = {results['base']['build'][0].get('N', args.n)} cases:")
+    print(f"  {'measurement':<10} {'BASE /s':>10} {'HEAD /s':>10} {'HEAD/BASE':>10}")
+    summary = {}
+    for what in WHATS:
+        best = {}
+        for name in ("base", "head"):
+            ok = [o["rate"] for o in results[name][what] if "error" not in o]
+            best[name] = max(ok) if ok else None
+        ratio = best["head"] / best["base"] if best["head"] and best["base"] else None
+        summary[what] = dict(best, ratio=ratio)
+        cell = lambda x: f"{x:10.0f}" if x else f"{'n/a':>10}"  # noqa: E731
+        print(f"  {what:<10} {cell(best['base'])} {cell(best['head'])} {ratio:10.2f}" if ratio else
+              f"  {what:<10} {cell(best['base'])} {cell(best['head'])} {'n/a':>10}")
+    sums = {n: {o.get("checksum") for o in results[n]["sweep"] if "checksum" in o} for n in ("base", "head")}
+    if sums["base"] and sums["head"]:
+        same = sums["base"] == sums["head"]
+        print(f"  sweep metric checksum: BASE {sorted(sums['base'])} HEAD {sorted(sums['head'])} "
+              f"({'identical' if same else 'DIFFERENT'})")
+    if args.json:
+        Path(args.json).write_text(json.dumps(dict(info=info, revisions=[{k: str(v) for k, v in r.items()} for r in revs],
+                                                   n=args.n, rounds=args.rounds, results=results, summary=summary),
+                                              indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
