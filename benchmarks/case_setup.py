@@ -17,7 +17,8 @@ t_end = 3.6 s) with a ``[sweep]`` grid of ``beam.flexural_rigidity`` (EI +-5 %) 
 ``model``  ``Model.replace(flexural_rigidity=...)`` N times: the model build alone [models/s].
 ``build``  ``Scenario(data)`` of the swept scenario: every case expanded and validated (the
            load-time check of issue 11), then ``Scenario.cases()`` [cases/s].
-``sweep``  ``run_sweep`` of the same scenario from the loaded file's data: load + validate +
+``sweep``  ``run_sweep`` of the same scenario (``--t-end`` shortens every case: a smaller
+           integration, so the set-up's share shows) from the loaded file's data: load + validate +
            set-up + the compiled batch over both cores + the metrics [cases/s]; the kernel is
            compiled (or loaded from the cache) by a 4-case warm-up sweep before the clock starts.
 
@@ -58,6 +59,8 @@ try:
     n_rate = max(1, n // n_ei)
     ei = np.linspace(0.95, 1.05, n_ei) * data["beam"]["flexural_rigidity"]
     rate = np.linspace(0.3, 0.5, n_rate)
+    if spec.get("t_end"):
+        data["simulation"]["t_end"] = float(spec["t_end"])
     swept = dict(data, sweep={"mode": "grid", "beam.flexural_rigidity": ei.tolist(),
                               "motion.length.rate": rate.tolist()})
     out["N"] = N = n_ei * n_rate
@@ -103,6 +106,8 @@ def main(argv=None):
     ap.add_argument("head", metavar="HEAD", nargs="?", help="git revision (default: the working tree)")
     ap.add_argument("--n", type=int, default=2000, help="cases per measurement (default 2000)")
     ap.add_argument("--rounds", type=int, default=3, help="rounds (default 3; --quick 1)")
+    ap.add_argument("--t-end", type=float, default=None,
+                    help="simulation.t_end of every case [s] (default: the file's 3.6 s)")
     ap.add_argument("--quick", action="store_true", help="1 round of 400 cases (smoke run)")
     ap.add_argument("--json", metavar="FILE", help="write the raw numbers to FILE")
     ap.add_argument("--timeout", type=float, default=600.0, help="timeout per subprocess [s]")
@@ -120,14 +125,16 @@ def main(argv=None):
         runner.worker = tmp / "setup_worker.py"
         runner.worker.write_text(WORKER)
         info = machine_info()
-        print(f"flexarm case_setup: {info['date_utc']}, N = {args.n}, {args.rounds} round(s), load {info['loadavg_start']}")
+        t_end = f"t_end = {args.t_end:g} s" if args.t_end else "t_end = 3.6 s (the file's)"
+        print(f"flexarm case_setup: {info['date_utc']}, N = {args.n}, {t_end}, {args.rounds} round(s), "
+              f"load average {info['loadavg_start']}")
         for r in revs:
             print(f"  {r['name'].upper()}: {r['describe']}", flush=True)
             results[r["name"]] = {w: [] for w in WHATS}
         for rnd in range(args.rounds):
             for what in WHATS:
                 for r in revs:
-                    out = runner.measure(r, what, r["cache"], N=args.n)
+                    out = runner.measure(r, what, r["cache"], N=args.n, t_end=args.t_end)
                     results[r["name"]][what].append(out)
                     msg = f"error: {out['error']}" if "error" in out else f"{out['rate']:9.0f} /s  ({out['seconds']:.3f} s)"
                     print(f"  round {rnd + 1} {what:<6} {r['name']:<4} {msg}", flush=True)
