@@ -458,3 +458,45 @@ def test_free_joint_load_as_a_profile_table():
     data["motion"]["angle"]["torque"] = {"profile": "free", "initial": 0.0}
     with pytest.raises(ScenarioError, match="motion.angle.torque.profile"):
         load_scenario(data)
+
+
+def test_scenario_data_copies_equal_deepcopy_and_share_nothing():
+    """Scenario copies its normalized data per case with a plain copy (scenario.py: _plain_copy,
+    not copy.deepcopy, for study set-up speed); it must give what deepcopy gives and share no
+    container with the original, for every scenario shipped (sweeps, control tables, tables)."""
+    from pathlib import Path
+
+    from flexarm.scenario.scenario import _plain_copy
+
+    root = Path(__file__).resolve().parents[1]
+    files = sorted((root / "scenarios").rglob("*.toml")) + sorted((root / "examples").rglob("*.toml"))
+    assert files
+    seen = 0
+    for path in files:
+        try:
+            sc = load_scenario(path)
+        except (ScenarioError, ValueError):
+            continue
+        seen += 1
+        original = sc._data
+        fresh = _plain_copy(original)
+        assert fresh == copy.deepcopy(original), path
+
+        def walk(a, b):
+            if isinstance(a, (dict, list)):
+                assert a is not b and type(a) is type(b)
+                for x, y in (zip(a.values(), b.values()) if isinstance(a, dict) else zip(a, b)):
+                    walk(x, y)
+
+        walk(original, fresh)
+        # the public views are copies: editing them leaves the scenario as it was
+        before = copy.deepcopy(original)
+        view = sc.data
+        view["beam"]["flexural_rigidity"] = -1.0
+        view.setdefault("sweep", {})["x"] = [1.0]
+        assert sc._data == before, path
+    assert seen >= 3
+    # anything but the plain types goes through copy.deepcopy
+    arr = np.arange(3.0)
+    out = _plain_copy({"a": [arr, (1, [2.0])]})
+    assert out["a"][0] is not arr and np.array_equal(out["a"][0], arr) and out["a"][1] == (1, [2.0])
