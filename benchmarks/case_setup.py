@@ -22,7 +22,10 @@ t_end = 3.6 s) with a ``[sweep]`` grid of ``beam.flexural_rigidity`` (EI +-5 %) 
            set-up + the compiled batch over both cores + the metrics [cases/s]; the kernel is
            compiled (or loaded from the cache) by a 4-case warm-up sweep before the clock starts.
 
-Reported: the best of ``--rounds`` rounds per revision and the ratio HEAD/BASE of the rates.
+Reported: the best of ``--rounds`` rounds per revision and the ratio HEAD/BASE of the rates
+(rounds alternate which revision goes first); for ``sweep`` also cases per CPU-second of the
+process (``time.process_time``, all threads), which the other load of a shared machine moves
+less than the wall time.
 """
 
 from __future__ import annotations
@@ -65,6 +68,7 @@ try:
                               "motion.length.rate": rate.tolist()})
     out["N"] = N = n_ei * n_rate
     what = spec["what"]
+    c0 = None
     if what == "model":
         m = base.model()
         t0 = time.perf_counter()
@@ -81,9 +85,10 @@ try:
         warm = dict(data, sweep={"mode": "grid", "beam.flexural_rigidity": ei[:2].tolist(),
                                  "motion.length.rate": rate[:2].tolist()})
         run_sweep(Scenario(warm))
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         res = run_sweep(Scenario(swept))
         out["seconds"] = time.perf_counter() - t0
+        out["cpu_seconds"] = time.process_time() - c0
         out["sweep_wall_time"] = res.wall_time
         assert len(res) == N and res.success, res.summary()
         col = res.default_metric()
@@ -133,10 +138,12 @@ def main(argv=None):
             results[r["name"]] = {w: [] for w in WHATS}
         for rnd in range(args.rounds):
             for what in WHATS:
-                for r in revs:
+                for r in (revs if rnd % 2 == 0 else revs[::-1]):  # BASE first, then HEAD first, ...
                     out = runner.measure(r, what, r["cache"], N=args.n, t_end=args.t_end)
                     results[r["name"]][what].append(out)
                     msg = f"error: {out['error']}" if "error" in out else f"{out['rate']:9.0f} /s  ({out['seconds']:.3f} s)"
+                    if "cpu_seconds" in out:
+                        msg += f", {out['N'] / out['cpu_seconds']:7.0f} per CPU-second ({out['cpu_seconds']:.3f} s)"
                     print(f"  round {rnd + 1} {what:<6} {r['name']:<4} {msg}", flush=True)
     except (KeyboardInterrupt, Interrupted):
         if runner is not None:
@@ -160,6 +167,14 @@ def main(argv=None):
         cell = lambda x: f"{x:10.0f}" if x else f"{'n/a':>10}"  # noqa: E731
         print(f"  {what:<10} {cell(best['base'])} {cell(best['head'])} {ratio:10.2f}" if ratio else
               f"  {what:<10} {cell(best['base'])} {cell(best['head'])} {'n/a':>10}")
+    cpu = {}
+    for name in ("base", "head"):
+        ok = [o["N"] / o["cpu_seconds"] for o in results[name]["sweep"] if "cpu_seconds" in o]
+        cpu[name] = max(ok) if ok else None
+    if cpu["base"] and cpu["head"]:
+        summary["sweep_cpu"] = dict(cpu, ratio=cpu["head"] / cpu["base"])
+        print(f"  {'sweep/CPU':<10} {cpu['base']:10.0f} {cpu['head']:10.0f} {cpu['head'] / cpu['base']:10.2f}"
+              "   (cases per CPU-second of the process, all threads)")
     sums = {n: {o.get("checksum") for o in results[n]["sweep"] if "checksum" in o} for n in ("base", "head")}
     if sums["base"] and sums["head"]:
         same = sums["base"] == sums["head"]
