@@ -73,7 +73,9 @@ class Model:
     Attributes
     ----------
     integrals : ModalIntegrals
-        The dimensionless integrals of eqs (30)-(39) for ``n_modes`` modes.
+        The dimensionless integrals of eqs (30)-(39) for ``n_modes`` modes: pure numbers of k
+        alone, computed once per k and shared read-only by every model with k modes
+        (:func:`flexarm.model.integrals.modal_integrals`).
     terms : ndarray
         Every coefficient of the equations of motion, packed once with named slots and the
         effect switches folded in (:mod:`flexarm.model.terms`); read-only. The model holds
