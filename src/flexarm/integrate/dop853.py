@@ -24,11 +24,11 @@ from ..physics.jit import KERNEL, njit, prange
 from ..physics.solve import SINGULAR_PIVOT, ode_rhs, profile
 from ..drives import FREE
 from ..model.terms import DRIVE0, DRIVE_SLOTS, K
-from ..physics.state import N_XSLOTS, SD, X_PIVOT, X_Q0, X_Q1, S, scalar_offset
+from ..physics.state import N_XSLOTS, SD, X_PIVOT, X_Q0, X_Q1, S, scalar_offset, tip_deflection
 from ..results import MSG_INTERRUPTED, MSG_NONFINITE, MSG_STEP_FAILED, MSG_STEP_TOO_SMALL, MSG_SUCCESS
 from .events import CODE_MAX_STEPS, CODE_MAX_WALL_TIME, LOST_DEFINITENESS, distances, event_message
 
-__all__ = ["run", "integrate", "batch"]
+__all__ = ["run", "integrate", "advance", "batch"]
 
 
 def _dop853_coefficients():
@@ -158,18 +158,31 @@ def integrate(y, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init, max_steps):
     nfev, h_last, steps): status 0 done, 1 event (code: flexarm.integrate.events), -1 failure
     (code CODE_STEP_TOO_SMALL or CODE_NONFINITE: a non-finite state, derivative or step),
     PAUSED (the step budget is used; call again from (t_last, y) with h_init = h_last)."""
+    ny = y.shape[0]
+    RK = np.zeros((N_STAGES + 4, ny))
+    W = np.zeros(scalar_offset(int(P[K]) + 2) + N_XSLOTS)  # this run's workspace
+    f = np.empty(ny)
+    return _loop(y, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init, max_steps, RK, W, f, False)
+
+
+@njit(**KERNEL)
+def _loop(y, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init, max_steps, RK, W, f, known_f):
+    """:func:`integrate` with its work arrays given: RK (N_STAGES + 4, ny), the right-hand side's
+    workspace W and the derivative f (ny,). ``known_f``: f and W already hold the derivative at
+    (t0, y) with the loads in P (the last evaluation of the previous call, which ended there
+    with status 0 and P unchanged since): it is not evaluated again (the same numbers)."""
     k = int(P[K])
     n = k + 2
     ny = y.shape[0]
-    RK = np.zeros((N_STAGES + 4, ny))
-    W = np.zeros(scalar_offset(n) + N_XSLOTS)  # this run's workspace
-    f = np.empty(ny)
     nfev = 0
     steps = 0
     t = t0
-    ok = ode_rhs(t, y, f, P, W)
-    if not h_init > 0.0:  # (a resumed call re-evaluates the known derivative: not counted)
-        nfev += 1
+    if known_f:
+        ok = True
+    else:
+        ok = ode_rhs(t, y, f, P, W)
+        if not h_init > 0.0:  # (a resumed call re-evaluates the known derivative: not counted)
+            nfev += 1
     i_out = 0
     n_out = t_out.shape[0]
     if not (_finite(y) and _finite(f) and np.isfinite(t)):
@@ -310,6 +323,78 @@ def integrate(y, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init, max_steps):
             i_out += 1
         h_abs = h_next
     return i_out, status, code, t, nfev, h_abs, steps
+
+
+#: the packed vector of :func:`advance` (its scalars in and out, one float64 array): in, the
+#: output time, the loop's time and step size, rtol, atol, max_step, the step budget, the slot in
+#: P of each free joint's load (-1: prescribed) and its value, whether the derivative at the
+#: start is known (set by the previous call); out, the rows written, status, code and the
+#: outputs at the new time (L, theta, their rates, the tip deflection, the joint loads F, T)
+(V_TARGET, V_T, V_H, V_RTOL, V_ATOL, V_MAX_STEP, V_BUDGET, V_SLOT_F, V_F, V_SLOT_T, V_TQ, V_KNOWN,
+ V_NW, V_STATUS, V_CODE, V_L, V_THETA, V_L_RATE, V_THETA_RATE, V_TIP, V_FORCE, V_TORQUE) = range(22)
+N_V = 22
+
+
+@njit(**KERNEL)
+def layout(n, ny):
+    """Offsets in the work array of :func:`advance` of W, f, the output row Y (2n + 2), the
+    loads QF (2) and the output time, and its size (RK first: (N_STAGES + 4) * ny)."""
+    o_w = (N_STAGES + 4) * ny
+    o_f = o_w + scalar_offset(n) + N_XSLOTS
+    o_y = o_f + ny
+    o_q = o_y + 2 * n + 2
+    o_t = o_q + 2
+    return o_w, o_f, o_y, o_q, o_t, o_t + 1
+
+
+@njit(**KERNEL)
+def advance(y, P, WK, V):
+    """One call of the loop to the output time V[V_TARGET] for the step-wise simulator, with
+    every work array in WK (:func:`layout`) and every scalar in V: four arguments, so numba's
+    dispatch checks four types per step instead of fourteen, and nothing is allocated.
+
+    Holds the free joints' loads (V[V_F], V[V_TQ] into P), runs :func:`_loop` from
+    (V[V_T], y) with step size V[V_H] (0: select one), writes back the loop's time, step size,
+    rows written, status and code, and the outputs at the new time. Returns the status."""
+    k = int(P[K])
+    n = k + 2
+    ny = y.shape[0]
+    o_w, o_f, o_y, o_q, o_t, size = layout(n, ny)
+    RK = WK[:o_w].reshape((N_STAGES + 4, ny))
+    W = WK[o_w:o_f]
+    f = WK[o_f:o_y]
+    Y = WK[o_y:o_q].reshape((1, 2 * n + 2))
+    QF = WK[o_q:o_t].reshape((1, 2))
+    t_out = WK[o_t:size]
+    known = V[V_KNOWN] > 0.0
+    slot = int(V[V_SLOT_F])
+    if slot >= 0:
+        if P[slot] != V[V_F]:
+            known = False
+        P[slot] = V[V_F]
+    slot = int(V[V_SLOT_T])
+    if slot >= 0:
+        if P[slot] != V[V_TQ]:
+            known = False
+        P[slot] = V[V_TQ]
+    t_out[0] = V[V_TARGET]
+    nw, st, code, t_last, nfev, h, steps = _loop(y, V[V_T], t_out, V[V_RTOL], V[V_ATOL], V[V_MAX_STEP], P, Y,
+                                                  QF, V[V_H], int(V[V_BUDGET]), RK, W, f, known)
+    V[V_T] = t_last
+    V[V_H] = h
+    V[V_NW] = nw
+    V[V_STATUS] = st
+    V[V_CODE] = code
+    V[V_KNOWN] = 1.0 if st == 0 else 0.0
+    if nw > 0:
+        V[V_L] = Y[0, 0]
+        V[V_THETA] = Y[0, 1]
+        V[V_L_RATE] = Y[0, n]
+        V[V_THETA_RATE] = Y[0, n + 1]
+        V[V_TIP] = tip_deflection(P, Y[0, 0], Y[0], 2, k)
+        V[V_FORCE] = QF[0, 0]
+        V[V_TORQUE] = QF[0, 1]
+    return st
 
 
 @njit(parallel=True, cache=True)

@@ -9,8 +9,11 @@ time, keeping its step size from one call to the next, as one run would. With th
 a stepped run is one compiled ``simulate`` run with ``output_step = dt`` (the same step
 sequence: the loop pauses between its calls without changing it).
 
-The per-step cost is the compiled loop plus a few microseconds of Python: the output buffers,
-the output time and the state live in arrays allocated once (``docs/performance.md``).
+The per-step cost is the compiled loop plus about a microsecond of Python: the loop's work
+arrays, output row and output time live in one array allocated once, its scalars in and out in
+another (:func:`flexarm.integrate.dop853.advance`: four arguments for numba to check per call),
+and a step whose inputs equal the held ones does not evaluate the derivative at its start again
+(the previous step ended with it). ``docs/performance.md`` has the measured cost.
 """
 
 from __future__ import annotations
@@ -108,9 +111,11 @@ class Simulator:
         from ..physics.state import tip_deflection as _tip
 
         self._integrate = dop853.integrate
+        self._advance = dop853.advance
         self._outcome = dop853.outcome
         self._paused = dop853.PAUSED
         self._tip = _tip
+        self._dop853 = dop853
         self.problem = problem
         self.model = model
         self.P = problem.P  # the run's own copy (Problem built it from model.terms)
@@ -122,10 +127,22 @@ class Simulator:
         self._slot = [None if d.prescribed else _terms.DRIVE0 + _terms.DRIVE_SLOTS * j + 3
                       for j, d in enumerate(problem.drives)]
         self._y = np.empty_like(problem.y0)
-        self._Y = np.empty((1, 2 * n + 2))
-        self._QF = np.empty((1, 2))
+        # the compiled loop's work arrays, output row, loads and output time: one array
+        o_w, o_f, o_y, o_q, o_t, size = dop853.layout(n, self._y.size)
+        self._WK = np.zeros(size)
+        self._Y = self._WK[o_y:o_q].reshape(1, 2 * n + 2)
+        self._QF = self._WK[o_q:o_t].reshape(1, 2)
         self._row = self._Y[0]
-        self._tout = np.empty(1)
+        self._tout = self._WK[o_t:size]
+        #: the scalars of each compiled call (dop853.V_* slots)
+        self._V = V = np.zeros(dop853.N_V)
+        V[dop853.V_RTOL], V[dop853.V_ATOL], V[dop853.V_MAX_STEP] = self._rtol, self._atol, self._max_step
+        V[dop853.V_BUDGET] = _BUDGET
+        V[dop853.V_SLOT_F] = -1 if self._slot[0] is None else self._slot[0]
+        V[dop853.V_SLOT_T] = -1 if self._slot[1] is None else self._slot[1]
+        #: a step may take its outputs from the compiled call (all modes dynamic)
+        self._direct = nd == self._k
+        self._lim = LIMITS["max_abs_value"]
         self._q_prev = np.zeros(self._k)  # quasi-static modes: coordinates at the previous output
         self.outputs = None
         self._initial = None
@@ -154,10 +171,36 @@ class Simulator:
         for j, d in enumerate(p.drives):
             if self._slot[j] is not None:  # the held input adds to a load profile, if any
                 self.P[self._slot[j]] = d.load if d.load_kind == "constant" else 0.0
+        self._sync()
         self.status, self.message = 0, MSG_SUCCESS
         self._record_here()
         self._q_prev[:] = self._row[2:self._n]
         self.outputs = self._make_outputs(0.0)
+
+    # the loop's own time and step size live in the compiled call's scalars
+    @property
+    def _ti(self):
+        return float(self._V[self._dop853.V_T])
+
+    @_ti.setter
+    def _ti(self, value):
+        self._V[self._dop853.V_T] = value
+
+    @property
+    def _h(self):
+        return float(self._V[self._dop853.V_H])
+
+    @_h.setter
+    def _h(self, value):
+        self._V[self._dop853.V_H] = value
+
+    def _sync(self):
+        """The compiled call's held loads from P; the derivative at the start is not known."""
+        d, V = self._dop853, self._V
+        for j, (vs, ss) in enumerate(((d.V_F, d.V_SLOT_F), (d.V_TQ, d.V_SLOT_T))):
+            if self._slot[j] is not None:
+                V[vs] = self.P[self._slot[j]]
+        V[d.V_KNOWN] = 0.0
 
     def _record_here(self):
         """The output row at the current (t, y) without advancing (y is left unchanged)."""
@@ -221,14 +264,17 @@ class Simulator:
                 raise ValueError(f"dt must be a real number > 0 [s], got {dt!r}") from None
         if not 0.0 < dt < math.inf:
             raise ValueError(f"dt must be finite and > 0 [s], got {dt!r}")
-        P = self.P
-        # both checked before either is held (a refused call changes nothing)
-        fs = None if force is None else self._load_slot(0, "force", force)
-        ts = None if torque is None else self._load_slot(1, "torque", torque)
-        if fs is not None:
-            P[fs] = force
-        if ts is not None:
-            P[ts] = torque
+        # both checked before either is held (a refused call changes nothing); a float within
+        # the limits for a free joint passes at once, anything else through _load_slot
+        lim = self._lim
+        if force is not None and not (force.__class__ is float and -lim <= force <= lim
+                                      and self._slot[0] is not None):
+            self._load_slot(0, "force", force)
+            force = float(force)
+        if torque is not None and not (torque.__class__ is float and -lim <= torque <= lim
+                                       and self._slot[1] is not None):
+            self._load_slot(1, "torque", torque)
+            torque = float(torque)
         anchor, grid_dt, count = self._grid
         if dt == grid_dt:  # the same dt: t on a grid anchor + count dt (as simulate's output grid)
             count += 1
@@ -238,25 +284,34 @@ class Simulator:
             target = anchor + dt
         if not target > self._t:
             raise ValueError(f"dt = {dt!r} s is too small to advance from t = {self._t!r} s")
-        self._tout[0] = target
-        y = self._y
-        integrate = self._integrate
-        while True:
-            nw, st, code, t_last, _, h, _ = integrate(y, self._ti, self._tout, self._rtol, self._atol,
-                                                      self._max_step, P, self._Y, self._QF, self._h, _BUDGET)
-            self._ti = t_last  # the loop's own time (t + (target - t) may round off target)
-            self._h = h
-            if st != self._paused:
-                break
+        V = self._V
+        d = self._dop853
+        if force is not None:
+            V[d.V_F] = force  # held from this call on (written into P by the compiled call)
+        if torque is not None:
+            V[d.V_TQ] = torque
+        V[d.V_TARGET] = target
+        y, P, WK, advance = self._y, self.P, self._WK, self._advance
+        st = advance(y, P, WK, V)
+        while st == d.PAUSED:  # (between calls Python sees Ctrl-C)
+            st = advance(y, P, WK, V)
         t_prev = self._t
         if st == 0:
             self._grid = (anchor, dt, count)
             self._t = target
+            if self._direct:
+                v = V.tolist()
+                row, n = self._row, self._n
+                self.outputs = out = StepOutputs(target, v[d.V_L], v[d.V_THETA], v[d.V_L_RATE], v[d.V_THETA_RATE],
+                                                 v[d.V_TIP], v[d.V_FORCE], v[d.V_TORQUE], row[2:n].copy(),
+                                                 row[n + 2:2 * n].copy(), 0)
+                return out
         else:
-            self.status, self.message, _ = self._outcome(st, code, t_last, P)
-            self._t = self._ti
+            v = V.tolist()
+            self.status, self.message, _ = self._outcome(st, int(v[d.V_CODE]), v[d.V_T], P)
+            self._t = v[d.V_T]
             self._grid = (self._t, 0.0, 0)
-            if nw == 0:
+            if v[d.V_NW] == 0:
                 self._record_here()
         self.outputs = out = self._make_outputs(self._t - t_prev)
         return out
@@ -305,6 +360,7 @@ class Simulator:
         self._Y[:] = snap.Y
         self._QF[:] = snap.QF
         self._q_prev[:] = snap.q_prev
+        self._sync()
         o = snap.outputs
         self.outputs = o._replace(q=o.q.copy(), q_rate=o.q_rate.copy())
 
