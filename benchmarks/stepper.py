@@ -7,13 +7,18 @@ hold), theta_ref a 0.5 rad step at t = 0 and back to 0 at t = 5 s, for 10 s (10,
 
 * **stepper**: ``sim.step(1e-3, torque=T)`` per sample (``flexarm.Simulator``: one compiled
   DOP853 loop kept across steps, its step size carried over);
+* **step_many**: the same PD law as state feedback in one compiled call
+  (``sim.step_many(1e-3, 10_000, torque=Kp theta_ref(t), gain=G)``, G with Kp and Kd in the
+  torque row): no Python between the samples;
 * **restart**: ``flexarm.simulate`` per sample from the last state (``q0``/``q_rate0`` and
   ``Free(theta, theta_dot, T)``): a Problem, an initial step selection and a result per sample.
   By default over the first 1,000 samples only (``--restart-steps``; the cost per sample does
   not depend on the horizon), checked against the stepper on those samples.
 
 Run: ``python benchmarks/stepper.py`` (~10 s on the project's machine). Prints microseconds per
-step (including the Python call and the controller) for both, and their ratio.
+step (including the Python call and the controller) for each, the ratio of the restart
+approach to each (all measured in the same run), and the load average (other processes share
+the cores: compare ratios, not absolute times, across runs).
 """
 
 from __future__ import annotations
@@ -55,6 +60,20 @@ def run_stepper(model, n):
     return wall, tips
 
 
+def run_step_many(model, n):
+    sim = flexarm.Simulator(model, L0, flexarm.Free(0.0))
+    k = model.n_modes
+    gain = np.zeros((2, 2 * (k + 2)))
+    gain[1, 1], gain[1, k + 3] = KP, KD  # torque row: theta and theta_dot
+    # u_ff at step i = Kp theta_ref(t_i), t_i the step's start (the reference as the PD loop reads it)
+    ff = KP * np.array([reference(i * DT) for i in range(n)])
+    t0 = time.perf_counter()
+    out = sim.step_many(DT, n, torque=ff, gain=gain)
+    wall = time.perf_counter() - t0
+    assert sim.status == 0, sim.message
+    return wall, out.tip_deflection
+
+
 def run_restart(model, n):
     th, thd, q, qd = 0.0, 0.0, np.zeros(model.n_modes), np.zeros(model.n_modes)
     tips = np.empty(n)
@@ -83,13 +102,18 @@ def main(argv=None):
     print(f"flexarm {flexarm.__file__}")
     print(f"load average at start: {os.getloadavg()[0]:.2f}")
     run_stepper(model, 10)  # compile (or load numba's cache)
+    run_step_many(model, 10)
     run_restart(model, 2)
-    walls = []
+    walls, walls_m = [], []
     for _ in range(args.repeats):
         wall, tips = run_stepper(model, args.steps)
         walls.append(wall)
+        wall, tips_m = run_step_many(model, args.steps)
+        walls_m.append(wall)
     best = min(walls)
     us_step = 1e6 * best / args.steps
+    best_m = min(walls_m)
+    us_many = 1e6 * best_m / args.steps
     wall_r, tips_r = run_restart(model, args.restart_steps)
     us_restart = 1e6 * wall_r / args.restart_steps
     m = min(args.restart_steps, args.steps)
@@ -97,9 +121,12 @@ def main(argv=None):
     amp = np.max(np.abs(tips[:m]))
     print(f"stepper : {args.steps} steps in {best:.3f} s (best of {args.repeats}: "
           f"{', '.join(f'{w:.3f}' for w in walls)} s) = {us_step:.1f} us/step; max |u_tip| = {np.max(np.abs(tips)):.3e} m")
+    print(f"step_many: {args.steps} steps in {best_m:.3f} s (best of {args.repeats}: "
+          f"{', '.join(f'{w:.3f}' for w in walls_m)} s) = {us_many:.1f} us/step; "
+          f"max |du_tip| against the stepper loop = {np.max(np.abs(tips_m - tips)) / np.max(np.abs(tips)):.1e} of the amplitude")
     print(f"restart : {args.restart_steps} steps in {wall_r:.3f} s = {us_restart:.1f} us/step "
           f"(10 s at 1 kHz: ~{us_restart * 1e-2:.1f} s)")
-    print(f"ratio restart / stepper: {us_restart / us_step:.0f}x")
+    print(f"ratio restart / stepper: {us_restart / us_step:.1f}x; restart / step_many: {us_restart / us_many:.1f}x")
     print(f"agreement over the first {m} samples: max |du_tip| = {diff:.2e} m = {diff / amp:.1e} of the amplitude")
     print(f"load average at end: {os.getloadavg()[0]:.2f}")
 

@@ -28,7 +28,7 @@ from ..physics.state import N_XSLOTS, SD, X_PIVOT, X_Q0, X_Q1, S, scalar_offset,
 from ..results import MSG_INTERRUPTED, MSG_NONFINITE, MSG_STEP_FAILED, MSG_STEP_TOO_SMALL, MSG_SUCCESS
 from .events import CODE_MAX_STEPS, CODE_MAX_WALL_TIME, LOST_DEFINITENESS, distances, event_message
 
-__all__ = ["run", "integrate", "advance", "batch"]
+__all__ = ["run", "integrate", "advance", "advance_many", "batch"]
 
 
 def _dop853_coefficients():
@@ -329,10 +329,15 @@ def _loop(y, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init, max_steps, RK, W
 #: output time, the loop's time and step size, rtol, atol, max_step, the step budget, the slot in
 #: P of each free joint's load (-1: prescribed) and its value, whether the derivative at the
 #: start is known (set by the previous call); out, the rows written, status, code and the
-#: outputs at the new time (L, theta, their rates, the tip deflection, the joint loads F, T)
+#: outputs at the new time (L, theta, their rates, the tip deflection, the joint loads F, T);
+#: for :func:`advance_many` also the output grid (anchor, dt, count: t = anchor + count dt), the
+#: steps done and the joint whose fed-back input was refused (-1: none) with its value
 (V_TARGET, V_T, V_H, V_RTOL, V_ATOL, V_MAX_STEP, V_BUDGET, V_SLOT_F, V_F, V_SLOT_T, V_TQ, V_KNOWN,
- V_NW, V_STATUS, V_CODE, V_L, V_THETA, V_L_RATE, V_THETA_RATE, V_TIP, V_FORCE, V_TORQUE) = range(22)
-N_V = 22
+ V_NW, V_STATUS, V_CODE, V_L, V_THETA, V_L_RATE, V_THETA_RATE, V_TIP, V_FORCE, V_TORQUE,
+ V_ANCHOR, V_DT, V_COUNT, V_DONE, V_BAD, V_BAD_VALUE, V_LIMIT) = range(29)
+N_V = 29
+#: columns of advance_many's output rows: t, L, theta, L_dot, theta_dot, u(L), F, T, then q, q_dot
+N_OUT0 = 8
 
 
 @njit(**KERNEL)
@@ -348,21 +353,12 @@ def layout(n, ny):
 
 
 @njit(**KERNEL)
-def advance(y, P, WK, V):
-    """One call of the loop to the output time V[V_TARGET] for the step-wise simulator, with
-    every work array in WK (:func:`layout`) and every scalar in V: four arguments, so numba's
-    dispatch checks four types per step instead of fourteen, and nothing is allocated.
-
-    Holds the free joints' loads (V[V_F], V[V_TQ] into P), runs :func:`_loop` from
-    (V[V_T], y) with step size V[V_H] (0: select one), writes back the loop's time, step size,
-    rows written, status and code, and the outputs at the new time. Returns the status."""
+def _advance(y, P, WK, V):
     k = int(P[K])
     n = k + 2
     ny = y.shape[0]
     o_w, o_f, o_y, o_q, o_t, size = layout(n, ny)
     RK = WK[:o_w].reshape((N_STAGES + 4, ny))
-    W = WK[o_w:o_f]
-    f = WK[o_f:o_y]
     Y = WK[o_y:o_q].reshape((1, 2 * n + 2))
     QF = WK[o_q:o_t].reshape((1, 2))
     t_out = WK[o_t:size]
@@ -379,7 +375,8 @@ def advance(y, P, WK, V):
         P[slot] = V[V_TQ]
     t_out[0] = V[V_TARGET]
     nw, st, code, t_last, nfev, h, steps = _loop(y, V[V_T], t_out, V[V_RTOL], V[V_ATOL], V[V_MAX_STEP], P, Y,
-                                                  QF, V[V_H], int(V[V_BUDGET]), RK, W, f, known)
+                                                  QF, V[V_H], int(V[V_BUDGET]), RK, WK[o_w:o_f], WK[o_f:o_y],
+                                                  known)
     V[V_T] = t_last
     V[V_H] = h
     V[V_NW] = nw
@@ -394,6 +391,72 @@ def advance(y, P, WK, V):
         V[V_TIP] = tip_deflection(P, Y[0, 0], Y[0], 2, k)
         V[V_FORCE] = QF[0, 0]
         V[V_TORQUE] = QF[0, 1]
+    return st
+
+
+@njit(**KERNEL)
+def advance(y, P, WK, V):
+    """One call of the loop to the output time V[V_TARGET] for the step-wise simulator, with
+    every work array in WK (:func:`layout`) and every scalar in V: four arguments, so numba's
+    dispatch checks four types per step instead of eleven, and nothing is allocated.
+
+    Holds the free joints' loads (V[V_F], V[V_TQ] into P), runs :func:`_loop` from
+    (V[V_T], y) with step size V[V_H] (0: select one), writes back the loop's time, step size,
+    rows written, status and code, and the outputs at the new time. Returns the status."""
+    return _advance(y, P, WK, V)
+
+
+@njit(**KERNEL)
+def advance_many(y, P, WK, V, G, FF, OUT):
+    """``FF.shape[0]`` steps of V[V_DT] on the output grid (V[V_ANCHOR], V[V_COUNT]), each
+    with the inputs u_j = FF[i, j] - G[j] . x held over it (j = 0 force, 1 torque; x = [s, sdot]
+    the full coordinates and rates at the step's start, the output row); the rows of OUT get
+    (t, L, theta, L_dot, theta_dot, u(L), F, T, q, q_dot) at each step's end.
+
+    Stops early at a status other than 0 (its step's row is not written) or before a step
+    whose input is not finite or exceeds V[V_LIMIT] in magnitude (V[V_BAD] = the joint,
+    V[V_BAD_VALUE] = the value). V[V_DONE] = the rows written; returns the status."""
+    k = int(P[K])
+    n = k + 2
+    o_w, o_f, o_y, o_q, o_t, size = layout(n, y.shape[0])
+    row = WK[o_y:o_q]
+    lim = V[V_LIMIT]
+    V[V_BAD] = -1.0
+    st = 0
+    for i in range(FF.shape[0]):
+        for j in range(2):
+            if int(V[V_SLOT_F if j == 0 else V_SLOT_T]) < 0:
+                continue
+            u = FF[i, j]
+            for c in range(2 * n):
+                u -= G[j, c] * row[c]
+            if not abs(u) <= lim:  # (also NaN)
+                V[V_BAD] = j
+                V[V_BAD_VALUE] = u
+                V[V_DONE] = i
+                return 0
+            V[V_F if j == 0 else V_TQ] = u
+        count = V[V_COUNT] + 1.0
+        V[V_TARGET] = V[V_ANCHOR] + count * V[V_DT]
+        st = _advance(y, P, WK, V)
+        while st == PAUSED:
+            st = _advance(y, P, WK, V)
+        if st != 0:
+            V[V_DONE] = i
+            return st
+        V[V_COUNT] = count
+        OUT[i, 0] = V[V_TARGET]
+        OUT[i, 1] = V[V_L]
+        OUT[i, 2] = V[V_THETA]
+        OUT[i, 3] = V[V_L_RATE]
+        OUT[i, 4] = V[V_THETA_RATE]
+        OUT[i, 5] = V[V_TIP]
+        OUT[i, 6] = V[V_FORCE]
+        OUT[i, 7] = V[V_TORQUE]
+        for c in range(k):
+            OUT[i, N_OUT0 + c] = row[2 + c]
+            OUT[i, N_OUT0 + k + c] = row[n + 2 + c]
+    V[V_DONE] = FF.shape[0]
     return st
 
 

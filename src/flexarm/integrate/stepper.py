@@ -316,6 +316,142 @@ class Simulator:
         self.outputs = out = self._make_outputs(self._t - t_prev)
         return out
 
+    def step_many(self, dt, n, force=None, torque=None, gain=None) -> StepOutputs:
+        """``n`` steps of ``dt`` [s] in one compiled call, each with its inputs held over it:
+        ``u = u_ff - gain @ x`` for the free joints, x = [s, sdot] = [L, theta, q..., L_dot,
+        theta_dot, q_dot...] the full coordinates and rates at the step's start (the outputs of
+        the step before; :attr:`state`).
+
+        The same as ``n`` calls of :meth:`step` with those inputs (the same step sequence and
+        numbers, up to the round-off of the dot product): a state-feedback loop (PD on the
+        joints, an LQR about a set point: u_ff = u_eq + K x_eq, modal-rate feedback) or an input
+        table without Python between the steps.
+
+        Parameters
+        ----------
+        dt : float
+            Step [s] (> 0).
+        n : int
+            Number of steps (>= 1).
+        force, torque : None, float or array of n
+            Feed-forward u_ff [N], [N m] of the free prismatic / revolute joint, per step or
+            constant; None: the held input. A value for a prescribed joint is a ValueError.
+        gain : None or array (2, 2 (k + 2))
+            Feedback gains, row 0 for the force (N per unit of x), row 1 for the torque; the row
+            of a prescribed joint must be zero. None: no feedback.
+
+        Returns
+        -------
+        StepOutputs
+            Each field an array over the steps done (``q``, ``q_rate``: (steps, k)); ``status``
+            the simulator's status. :attr:`outputs` is the last step's (as from :meth:`step`).
+            A domain event or step failure ends the run at the stop (its row is the last); a fed-back
+            input that is not finite or beyond the limit stops before that step with a ValueError
+            naming the input and the step (the simulator stays at the steps done).
+        """
+        if self.status != 0:
+            raise RuntimeError(f"the simulator has stopped at t = {self._t:.9g} s: {self.message} "
+                               "(call reset() or restore() to go on)")
+        dt = check_real("dt", dt)
+        if not 0.0 < dt < math.inf:
+            raise ValueError(f"dt must be finite and > 0 [s], got {dt!r}")
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"n must be an integer >= 1 (steps), got {n!r}")
+        n = int(n)
+        k, nn, d = self._k, self._n, self._dop853
+        FF = np.empty((n, 2))
+        for j, (name, value) in enumerate((("force", force), ("torque", torque))):
+            if value is None:
+                FF[:, j] = 0.0 if self._slot[j] is None else self.P[self._slot[j]]
+                continue
+            if np.ndim(value) == 0:
+                self._load_slot(j, name, value)
+                FF[:, j] = float(value)
+                continue
+            try:
+                arr = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"{name} must be a real number or an array of n = {n} numbers, "
+                                 f"got {value!r}") from None
+            if arr.shape != (n,):
+                raise ValueError(f"{name} must be a real number or an array of n = {n} numbers, "
+                                 f"got shape {arr.shape}")
+            bad = np.flatnonzero(~(np.abs(arr) <= self._lim))
+            self._load_slot(j, name, float(arr[bad[0]]) if bad.size else 0.0)
+            FF[:, j] = arr
+        G = np.zeros((2, 2 * nn))
+        if gain is not None:
+            try:
+                G[:] = np.asarray(gain, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"gain must be an array of shape (2, {2 * nn}) (rows force, torque; columns "
+                                 f"[s, sdot]), got {np.shape(gain)}") from None
+            if not np.all(np.isfinite(G)):
+                raise ValueError("gain must be finite")
+            for j, name in enumerate(("force", "torque")):
+                if self._slot[j] is None and np.any(G[j] != 0.0):
+                    raise ValueError(f"gain row {j} ({name}) must be zero: the "
+                                     f"{'length' if j == 0 else 'angle'} drive is prescribed")
+        if not self._direct:  # quasi-static modes (rates by backward difference): step by step
+            return self._step_many_python(dt, FF, G)
+        anchor, grid_dt, count = self._grid
+        if dt != grid_dt:
+            anchor, count = self._t, 0
+        if not anchor + (count + 1) * dt > self._t:
+            raise ValueError(f"dt = {dt!r} s is too small to advance from t = {self._t!r} s")
+        V = self._V
+        V[d.V_ANCHOR], V[d.V_DT], V[d.V_COUNT], V[d.V_LIMIT] = anchor, dt, count, self._lim
+        OUT = np.empty((n, d.N_OUT0 + 2 * k))
+        st = d.advance_many(self._y, self.P, self._WK, V, G, FF, OUT)
+        v = V.tolist()
+        done = int(v[d.V_DONE])
+        OUT = OUT[:done]
+        if done:
+            self._grid = (anchor, dt, int(v[d.V_COUNT]))
+            self._t = OUT[-1, 0]
+            r = OUT[-1].tolist()
+            self.outputs = StepOutputs(*r[:d.N_OUT0], OUT[-1, d.N_OUT0:d.N_OUT0 + k].copy(),
+                                       OUT[-1, d.N_OUT0 + k:].copy(), 0)
+        if st != 0:  # the stop: its row from the slow path
+            t_prev = self._t
+            self.status, self.message, _ = self._outcome(st, int(v[d.V_CODE]), v[d.V_T], self.P)
+            self._t = v[d.V_T]
+            self._grid = (self._t, 0.0, 0)
+            if v[d.V_NW] == 0:
+                self._record_here()
+            self.outputs = o = self._make_outputs(self._t - t_prev)
+            OUT = np.vstack([OUT, np.r_[o[:d.N_OUT0], o.q, o.q_rate]])
+        elif v[d.V_BAD] >= 0:
+            j = int(v[d.V_BAD])
+            name = ("force", "torque")[j]
+            raise ValueError(f"the fed-back {name} at step {done} (t = {self._t:.9g} s) is {v[d.V_BAD_VALUE]!r}: "
+                             f"it must be finite and at most {self._lim:g} in magnitude (the simulator stays "
+                             f"at the {done} steps done)")
+        return self._table(OUT)
+
+    def _table(self, OUT):
+        k, n0 = self._k, self._dop853.N_OUT0
+        cols = [OUT[:, c].copy() for c in range(n0)]
+        return StepOutputs(*cols, OUT[:, n0:n0 + k].copy(), OUT[:, n0 + k:].copy(), self.status)
+
+    def _step_many_python(self, dt, FF, G):
+        rows = []
+        for i in range(FF.shape[0]):
+            s, sd = self.state
+            x = np.concatenate([s, sd])
+            u = FF[i] - G @ x
+            for j, name in enumerate(("force", "torque")):
+                if self._slot[j] is not None and not abs(u[j]) <= self._lim:
+                    raise ValueError(f"the fed-back {name} at step {i} (t = {self._t:.9g} s) is {u[j]!r}: "
+                                     f"it must be finite and at most {self._lim:g} in magnitude (the simulator "
+                                     f"stays at the {i} steps done)")
+            o = self.step(dt, force=None if self._slot[0] is None else float(u[0]),
+                          torque=None if self._slot[1] is None else float(u[1]))
+            rows.append(np.r_[o[:self._dop853.N_OUT0], o.q, o.q_rate])
+            if self.status != 0:
+                break
+        return self._table(np.array(rows))
+
     def _load_slot(self, j, name, value):
         """The slot in P of joint j's load, after checking ``value`` (ValueError naming ``name``)."""
         slot = self._slot[j]
