@@ -242,3 +242,98 @@ def test_the_documented_examples_run():
     exec(compile(_block_after(root / "docs" / "control.md", "## Step-wise simulation"), "control.md", "exec"), {})
     readme = "import flexarm\nfrom flexarm import Free\n" + _block_after(root / "README.md", "### Step-wise simulation")
     exec(compile(readme, "README.md", "exec"), {})
+
+
+# ---------------------------------------------------------------- step_many
+def _pd_gain(k, kp, kd):
+    g = np.zeros((2, 2 * (k + 2)))
+    g[1, 1], g[1, k + 3] = kp, kd
+    return g
+
+
+def test_step_many_is_the_python_loop_of_steps(model):
+    k, kp, kd, dt, n = model.n_modes, 40.0, 10.0, 1e-3, 400
+    ref = np.where(np.arange(n) * dt < 0.2, 0.5, -0.2)
+    # (a) the law in Python, one step() per sample
+    sim = flexarm.Simulator(model, Smooth(1.8, 2.1, 0.4), Free(0.0))
+    o, rows = sim.outputs, []
+    for i in range(n):
+        o = sim.step(dt, torque=-kp * (o.angle - ref[i]) - kd * o.angle_rate)
+        rows.append(o)
+    # (b) the same law as state feedback in one compiled call
+    many = flexarm.Simulator(model, Smooth(1.8, 2.1, 0.4), Free(0.0))
+    tab = many.step_many(dt, n, torque=kp * ref, gain=_pd_gain(k, kp, kd))
+    assert tab.t.shape == (n,) and tab.q.shape == (n, k) and tab.status == 0
+    tip = np.array([o.tip_deflection for o in rows])
+    assert amp(tip) > 1e-3
+    np.testing.assert_array_equal(tab.t, [o.t for o in rows])
+    np.testing.assert_allclose(tab.tip_deflection, tip, rtol=0, atol=1e-12 * amp(tip))
+    np.testing.assert_allclose(tab.torque, [o.torque for o in rows], rtol=0, atol=1e-12 * amp(tab.torque))
+    np.testing.assert_allclose(tab.q_rate, np.array([o.q_rate for o in rows]), rtol=0,
+                               atol=1e-12 * amp(tab.q_rate))
+    assert many.t == sim.t and many.outputs.angle == pytest.approx(sim.outputs.angle, abs=1e-12)
+    # and it goes on as step() would: the same grid time
+    assert many.step(dt).t == sim.step(dt).t
+
+
+def test_step_many_with_a_constant_input_is_one_simulate_run(model):
+    dt, n = 1e-3, 250
+    length, angle = Smooth(1.8, 2.4, 0.3), Free(0.0, 0.2, 3.0)
+    sim = flexarm.Simulator(model, length, angle)
+    first = sim.step_many(dt, 100)
+    rest = sim.step_many(dt, n - 100, torque=3.0)
+    r = flexarm.simulate(model, length, angle, t_end=n * dt, output_step=dt)
+    assert r.backend == "fast"
+    np.testing.assert_array_equal(np.r_[first.t, rest.t], r.t[1:])
+    np.testing.assert_array_equal(np.vstack([first.q, rest.q]), r.s[1:, 2:])
+    np.testing.assert_array_equal(np.r_[first.tip_deflection, rest.tip_deflection], r.tip_deflection[1:])
+    assert sim.work == pytest.approx(r.work[-1], rel=1e-12)
+
+
+def test_step_many_input_table_and_quasi_static_modes_match_steps():
+    model = flexarm.Model(**{**BEAM, "n_modes": 4}, hub_inertia=1.0)
+    u = 5.0 * np.sin(np.arange(60) * 0.3)
+    a = flexarm.Simulator(model, 1.8, Free(0.0), dynamic_modes=2)
+    rows = [a.step(2e-3, torque=float(x)) for x in u]
+    b = flexarm.Simulator(model, 1.8, Free(0.0), dynamic_modes=2)
+    tab = b.step_many(2e-3, u.size, torque=u)
+    np.testing.assert_array_equal(tab.q_rate, np.array([o.q_rate for o in rows]))
+    np.testing.assert_array_equal(tab.torque, u)
+
+
+def test_step_many_stops_at_an_event_like_step(model):
+    a = flexarm.Simulator(model, Free(3.5, 0.0, 0.0), Constant(0.0))
+    tab = a.step_many(1e-2, 2000, force=40.0)
+    b = flexarm.Simulator(model, Free(3.5, 0.0, 0.0), Constant(0.0))
+    rows = []
+    while b.status == 0:
+        rows.append(b.step(1e-2, force=40.0))
+    assert a.status == b.status == 1 and tab.status == 1 and a.message == b.message
+    assert tab.t.size == len(rows) and tab.t[-1] == rows[-1].t == a.t
+    assert tab.length[-1] == pytest.approx(model.total_length, abs=1e-9)
+    np.testing.assert_array_equal(tab.length, [o.length for o in rows])
+    with pytest.raises(RuntimeError, match="total_length"):
+        a.step_many(1e-2, 3)
+
+
+def test_step_many_bad_inputs_name_the_parameter(model):
+    sim = flexarm.Simulator(model, Smooth(1.8, 2.0, 0.5), Free(0.0))
+    for kw, word in ((dict(n=0), "n"), (dict(n=2.5), "n"), (dict(dt=-1.0), "dt"),
+                     (dict(torque=np.ones(3)), "torque"), (dict(torque=[1.0, float("nan")] + [0.0] * 8), "torque"),
+                     (dict(force=1.0), "force.*prescribed"), (dict(gain=np.ones((2, 3))), "gain"),
+                     (dict(gain=np.ones((2, 10))), "gain row 0"), (dict(gain=np.full((2, 10), np.nan)), "gain")):
+        args = {**dict(dt=1e-3, n=10), **kw}
+        with pytest.raises(ValueError, match=word):
+            sim.step_many(args.pop("dt"), args.pop("n"), **args)
+    assert sim.t == 0.0 and sim.status == 0  # nothing happened
+    # a fed-back input beyond the limit (1e12): stopped before that step, at the steps done (a
+    # huge hub inertia keeps the beam straight; the torque grows with the prescribed length)
+    heavy = flexarm.Simulator(flexarm.Model(**BEAM, hub_inertia=1e11), Smooth(1.8, 2.0, 0.5), Free(0.0))
+    g = np.zeros((2, 2 * (model.n_modes + 2)))
+    g[1, 0] = -5.2e11  # torque = 5.2e11 L > 1e12 once L > 1.923 m
+    with pytest.raises(ValueError, match=r"fed-back torque at step \d+"):
+        heavy.step_many(1e-3, 500, gain=g)
+    done = round(heavy.t / 1e-3)
+    assert 0 < done < 500 and heavy.status == 0 and heavy.t == pytest.approx(done * 1e-3, abs=1e-15)
+    assert 5.2e11 * heavy.outputs.length > 1e12 >= 5.2e11 * (heavy.outputs.length - 1e-3 * heavy.outputs.length_rate)
+    assert heavy.step(1e-3, torque=0.0).status == 0
