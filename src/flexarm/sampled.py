@@ -182,6 +182,8 @@ def simulate_sampled(model: Model, length, angle, t_end: float, *, controller, s
     k = model.n_modes
     n = k + 2
 
+    modal = [(name, _modal_index(name)) for name in names if _modal_index(name) is not None]
+
     def true_values():
         o = sim.outputs
         vals = {"length": o.length, "angle": o.angle, "length_rate": o.length_rate, "angle_rate": o.angle_rate}
@@ -195,10 +197,8 @@ def simulate_sampled(model: Model, length, angle, t_end: float, *, controller, s
 
                 acc = W[ACC * n:ACC * n + n].real.copy()
             vals.update(zip(derived, (float(v) for v in omap(s, sd, acc))))
-        for name in names:
-            m = _modal_index(name)
-            if m is not None:
-                vals[name] = float(sd[2 + m[0]] if m[1] else s[2 + m[0]])
+        for name, m in modal:
+            vals[name] = float(sd[2 + m[0]] if m[1] else s[2 + m[0]])
         return [vals[nm] for nm in names]
 
     T = [sim.t]
