@@ -274,6 +274,10 @@ def test_step_many_is_the_python_loop_of_steps(model):
     assert many.t == sim.t and many.outputs.angle == pytest.approx(sim.outputs.angle, abs=1e-12)
     # and it goes on as step() would: the same grid time
     assert many.step(dt).t == sim.step(dt).t
+    # the gains by name: the same array
+    named = flexarm.Simulator(model, Smooth(1.8, 2.1, 0.4), Free(0.0))
+    by_name = named.step_many(dt, 50, torque=kp * ref[:50], gain={"torque": {"theta": kp, "theta_rate": kd}})
+    np.testing.assert_array_equal(by_name.tip_deflection, tab.tip_deflection[:50])
 
 
 def test_step_many_with_a_constant_input_is_one_simulate_run(model):
@@ -321,7 +325,10 @@ def test_step_many_bad_inputs_name_the_parameter(model):
     for kw, word in ((dict(n=0), "n"), (dict(n=2.5), "n"), (dict(dt=-1.0), "dt"),
                      (dict(torque=np.ones(3)), "torque"), (dict(torque=[1.0, float("nan")] + [0.0] * 8), "torque"),
                      (dict(force=1.0), "force.*prescribed"), (dict(gain=np.ones((2, 3))), "gain"),
-                     (dict(gain=np.ones((2, 10))), "gain row 0"), (dict(gain=np.full((2, 10), np.nan)), "gain")):
+                     (dict(gain=np.ones((2, 10))), "gain row 0"), (dict(gain=np.full((2, 10), np.nan)), "gain"),
+                     (dict(gain={"torque": {"phi": 1.0}}), "unknown state 'phi'"),
+                     (dict(gain={"moment": {"theta": 1.0}}), "gain"),
+                     (dict(gain={"force": {"L": 1.0}}), "gain row 0")):
         args = {**dict(dt=1e-3, n=10), **kw}
         with pytest.raises(ValueError, match=word):
             sim.step_many(args.pop("dt"), args.pop("n"), **args)

@@ -336,9 +336,13 @@ class Simulator:
         force, torque : None, float or array of n
             Feed-forward u_ff [N], [N m] of the free prismatic / revolute joint, per step or
             constant; None: the held input. A value for a prescribed joint is a ValueError.
-        gain : None or array (2, 2 (k + 2))
+        gain : None, array (2, 2 (k + 2)) or dict
             Feedback gains, row 0 for the force (N per unit of x), row 1 for the torque; the row
-            of a prescribed joint must be zero. None: no feedback.
+            of a prescribed joint must be zero. Or by name: ``{"torque": {"theta": kp,
+            "theta_rate": kd}}`` (inputs "force", "torque"; the states of
+            :func:`flexarm.physics.state.coordinate_names` and ``rate_names``: L, theta, q1..,
+            L_rate, theta_rate, q1_rate.., so an :func:`flexarm.lqr_gains` row is
+            ``dict(zip(g.states, g.K[0]))``). None: no feedback.
 
         Returns
         -------
@@ -380,18 +384,23 @@ class Simulator:
             self._load_slot(j, name, float(arr[bad[0]]) if bad.size else 0.0)
             FF[:, j] = arr
         G = np.zeros((2, 2 * nn))
-        if gain is not None:
+        if isinstance(gain, dict):
+            G = self._gain_from_names(gain)
+        elif gain is not None:
             try:
-                G[:] = np.asarray(gain, dtype=float)
+                arr = np.asarray(gain, dtype=float)
             except (TypeError, ValueError):
+                arr = None
+            if arr is None or arr.shape != G.shape:
                 raise ValueError(f"gain must be an array of shape (2, {2 * nn}) (rows force, torque; columns "
-                                 f"[s, sdot]), got {np.shape(gain)}") from None
-            if not np.all(np.isfinite(G)):
-                raise ValueError("gain must be finite")
-            for j, name in enumerate(("force", "torque")):
-                if self._slot[j] is None and np.any(G[j] != 0.0):
-                    raise ValueError(f"gain row {j} ({name}) must be zero: the "
-                                     f"{'length' if j == 0 else 'angle'} drive is prescribed")
+                                 f"[s, sdot]) or a dict of names, got {gain!r}")
+            G[:] = arr
+        if not np.all(np.isfinite(G)):
+            raise ValueError("gain must be finite")
+        for j, name in enumerate(("force", "torque")):
+            if self._slot[j] is None and np.any(G[j] != 0.0):
+                raise ValueError(f"gain row {j} ({name}) must be zero: the "
+                                 f"{'length' if j == 0 else 'angle'} drive is prescribed")
         if not self._direct:  # quasi-static modes (rates by backward difference): step by step
             return self._step_many_python(dt, FF, G)
         anchor, grid_dt, count = self._grid
@@ -428,6 +437,22 @@ class Simulator:
                              f"it must be finite and at most {self._lim:g} in magnitude (the simulator stays "
                              f"at the {done} steps done)")
         return self._table(OUT)
+
+    def _gain_from_names(self, gain):
+        from ..physics.state import coordinate_names, rate_names
+
+        labels = coordinate_names(self._k) + rate_names(self._k)
+        G = np.zeros((2, len(labels)))
+        for key, row in gain.items():
+            if key not in ("force", "torque"):
+                raise ValueError(f"gain: the inputs are 'force' and 'torque', got {key!r}")
+            if not isinstance(row, dict):
+                raise ValueError(f"gain[{key!r}] must be a dict {{state name: gain}}, got {row!r}")
+            for name, value in row.items():
+                if name not in labels:
+                    raise ValueError(f"gain[{key!r}]: unknown state {name!r} (the states are {labels})")
+                G[0 if key == "force" else 1, labels.index(name)] = check_real(f"gain[{key!r}][{name!r}]", value)
+        return G
 
     def _table(self, OUT):
         k, n0 = self._k, self._dop853.N_OUT0
