@@ -28,7 +28,7 @@ from ..physics.state import N_XSLOTS, SD, X_PIVOT, X_Q0, X_Q1, S, scalar_offset,
 from ..results import MSG_INTERRUPTED, MSG_NONFINITE, MSG_STEP_FAILED, MSG_STEP_TOO_SMALL, MSG_SUCCESS
 from .events import CODE_MAX_STEPS, CODE_MAX_WALL_TIME, LOST_DEFINITENESS, distances, event_message
 
-__all__ = ["run", "integrate", "advance", "advance_many", "batch"]
+__all__ = ["run", "integrate", "work_arrays", "advance_many", "batch"]
 
 
 def _dop853_coefficients():
@@ -148,8 +148,15 @@ def _finite(x):
     return True
 
 
+def work_arrays(n, ny):
+    """(RK, W, f): the work arrays of :func:`integrate` for n = k + 2 coordinates and an ODE
+    state of ny (the stage derivatives and rows of the step, the right-hand side's workspace,
+    the derivative)."""
+    return np.zeros((N_STAGES + 4, ny)), np.zeros(scalar_offset(n) + N_XSLOTS), np.zeros(ny)
+
+
 @njit(**KERNEL)
-def integrate(y, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init, max_steps):
+def integrate(y, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init, max_steps, RK, W, f, known_f):
     """Integrate from (t0, y) through the output times t_out (t_out[0] may equal t0), at most
     ``max_steps`` step attempts in this call.
 
@@ -157,20 +164,14 @@ def integrate(y, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init, max_steps):
     Y (n_out, 2n + 2) and loads into QF (n_out, 2). Returns (n_written, status, code, t_last,
     nfev, h_last, steps): status 0 done, 1 event (code: flexarm.integrate.events), -1 failure
     (code CODE_STEP_TOO_SMALL or CODE_NONFINITE: a non-finite state, derivative or step),
-    PAUSED (the step budget is used; call again from (t_last, y) with h_init = h_last)."""
-    ny = y.shape[0]
-    RK = np.zeros((N_STAGES + 4, ny))
-    W = np.zeros(scalar_offset(int(P[K]) + 2) + N_XSLOTS)  # this run's workspace
-    f = np.empty(ny)
-    return _loop(y, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init, max_steps, RK, W, f, False)
+    PAUSED (the step budget is used; call again from (t_last, y) with h_init = h_last).
 
-
-@njit(**KERNEL)
-def _loop(y, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init, max_steps, RK, W, f, known_f):
-    """:func:`integrate` with its work arrays given: RK (N_STAGES + 4, ny), the right-hand side's
-    workspace W and the derivative f (ny,). ``known_f``: f and W already hold the derivative at
-    (t0, y) with the loads in P (the last evaluation of the previous call, which ended there
-    with status 0 and P unchanged since): it is not evaluated again (the same numbers)."""
+    The work arrays (:func:`work_arrays`) are the caller's: RK (N_STAGES + 4, ny), the
+    right-hand side's workspace W and the derivative f (ny,), so a caller that calls again
+    allocates nothing. ``known_f``: f and W already hold the derivative at (t0, y) with the
+    loads in P (the last evaluation of the previous call, which ended there with status 0, P
+    unchanged since): it is not evaluated again (the same numbers). One function on purpose:
+    numba re-optimizes a callee inside every caller (compile time)."""
     k = int(P[K])
     n = k + 2
     ny = y.shape[0]
@@ -325,24 +326,23 @@ def _loop(y, t0, t_out, rtol, atol, max_step, P, Y, QF, h_init, max_steps, RK, W
     return i_out, status, code, t, nfev, h_abs, steps
 
 
-#: the packed vector of :func:`advance` (its scalars in and out, one float64 array): in, the
-#: output time, the loop's time and step size, rtol, atol, max_step, the step budget, the slot in
-#: P of each free joint's load (-1: prescribed) and its value, whether the derivative at the
-#: start is known (set by the previous call); out, the rows written, status, code and the
-#: outputs at the new time (L, theta, their rates, the tip deflection, the joint loads F, T);
-#: for :func:`advance_many` also the output grid (anchor, dt, count: t = anchor + count dt), the
-#: steps done and the joint whose fed-back input was refused (-1: none) with its value
-(V_TARGET, V_T, V_H, V_RTOL, V_ATOL, V_MAX_STEP, V_BUDGET, V_SLOT_F, V_F, V_SLOT_T, V_TQ, V_KNOWN,
- V_NW, V_STATUS, V_CODE, V_L, V_THETA, V_L_RATE, V_THETA_RATE, V_TIP, V_FORCE, V_TORQUE,
- V_ANCHOR, V_DT, V_COUNT, V_DONE, V_BAD, V_BAD_VALUE, V_LIMIT) = range(29)
-N_V = 29
+#: the packed vector of :func:`advance_many` (its scalars in and out, one float64 array): the
+#: loop's time and step size (carried from call to call), rtol, atol, max_step, the step budget
+#: of one loop call, the slot in P of each free joint's load (-1: prescribed), whether the
+#: derivative at the start is known (set by the previous call), the rows written, status and
+#: code of the last loop call, the output grid (anchor, dt, count: t = anchor + count dt), the
+#: steps done, the joint whose input was refused (-1: none) with its value, the limit of an
+#: input's magnitude, and whether G is applied
+(V_T, V_H, V_RTOL, V_ATOL, V_MAX_STEP, V_BUDGET, V_SLOT_F, V_SLOT_T, V_KNOWN, V_NW, V_STATUS, V_CODE,
+ V_ANCHOR, V_DT, V_COUNT, V_DONE, V_BAD, V_BAD_VALUE, V_LIMIT, V_FEEDBACK) = range(20)
+N_V = 20
 #: columns of advance_many's output rows: t, L, theta, L_dot, theta_dot, u(L), F, T, then q, q_dot
 N_OUT0 = 8
 
 
 @njit(**KERNEL)
 def layout(n, ny):
-    """Offsets in the work array of :func:`advance` of W, f, the output row Y (2n + 2), the
+    """Offsets in the work array of :func:`advance_many` of W, f, the output row Y (2n + 2), the
     loads QF (2) and the output time, and its size (RK first: (N_STAGES + 4) * ny)."""
     o_w = (N_STAGES + 4) * ny
     o_f = o_w + scalar_offset(n) + N_XSLOTS
@@ -353,106 +353,83 @@ def layout(n, ny):
 
 
 @njit(**KERNEL)
-def _advance(y, P, WK, V):
+def advance_many(y, P, WK, V, G, FF, OUT):
+    """``FF.shape[0]`` steps of V[V_DT] on the output grid (V[V_ANCHOR], V[V_COUNT]) for the
+    step-wise simulator, each with the inputs u_j = FF[i, j] - G[j] . x held over it (j = 0
+    force, 1 torque, for the joints with a slot V[V_SLOT_F], V[V_SLOT_T] >= 0; x = [s, sdot] the
+    full coordinates and rates at the step's start, the output row; G is not read when
+    V[V_FEEDBACK] is 0); the rows of OUT get (t, L, theta, L_dot, theta_dot, u(L), F, T, q,
+    q_dot) at each step's end.
+
+    Every work array is in WK (:func:`layout`) and every scalar in V: seven arguments for
+    numba's dispatch to check per call and nothing allocated (a single step is a call with one
+    row). Stops early at a status other than 0 (its step's row is not written) or before a step
+    whose input is not finite or exceeds V[V_LIMIT] in magnitude (V[V_BAD] = the joint,
+    V[V_BAD_VALUE] = the value). V[V_DONE] = the rows written; returns the status."""
     k = int(P[K])
     n = k + 2
     ny = y.shape[0]
     o_w, o_f, o_y, o_q, o_t, size = layout(n, ny)
     RK = WK[:o_w].reshape((N_STAGES + 4, ny))
-    Y = WK[o_y:o_q].reshape((1, 2 * n + 2))
+    W = WK[o_w:o_f]
+    f = WK[o_f:o_y]
+    row = WK[o_y:o_q]
+    Y = row.reshape((1, 2 * n + 2))
     QF = WK[o_q:o_t].reshape((1, 2))
     t_out = WK[o_t:size]
-    known = V[V_KNOWN] > 0.0
-    slot = int(V[V_SLOT_F])
-    if slot >= 0:
-        if P[slot] != V[V_F]:
-            known = False
-        P[slot] = V[V_F]
-    slot = int(V[V_SLOT_T])
-    if slot >= 0:
-        if P[slot] != V[V_TQ]:
-            known = False
-        P[slot] = V[V_TQ]
-    t_out[0] = V[V_TARGET]
-    nw, st, code, t_last, nfev, h, steps = _loop(y, V[V_T], t_out, V[V_RTOL], V[V_ATOL], V[V_MAX_STEP], P, Y,
-                                                  QF, V[V_H], int(V[V_BUDGET]), RK, WK[o_w:o_f], WK[o_f:o_y],
-                                                  known)
-    V[V_T] = t_last
-    V[V_H] = h
-    V[V_NW] = nw
-    V[V_STATUS] = st
-    V[V_CODE] = code
-    V[V_KNOWN] = 1.0 if st == 0 else 0.0
-    if nw > 0:
-        V[V_L] = Y[0, 0]
-        V[V_THETA] = Y[0, 1]
-        V[V_L_RATE] = Y[0, n]
-        V[V_THETA_RATE] = Y[0, n + 1]
-        V[V_TIP] = tip_deflection(P, Y[0, 0], Y[0], 2, k)
-        V[V_FORCE] = QF[0, 0]
-        V[V_TORQUE] = QF[0, 1]
-    return st
-
-
-@njit(**KERNEL)
-def advance(y, P, WK, V):
-    """One call of the loop to the output time V[V_TARGET] for the step-wise simulator, with
-    every work array in WK (:func:`layout`) and every scalar in V: four arguments, so numba's
-    dispatch checks four types per step instead of eleven, and nothing is allocated.
-
-    Holds the free joints' loads (V[V_F], V[V_TQ] into P), runs :func:`_loop` from
-    (V[V_T], y) with step size V[V_H] (0: select one), writes back the loop's time, step size,
-    rows written, status and code, and the outputs at the new time. Returns the status."""
-    return _advance(y, P, WK, V)
-
-
-@njit(**KERNEL)
-def advance_many(y, P, WK, V, G, FF, OUT):
-    """``FF.shape[0]`` steps of V[V_DT] on the output grid (V[V_ANCHOR], V[V_COUNT]), each
-    with the inputs u_j = FF[i, j] - G[j] . x held over it (j = 0 force, 1 torque; x = [s, sdot]
-    the full coordinates and rates at the step's start, the output row); the rows of OUT get
-    (t, L, theta, L_dot, theta_dot, u(L), F, T, q, q_dot) at each step's end.
-
-    Stops early at a status other than 0 (its step's row is not written) or before a step
-    whose input is not finite or exceeds V[V_LIMIT] in magnitude (V[V_BAD] = the joint,
-    V[V_BAD_VALUE] = the value). V[V_DONE] = the rows written; returns the status."""
-    k = int(P[K])
-    n = k + 2
-    o_w, o_f, o_y, o_q, o_t, size = layout(n, y.shape[0])
-    row = WK[o_y:o_q]
     lim = V[V_LIMIT]
+    feedback = V[V_FEEDBACK] != 0.0
     V[V_BAD] = -1.0
     st = 0
     for i in range(FF.shape[0]):
-        for j in range(2):
-            if int(V[V_SLOT_F if j == 0 else V_SLOT_T]) < 0:
-                continue
-            u = FF[i, j]
+        known = V[V_KNOWN] > 0.0
+        u0 = FF[i, 0]
+        u1 = FF[i, 1]
+        if feedback:
             for c in range(2 * n):
-                u -= G[j, c] * row[c]
-            if not abs(u) <= lim:  # (also NaN)
+                u0 -= G[0, c] * row[c]
+                u1 -= G[1, c] * row[c]
+        for j in range(2):  # both checked before either is held
+            slot = int(V[V_SLOT_F if j == 0 else V_SLOT_T])
+            u = u0 if j == 0 else u1
+            if slot >= 0 and not abs(u) <= lim:  # (also NaN)
                 V[V_BAD] = j
                 V[V_BAD_VALUE] = u
                 V[V_DONE] = i
                 return 0
-            V[V_F if j == 0 else V_TQ] = u
+        for j in range(2):
+            slot = int(V[V_SLOT_F if j == 0 else V_SLOT_T])
+            u = u0 if j == 0 else u1
+            if slot >= 0:
+                if P[slot] != u:
+                    known = False
+                P[slot] = u
         count = V[V_COUNT] + 1.0
-        V[V_TARGET] = V[V_ANCHOR] + count * V[V_DT]
-        st = _advance(y, P, WK, V)
+        target = V[V_ANCHOR] + count * V[V_DT]
+        t_out[0] = target
+        st = PAUSED
         while st == PAUSED:
-            st = _advance(y, P, WK, V)
+            nw, st, code, t_last, nfev, h, steps = integrate(y, V[V_T], t_out, V[V_RTOL], V[V_ATOL], V[V_MAX_STEP],
+                                                             P, Y, QF, V[V_H], int(V[V_BUDGET]), RK, W, f, known)
+            V[V_T] = t_last
+            V[V_H] = h
+            known = False
+        V[V_NW] = nw
+        V[V_STATUS] = st
+        V[V_CODE] = code
+        V[V_KNOWN] = 1.0 if st == 0 else 0.0
         if st != 0:
             V[V_DONE] = i
             return st
         V[V_COUNT] = count
-        OUT[i, 0] = V[V_TARGET]
-        OUT[i, 1] = V[V_L]
-        OUT[i, 2] = V[V_THETA]
-        OUT[i, 3] = V[V_L_RATE]
-        OUT[i, 4] = V[V_THETA_RATE]
-        OUT[i, 5] = V[V_TIP]
-        OUT[i, 6] = V[V_FORCE]
-        OUT[i, 7] = V[V_TORQUE]
+        OUT[i, 0] = target
+        OUT[i, 1] = row[0]
+        OUT[i, 2] = row[1]
+        OUT[i, 3] = row[n]
+        OUT[i, 4] = row[n + 1]
+        OUT[i, 5] = tip_deflection(P, row[0], row, 2, k)
+        OUT[i, 6] = QF[0, 0]
+        OUT[i, 7] = QF[0, 1]
         for c in range(k):
             OUT[i, N_OUT0 + c] = row[2 + c]
             OUT[i, N_OUT0 + k + c] = row[n + 2 + c]
@@ -466,8 +443,12 @@ def batch(Y0, T0, t_outs, n_outs, rtol, atol, max_step, PP, Yall, Qall, info, ma
     each capped at ``max_steps`` step attempts (then status 1, CODE_MAX_STEPS)."""
     ncase = Y0.shape[0]
     for c in prange(ncase):
+        ny = Y0.shape[1]
+        RK = np.zeros((N_STAGES + 4, ny))
+        W = np.zeros(scalar_offset(int(PP[c, K]) + 2) + N_XSLOTS)
+        f = np.zeros(ny)
         nw, st, code, tl, nf, h, steps = integrate(Y0[c], T0[c], t_outs[c, :n_outs[c]], rtol, atol, max_step,
-                                                   PP[c], Yall[c], Qall[c], 0.0, max_steps)
+                                                   PP[c], Yall[c], Qall[c], 0.0, max_steps, RK, W, f, False)
         if st == PAUSED:  # the step cap of a batch case
             st = 1
             code = CODE_MAX_STEPS
@@ -522,6 +503,7 @@ def run(problem, progress=None) -> dict:
     per_call = FIRST_STEPS_PER_CALL
     Ybuf = np.empty((min(ROWS_PER_BUFFER, t_eval.size), 2 * n + 2))
     Qbuf = np.empty((Ybuf.shape[0], 2))
+    RK, W, f = work_arrays(n, y.size)
     filled = 0
     try:
         while start < t_eval.size:
@@ -536,7 +518,7 @@ def run(problem, progress=None) -> dict:
             budget = int(min(per_call, problem.max_steps - steps))
             call0 = time.perf_counter()
             nw, st, code, t_last, nf, h, ns = integrate(y, t, t_eval[start:stop], rtol, atol, max_step, P,
-                                                        Ybuf[filled:], Qbuf[filled:], h, budget)
+                                                        Ybuf[filled:], Qbuf[filled:], h, budget, RK, W, f, False)
             if time.perf_counter() - call0 < CALL_SECONDS and per_call < 1 << 40:
                 per_call *= 2
             nfev += nf

@@ -46,7 +46,8 @@ _BUDGET = 1 << 20
 class _Snapshot:
     """An opaque copy of a Simulator's state (:meth:`Simulator.snapshot`)."""
 
-    __slots__ = ("owner", "t", "ti", "y", "h", "loads", "status", "message", "grid", "Y", "QF", "q_prev", "outputs")
+    __slots__ = ("owner", "t", "ti", "y", "h", "loads", "status", "message", "grid", "Y", "QF", "q_prev", "V",
+                 "outputs")
 
     def __repr__(self):
         return f"<flexarm.Simulator snapshot at t = {self.t:.9g} s, status {self.status}>"
@@ -111,7 +112,7 @@ class Simulator:
         from ..physics.state import tip_deflection as _tip
 
         self._integrate = dop853.integrate
-        self._advance = dop853.advance
+        self._advance = dop853.advance_many
         self._outcome = dop853.outcome
         self._paused = dop853.PAUSED
         self._tip = _tip
@@ -140,6 +141,11 @@ class Simulator:
         V[dop853.V_BUDGET] = _BUDGET
         V[dop853.V_SLOT_F] = -1 if self._slot[0] is None else self._slot[0]
         V[dop853.V_SLOT_T] = -1 if self._slot[1] is None else self._slot[1]
+        #: one step's feed-forward inputs, the (unused) gains and its output row
+        self._FF1 = np.zeros((1, 2))
+        self._G0 = np.zeros((2, 2 * n))
+        self._OUT1 = np.zeros((1, dop853.N_OUT0 + 2 * self._k))
+        V[dop853.V_LIMIT] = LIMITS["max_abs_value"]
         #: a step may take its outputs from the compiled call (all modes dynamic)
         self._direct = nd == self._k
         self._lim = LIMITS["max_abs_value"]
@@ -167,7 +173,7 @@ class Simulator:
         self._y[:] = p.y0
         self._t = self._ti = p.t0
         self._h = 0.0  # the first step selects its initial step size with the inputs it holds
-        self._grid = (p.t0, 0.0, 0)  # (anchor, dt, count): t = anchor + count * dt without drift
+        self._set_grid(p.t0, 0.0)
         for j, d in enumerate(p.drives):
             if self._slot[j] is not None:  # the held input adds to a load profile, if any
                 self.P[self._slot[j]] = d.load if d.load_kind == "constant" else 0.0
@@ -194,20 +200,29 @@ class Simulator:
     def _h(self, value):
         self._V[self._dop853.V_H] = value
 
-    def _sync(self):
-        """The compiled call's held loads from P; the derivative at the start is not known."""
+    def _set_grid(self, anchor, dt):
+        """A new output grid t = anchor + count dt from count 0 (Python's copy and the call's)."""
         d, V = self._dop853, self._V
-        for j, (vs, ss) in enumerate(((d.V_F, d.V_SLOT_F), (d.V_TQ, d.V_SLOT_T))):
+        self._grid = (anchor, dt, 0)
+        V[d.V_ANCHOR], V[d.V_DT], V[d.V_COUNT] = anchor, dt, 0.0
+
+    def _hold_from_P(self):
+        """The held loads of one step's call from P."""
+        for j in range(2):
             if self._slot[j] is not None:
-                V[vs] = self.P[self._slot[j]]
-        V[d.V_KNOWN] = 0.0
+                self._FF1[0, j] = self.P[self._slot[j]]
+
+    def _sync(self):
+        """:meth:`_hold_from_P`, and the derivative at the start is not known."""
+        self._hold_from_P()
+        self._V[self._dop853.V_KNOWN] = 0.0
 
     def _record_here(self):
         """The output row at the current (t, y) without advancing (y is left unchanged)."""
         self._tout[0] = self._ti
         y = self._y.copy()
         self._integrate(y, self._ti, self._tout, self._rtol, self._atol, self._max_step, self.P, self._Y, self._QF,
-                        1.0, 0)
+                        1.0, 0, *self._dop853.work_arrays(self._n, y.size), False)
 
     def _make_outputs(self, dt):
         row = self._row
@@ -284,35 +299,38 @@ class Simulator:
             target = anchor + dt
         if not target > self._t:
             raise ValueError(f"dt = {dt!r} s is too small to advance from t = {self._t!r} s")
-        V = self._V
-        d = self._dop853
+        if count == 1:
+            self._set_grid(anchor, dt)
+        FF = self._FF1
         if force is not None:
-            V[d.V_F] = force  # held from this call on (written into P by the compiled call)
+            FF[0, 0] = force  # held from this call on (written into P by the compiled call)
         if torque is not None:
-            V[d.V_TQ] = torque
-        V[d.V_TARGET] = target
-        y, P, WK, advance = self._y, self.P, self._WK, self._advance
-        st = advance(y, P, WK, V)
-        while st == d.PAUSED:  # (between calls Python sees Ctrl-C)
-            st = advance(y, P, WK, V)
-        t_prev = self._t
+            FF[0, 1] = torque
+        st = self._advance(self._y, self.P, self._WK, self._V, self._G0, FF, self._OUT1)
         if st == 0:
             self._grid = (anchor, dt, count)
-            self._t = target
+            t_prev, self._t = self._t, target
             if self._direct:
-                v = V.tolist()
-                row, n = self._row, self._n
-                self.outputs = out = StepOutputs(target, v[d.V_L], v[d.V_THETA], v[d.V_L_RATE], v[d.V_THETA_RATE],
-                                                 v[d.V_TIP], v[d.V_FORCE], v[d.V_TORQUE], row[2:n].copy(),
-                                                 row[n + 2:2 * n].copy(), 0)
+                r = self._OUT1[0]
+                v = r.tolist()
+                k = self._k
+                self.outputs = out = StepOutputs(target, v[1], v[2], v[3], v[4], v[5], v[6], v[7], r[8:8 + k].copy(),
+                                                 r[8 + k:].copy(), 0)
                 return out
-        else:
-            v = V.tolist()
-            self.status, self.message, _ = self._outcome(st, int(v[d.V_CODE]), v[d.V_T], P)
-            self._t = v[d.V_T]
-            self._grid = (self._t, 0.0, 0)
-            if v[d.V_NW] == 0:
-                self._record_here()
+            self.outputs = out = self._make_outputs(target - t_prev)
+            return out
+        return self._stopped(st)
+
+    def _stopped(self, st):
+        """The simulator stops after a loop status st != 0: status, message, time and outputs."""
+        d = self._dop853
+        v = self._V.tolist()
+        t_prev = self._t
+        self.status, self.message, _ = self._outcome(st, int(v[d.V_CODE]), v[d.V_T], self.P)
+        self._t = v[d.V_T]
+        self._set_grid(self._t, 0.0)
+        if v[d.V_NW] == 0:
+            self._record_here()
         self.outputs = out = self._make_outputs(self._t - t_prev)
         return out
 
@@ -408,10 +426,15 @@ class Simulator:
             anchor, count = self._t, 0
         if not anchor + (count + 1) * dt > self._t:
             raise ValueError(f"dt = {dt!r} s is too small to advance from t = {self._t!r} s")
+        if count == 0:
+            self._set_grid(anchor, dt)
         V = self._V
-        V[d.V_ANCHOR], V[d.V_DT], V[d.V_COUNT], V[d.V_LIMIT] = anchor, dt, count, self._lim
+        V[d.V_FEEDBACK] = 1.0
         OUT = np.empty((n, d.N_OUT0 + 2 * k))
-        st = d.advance_many(self._y, self.P, self._WK, V, G, FF, OUT)
+        try:
+            st = self._advance(self._y, self.P, self._WK, V, G, FF, OUT)
+        finally:
+            V[d.V_FEEDBACK] = 0.0
         v = V.tolist()
         done = int(v[d.V_DONE])
         OUT = OUT[:done]
@@ -421,14 +444,9 @@ class Simulator:
             r = OUT[-1].tolist()
             self.outputs = StepOutputs(*r[:d.N_OUT0], OUT[-1, d.N_OUT0:d.N_OUT0 + k].copy(),
                                        OUT[-1, d.N_OUT0 + k:].copy(), 0)
+        self._hold_from_P()  # one step's held loads: those the last step held
         if st != 0:  # the stop: its row from the slow path
-            t_prev = self._t
-            self.status, self.message, _ = self._outcome(st, int(v[d.V_CODE]), v[d.V_T], self.P)
-            self._t = v[d.V_T]
-            self._grid = (self._t, 0.0, 0)
-            if v[d.V_NW] == 0:
-                self._record_here()
-            self.outputs = o = self._make_outputs(self._t - t_prev)
+            o = self._stopped(st)
             OUT = np.vstack([OUT, np.r_[o[:d.N_OUT0], o.q, o.q_rate]])
         elif v[d.V_BAD] >= 0:
             j = int(v[d.V_BAD])
@@ -504,7 +522,7 @@ class Simulator:
         s.t, s.ti, s.y, s.h = self._t, self._ti, self._y.copy(), self._h
         s.loads = [None if o is None else float(self.P[o]) for o in self._slot]
         s.status, s.message, s.grid = self.status, self.message, self._grid
-        s.Y, s.QF, s.q_prev = self._Y.copy(), self._QF.copy(), self._q_prev.copy()
+        s.Y, s.QF, s.q_prev, s.V = self._Y.copy(), self._QF.copy(), self._q_prev.copy(), self._V.copy()
         s.outputs = self.outputs._replace(q=self.outputs.q.copy(), q_rate=self.outputs.q_rate.copy())
         return s
 
@@ -521,6 +539,7 @@ class Simulator:
         self._Y[:] = snap.Y
         self._QF[:] = snap.QF
         self._q_prev[:] = snap.q_prev
+        self._V[:] = snap.V  # the loop's time, step size and the output grid
         self._sync()
         o = snap.outputs
         self.outputs = o._replace(q=o.q.copy(), q_rate=o.q_rate.copy())
