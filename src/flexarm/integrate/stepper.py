@@ -9,11 +9,14 @@ time, keeping its step size from one call to the next, as one run would. With th
 a stepped run is one compiled ``simulate`` run with ``output_step = dt`` (the same step
 sequence: the loop pauses between its calls without changing it).
 
-The per-step cost is the compiled loop plus about a microsecond of Python: the loop's work
-arrays, output row and output time live in one array allocated once, its scalars in and out in
-another (:func:`flexarm.integrate.dop853.advance`: four arguments for numba to check per call),
-and a step whose inputs equal the held ones does not evaluate the derivative at its start again
-(the previous step ended with it). ``docs/performance.md`` has the measured cost.
+The per-step cost is the compiled loop plus a couple of microseconds of Python: the loop's
+work arrays, output row and output time live in one array allocated once, its scalars in and
+out in another, one step's inputs and outputs in two more (one call of
+:func:`flexarm.integrate.dop853.advance_many` per step: seven arguments for numba to check,
+nothing allocated), and a step whose inputs equal the held ones does not evaluate the
+derivative at its start again (the previous step ended with it). :meth:`Simulator.step_many`
+takes n steps of a state feedback in one such call. ``docs/performance.md`` has the measured
+cost.
 """
 
 from __future__ import annotations
@@ -145,6 +148,8 @@ class Simulator:
         self._FF1 = np.zeros((1, 2))
         self._G0 = np.zeros((2, 2 * n))
         self._OUT1 = np.zeros((1, dop853.N_OUT0 + 2 * self._k))
+        self._out_row = self._OUT1[0]
+        self._n0 = dop853.N_OUT0
         V[dop853.V_LIMIT] = LIMITS["max_abs_value"]
         #: a step may take its outputs from the compiled call (all modes dynamic)
         self._direct = nd == self._k
@@ -310,12 +315,12 @@ class Simulator:
         if st == 0:
             self._grid = (anchor, dt, count)
             t_prev, self._t = self._t, target
-            if self._direct:
-                r = self._OUT1[0]
+            if self._direct:  # (one copy of the row: q and q_rate are views of it)
+                r = self._out_row.copy()
                 v = r.tolist()
-                k = self._k
-                self.outputs = out = StepOutputs(target, v[1], v[2], v[3], v[4], v[5], v[6], v[7], r[8:8 + k].copy(),
-                                                 r[8 + k:].copy(), 0)
+                n0 = self._n0  # (dop853.N_OUT0 = 8: t, L, theta, L_dot, theta_dot, u(L), F, T)
+                k0 = n0 + self._k
+                self.outputs = out = StepOutputs(target, v[1], v[2], v[3], v[4], v[5], v[6], v[7], r[n0:k0], r[k0:], 0)
                 return out
             self.outputs = out = self._make_outputs(target - t_prev)
             return out
