@@ -3,6 +3,7 @@
     flexarm reproduce [fig2 ... fig7 | all] [--out DIR]   the paper's Figures 2-7 (default: all)
     flexarm run SCENARIO.toml [--out DIR]                 one scenario: CSV, PNG, summary
     flexarm sweep SCENARIO.toml [--out DIR] [--series] [--metric M] [--netcdf]
+                  [--store PATH] [--resume] [--dask N | --scheduler ADDRESS] [--chunk-size N]
                                                           every case of its [sweep] table: CSV, PNG
     flexarm modes SCENARIO.toml [--length L] [--rate W]   frozen-time natural frequencies
     flexarm animate SCENARIO.toml [--out FILE.gif] [--scale S]
@@ -31,6 +32,11 @@ histogram with the empirical CDF and percentiles for a sample; of ``--metric``, 
 first of ``[sweep] metrics``); with ``--series`` also ``<name>_case<i>.csv``, the time series of
 case i (0-based, the rows of the table); with ``--netcdf`` ``<name>_sweep.nc``, the labelled
 dataset (:meth:`flexarm.scenario.SweepResult.to_xarray`). Exit code 1 if any case stopped early.
+``--store PATH`` writes every chunk's rows to a Zarr study store as it completes; ``--resume``
+continues such a study (``--store`` or ``<out>/<name>_sweep.zarr``), a store of another study is
+refused (exit 2); ``--dask N`` runs the chunks on a Dask ``LocalCluster`` of N worker processes,
+``--scheduler ADDRESS`` on an existing cluster (the dashboard address is printed); the bar
+advances per chunk (docs/studies-scale.md).
 
 Exit codes: 0 success; 1 the simulation stopped early (left its valid domain, failed or was
 interrupted by Ctrl-C or SIGTERM: the data computed so far are still written); 2 invalid input
@@ -245,19 +251,41 @@ def cmd_sweep(args) -> int:
     out = _outdir(args)
     csv_path, png_path = out.target(f"{stem}_sweep.csv"), out.target(f"{stem}_sweep.{args.format}")
     n = len(sc.cases())
+    store = args.store
+    if args.resume and store is None:  # the default store of a resumable study
+        store = str(out.path / f"{stem}_sweep.zarr")
     bar = None
     if not args.quiet and sys.stderr.isatty():
         from tqdm import tqdm
 
         bar = tqdm(total=n, desc=stem, unit="case", leave=False)
+
+    def on_chunk(done, total):  # per chunk, with tqdm's rate and ETA
+        if bar is not None:
+            bar.update(done - bar.n)
+
+    runner = None
     try:
-        sweep = run_sweep(sc, on_case=(lambda i, total: bar.update(1)) if bar else None,
-                          keep_results=True if args.series else None)
+        dask = args.dask if args.dask is not None else args.scheduler
+        if dask is not None:
+            from .scenario.distributed import DaskRunner
+
+            try:
+                runner = DaskRunner(dask).__enter__()
+            except OSError as exc:  # no scheduler at the address, ...
+                raise _UserError(f"dask: {exc}") from None
+            link = runner.dashboard_link
+            _say(args, f"dask: {runner.n_workers} workers" + (f", dashboard {link}" if link else ""))
+            dask = runner.client
+        sweep = run_sweep(sc, on_chunk=on_chunk, store=store, resume=args.resume, dask=dask,
+                          chunk_size=args.chunk_size, keep_results=True if args.series else None)
     except ScenarioError as exc:
         raise _UserError(str(exc)) from None
     finally:
         if bar is not None:
             bar.close()
+        if runner is not None:
+            runner.__exit__(None, None, None)
     csv = sweep.to_csv(csv_path)  # first: an interruption while drawing keeps the table
     series, written = [], []
     try:
@@ -282,8 +310,13 @@ def cmd_sweep(args) -> int:
     for path in written:
         _say(args, f"wrote {path}")
     _note(args, out.note())
+    if store is not None:
+        _say(args, f"store {store}: {len(sweep)} of {n} cases")
     if sweep.interrupted:
-        print(f"flexarm: sweep interrupted: {len(sweep)} of {n} cases finished, written to {csv}", file=sys.stderr)
+        again = (f"; `flexarm sweep {clean(args.scenario)} --store {clean(store)} --resume` continues it"
+                 if store is not None else "")
+        print(f"flexarm: sweep interrupted: {len(sweep)} of {n} cases finished, written to {csv}{again}",
+              file=sys.stderr)
         return EXIT_EARLY_STOP
     stopped = sweep.stopped
     if stopped:
@@ -666,6 +699,18 @@ def build_parser() -> argparse.ArgumentParser:
                                                   "max_abs_tip_deflection)")
     r.add_argument("--netcdf", action="store_true", help="also write <name>_sweep.nc (the labelled dataset: "
                                                          "SweepResult.to_xarray)")
+    r.add_argument("--store", metavar="PATH", default=None,
+                   help="write each chunk's table rows to this Zarr folder as it completes (resumable)")
+    r.add_argument("--resume", action="store_true",
+                   help="continue the study in --store PATH (default <out>/<name>_sweep.zarr), skipping its "
+                        "complete chunks; creates the store when missing")
+    where = r.add_mutually_exclusive_group()
+    where.add_argument("--dask", metavar="N", type=_ranged(1, 1024, integer=True), default=None,
+                       help="run the chunks on a Dask LocalCluster of N worker processes")
+    where.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                       help="run the chunks on an existing Dask cluster (e.g. tcp://host:8786)")
+    r.add_argument("--chunk-size", metavar="N", type=_ranged(1, 10 ** 9, integer=True), default=None,
+                   help="cases per chunk (default: about 8 chunks per worker, bounded by memory)")
     _figure_options(r, "figure")
     r.set_defaults(func=cmd_sweep)
 

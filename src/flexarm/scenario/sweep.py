@@ -10,6 +10,13 @@ so a bad case fails before anything is integrated. The metrics of each chunk of 
 cases are computed by :func:`evaluate_chunk` (:func:`flexarm.metrics.evaluate`, the one place),
 after which a chunk's time series may be dropped (``keep_results``). The figure is drawn by
 :func:`flexarm.plots.plot_study`.
+
+Execution (docs/studies-scale.md): the cases go in chunks (:func:`default_chunk_size`), each
+one :func:`run_chunk` -- here, or as a Dask task (``dask=``,
+:class:`~flexarm.scenario.distributed.DaskRunner`); a finished chunk's rows go to the study
+store (``store=``, :class:`~flexarm.scenario.store.StudyStore`) before the progress callbacks,
+and ``resume=True`` skips the chunks the store has. A
+:class:`~flexarm.scenario.casetable.CaseTable` is built chunk by chunk.
 """
 
 from __future__ import annotations
@@ -31,7 +38,7 @@ from .scenario import SweepLayout, load_scenario, split_overrides
 from .tomlio import format_value
 
 __all__ = ["SweepResult", "run_sweep", "study_metric_names", "evaluate_chunk", "netcdf_engine", "KEEP_RESULTS_UP_TO",
-           "SERIES"]
+           "SERIES", "run_chunk", "default_chunk_size", "CHUNK_BYTES"]
 
 
 class SweepResult:
@@ -430,7 +437,8 @@ def evaluate_chunk(scenarios, results, metrics, layout) -> dict:
                              window_start=lay.window_start, settling_band=lay.settling_band)
 
 
-def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=None, **overrides) -> SweepResult:
+def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=None, store=None, resume=False,
+              dask=None, chunk_size=None, on_chunk=None, **overrides) -> SweepResult:
     """Run every case of a scenario's ``[sweep]`` table.
 
     Parameters
@@ -443,7 +451,8 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
         path) when every case allows it, else a loop over :meth:`Scenario.run`. True: the
         batch or a ValueError saying why not. False: the loop.
     on_case : callable, optional
-        Called as ``on_case(i, n_cases)`` when case ``i`` is done (for a progress bar).
+        Called as ``on_case(i, n_cases)`` when case ``i`` is done (for a progress bar; the
+        cases of a chunk together, when the chunk is done).
     metrics : sequence, optional
         The metrics of the table: names of :data:`flexarm.metrics.METRICS`, Metric objects or
         custom callables ``f(result) -> float`` (:func:`flexarm.metrics.resolve`). Default
@@ -451,8 +460,30 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
     keep_results : bool or None
         Keep every case's time series in ``SweepResult.results`` (needed for
         ``to_xarray(series=...)`` and per-case CSV). None: keep them up to
-        :data:`KEEP_RESULTS_UP_TO` cases; above, only the metrics are kept (constant memory per
-        case; ``results`` holds None).
+        :data:`KEEP_RESULTS_UP_TO` cases without ``store`` and ``dask``; above, or with either, only
+        the table is kept (``results`` holds None; memory then stays bounded by one chunk per
+        process, whatever the number of cases).
+    store : str or Path, optional
+        A study store (:mod:`flexarm.scenario.store`, a Zarr v3 folder): every chunk's table
+        rows (case, status, message, the metrics, nfev) are written to it as the chunk completes
+        (its completion recorded after its rows), and the result's table is read back from it.
+        Without ``resume`` the path must not exist.
+    resume : bool, default False
+        With ``store``: continue the study in it, skipping the chunks already complete (a study
+        stopped at any moment -- Ctrl-C, ``kill -9``, a worker lost -- loses at most the chunks
+        in flight); refused (:class:`~flexarm.scenario.store.StoreError`) when the store holds
+        another study. The result equals an uninterrupted run's, every case exactly once.
+    dask : int, str or distributed.Client, optional
+        Run the chunks on Dask (:class:`~flexarm.scenario.distributed.DaskRunner`): N starts a
+        ``LocalCluster`` of N worker processes, a string is a scheduler address, a Client is
+        used as it is. Each chunk is one compiled batch and its metrics on one worker; the
+        numbers equal the local run's bitwise (every case is integrated on its own, whatever
+        the chunk).
+    chunk_size : int, optional
+        Cases per chunk (default :func:`default_chunk_size`; a resumed store keeps its own).
+    on_chunk : callable, optional
+        Called as ``on_chunk(done, n_cases)`` once before the first chunk and after every chunk
+        (``done``: cases complete so far, including those found in a resumed store).
     **overrides
         As in :meth:`Scenario.run`, applied to the base case before the sweep (``t_end=0.3``,
         ``**{"tip.mass": 1.0}``, ...; a swept key cannot be overridden), or keywords of
@@ -464,8 +495,9 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
     -------
     SweepResult
         Ctrl-C (KeyboardInterrupt) during the runs does not lose the cases that finished: the
-        result holds them, with ``interrupted = True`` (the batch runs in chunks of cases for
-        this, each chunk one :func:`flexarm.simulate_batch` call on one shared output grid).
+        result holds them (the complete chunks from case 0 on; a store keeps every complete
+        chunk), with ``interrupted = True`` (the batch runs in chunks of cases for this, each
+        chunk one :func:`flexarm.simulate_batch` call on one shared output grid).
 
     Notes
     -----
@@ -486,8 +518,13 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
         An invalid override, or a case that :func:`flexarm.simulate` rejects before
         integrating (key ``sweep``, the message names the case and its values).
     """
-    sc = load_scenario(scenario)
+    from .casetable import CaseTable
+
+    lazy = isinstance(scenario, CaseTable)
+    sc = scenario if lazy else load_scenario(scenario)
     changes, passthrough = split_overrides(overrides)
+    if changes and lazy:
+        raise ValueError(f"run_sweep(CaseTable): scenario keys ({', '.join(changes)}) go into the table's base")
     if changes:
         lay = sc.sweep_layout()
         swept = [*lay.keys, *lay.derived] if lay is not None else []
@@ -498,77 +535,241 @@ def run_sweep(scenario, *, batch=None, on_case=None, metrics=None, keep_results=
                                         str(sc.source) if sc.source else None)
         sc = sc.replace(changes)
     wall0 = time.perf_counter()
-    cases = sc.cases()
-    params = [p for p, _ in cases]
-    scenarios = [c for _, c in cases]
-    n = len(cases)
     t_start = float(passthrough.get("t_start", 0.0))
-    for i, case in enumerate(scenarios):  # simulate's own checks, before anything is integrated
-        try:
-            check_initial_state(case.model(), *case.drives(), **_initial_kwargs(case, t_start))
-        except ValueError as exc:
-            raise _case_failure(i, params[i], exc, sc) from exc
+    source = str(sc.source) if sc.source else None
+    if lazy:  # built and checked chunk by chunk (_lazy_chunk); the rules from the first cases
+        n = len(sc)
+        params, scenarios = [], []
+        probe = sc.chunk(0, min(n, 16))[1]
+    else:
+        cases = sc.cases()
+        params = [p for p, _ in cases]
+        scenarios = [c for _, c in cases]
+        n = len(cases)
+        _check_initial(0, params, scenarios, t_start, source)
+        probe = scenarios
     if batch is False:
         reason = "batch=False"
     else:
-        reason = _batch_obstacle(scenarios, passthrough)
+        reason = _batch_obstacle(probe, passthrough)
     if batch is True and reason is not None:
         raise ValueError(f"run_sweep(batch=True): the cases cannot run as one batch: {reason}")
-    chosen = _metrics.resolve(study_metric_names(sc, scenarios) if metrics is None else metrics)
+    backend = "batch" if reason is None else "loop"
+    step = None
+    if reason is None:
+        step = _shared_output_step(scenarios, t_start) if not lazy else _table_output_step(sc, t_start)
+    chosen = _metrics.resolve(study_metric_names(sc, probe) if metrics is None else metrics)
     if any(m.window for m in chosen):
         window = sc.sweep_layout().window_start if sc.sweep_layout() is not None else None
-        for i, case in enumerate(scenarios):  # before anything is integrated
+        for i, case in enumerate(probe):  # before anything is integrated (a CaseTable: its first cases)
             if window is None and _metrics.case_motion_end(*case.drives()) is None:
                 names = ", ".join(m.name for m in chosen if m.window)
-                raise _case_failure(i, params[i], ValueError(
+                raise _case_failure(i, params[i] if params else sc.params(i), ValueError(
                     f"metrics {names} need a window start and this case's drives never stop moving (a free joint, a "
-                    f"constant rate or a sinusoid): give [sweep] window_start [s]"), sc)
-    keep = n <= KEEP_RESULTS_UP_TO if keep_results is None else bool(keep_results)
+                    f"constant rate or a sinusoid): give [sweep] window_start [s]"), source)
     layout = sc.sweep_layout()
-    results: list = []
-    values: dict = {m.name: [] for m in chosen}
-    status, messages, nfev = [], [], []
+    columns = [*SweepResult.HEAD, *(m.name for m in chosen), *SweepResult.TAIL]
+    if keep_results is None:
+        keep = store is None and dask is None and n <= KEEP_RESULTS_UP_TO
+    else:
+        keep = bool(keep_results)
+    size = chunk_size
+    if size is None:
+        workers = 1
+        if isinstance(dask, int) and not isinstance(dask, bool):
+            workers = dask
+        elif hasattr(dask, "scheduler_info"):  # a Client: its workers now
+            workers = max(1, len(dask.scheduler_info(n_workers=-1).get("workers", {})))
+        elif dask is not None:  # an address: not connected yet
+            workers = 2
+        size = default_chunk_size(n, workers, probe[0], t_start, step)
+        if backend == "loop":  # one case at a time gains nothing from big chunks: progress (and the store) per case
+            size = 1 if dask is None else max(1, math.ceil(n / (8 * workers)))
+    elif isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
+        raise ValueError(f"chunk_size must be an integer >= 1, got {size!r}")
+    st = None
+    if store is not None:
+        from .store import StudyStore, study_identity
 
-    def finished(lo, done):
-        """Metrics and status of cases lo.. (one chunk), then drop their series unless kept."""
-        part = evaluate_chunk(scenarios[lo:lo + len(done)], done, chosen, layout)
-        for name, col in part.items():
-            values[name].extend(col.tolist())
-        status.extend(r.status for r in done)
-        messages.extend(r.message for r in done)
-        nfev.extend(r.nfev for r in done)
-        results.extend(done if keep else [None] * len(done))
-
+        run_kw = {k: v for k, v in passthrough.items() if k != "progress"}  # (what changes the numbers)
+        run_kw["backend"] = backend
+        st = StudyStore.open(store, identity=study_identity(sc.data, run_kw, columns), n_cases=n,
+                             chunk_size=int(size), columns=columns, resume=resume, keys=list(layout.keys) if layout
+                             else [], description=sc.title)
+        size = st.chunk_size
+    elif resume:
+        raise ValueError("run_sweep(resume=True) needs store=PATH (the study store to resume)")
+    bounds = [(lo, min(lo + size, n)) for lo in range(0, n, size)]
+    done = st.complete_chunks() if st is not None else set()
+    todo = [j for j in range(len(bounds)) if j not in done]
+    n_done = sum(bounds[j][1] - bounds[j][0] for j in done)
+    rows_of, results_of = {}, {}
     interrupted = False
+    if on_chunk is not None:
+        on_chunk(n_done, n)
+
+    def tasks():  # (lazily: a CaseTable's chunk is built when it is submitted)
+        for j in todo:
+            lo, hi = bounds[j]
+            if lazy and dask is not None:  # the worker builds and checks the cases (in parallel)
+                ps, cs = None, sc.rows(lo, hi)
+            elif lazy:
+                ps, cs = _lazy_chunk(sc, lo, hi, passthrough, t_start, backend, source)
+            else:
+                ps, cs = params[lo:hi], scenarios[lo:hi]
+            yield j, (lo, ps, cs, passthrough, t_start, step, backend, keep, source, chosen, layout)
+
     try:
-        if reason is None:
-            backend = "batch"
-            step = _shared_output_step(scenarios, t_start)
-            for lo in range(0, n, _chunk_size(n)):
-                chunk = scenarios[lo:lo + _chunk_size(n)]
-                done = _run_batch(chunk, passthrough, t_start, step)
-                finished(lo, done)
-                if on_case is not None:
-                    for i in range(lo, lo + len(done)):
-                        on_case(i, n)
-                if any(r.status == 2 for r in done):
-                    interrupted = True
-                    break
+        if dask is None:
+            finished = ((j, run_chunk(*args)) for j, args in tasks())
+            runner = None
         else:
-            backend = "loop"
-            for i in range(n):
-                res = _run_case(i, params[i], scenarios[i], passthrough, sc)
-                finished(i, [res])
+            from .distributed import DaskRunner
+
+            runner = DaskRunner(dask, warmup=(run_chunk, (0, [{}], probe[:1], passthrough, t_start, step, backend,
+                                                            False, source, chosen, layout)))
+            runner.__enter__()
+            finished = runner.run(run_chunk, tasks())
+        try:
+            for j, (rows, res) in finished:
+                lo, hi = bounds[j]
+                partial = len(rows["case"]) < hi - lo or bool(np.any(rows["status"] == 2))
+                if st is not None and not partial:
+                    st.write_chunk(j, rows)  # (a chunk cut short by Ctrl-C is not complete: redone on resume)
+                if st is None or keep:
+                    rows_of[j] = rows
+                if keep:
+                    results_of[j] = res
+                n_done += len(rows["case"])
                 if on_case is not None:
-                    on_case(i, n)
-                if res.status == 2:  # the run saw Ctrl-C: it kept its rows; the sweep stops here
+                    for i in rows["case"]:
+                        on_case(int(i), n)
+                if partial:
                     interrupted = True
                     break
+                if on_chunk is not None:
+                    on_chunk(n_done, n)
+        finally:
+            if runner is not None:
+                runner.__exit__(None, None, None)
     except KeyboardInterrupt:
         interrupted = True
-    return SweepResult(sc, params, scenarios, results, backend, reason, time.perf_counter() - wall0,
-                       interrupted=interrupted, n_planned=n, metrics=chosen, values=values, status=status,
-                       messages=messages, nfev=nfev)
+    if st is not None and not keep:
+        complete = sorted(st.complete_chunks()) if interrupted else None
+        rows = st.read() if complete is None else st.read_chunks(complete)
+        results = None
+    else:
+        order = sorted(rows_of)
+        rows = _concat_rows([rows_of[j] for j in order], columns)
+        results = [r for j in order for r in results_of[j]] if keep else None
+    m = _prefix(rows["case"])  # the result: cases 0..m-1 (all of them unless interrupted)
+    rows = {name: col[:m] for name, col in rows.items()}
+    if lazy:  # the params of the rows only; no scenario is kept
+        params = [sc.params(i) for i in range(m)]
+    out = SweepResult(sc, params, scenarios, results[:m] if results is not None else [None] * m, backend, reason,
+                      time.perf_counter() - wall0, interrupted=interrupted, n_planned=n, metrics=chosen,
+                      values={mt.name: rows[mt.name] for mt in chosen}, status=rows["status"],
+                      messages=[str(x) for x in rows["message"]], nfev=rows["nfev"])
+    out.store = st
+    return out
+
+
+def _prefix(case) -> int:
+    """How many rows, in order, are the cases 0, 1, 2, ... (the rest, after a gap, is left out)."""
+    case = np.asarray(case)
+    bad = np.flatnonzero(case != np.arange(case.size))
+    return int(bad[0]) if bad.size else int(case.size)
+
+
+def _check_initial(lo, params, scenarios, t_start, source):
+    """simulate's own checks of every case's initial state, before anything is integrated."""
+    for i, case in enumerate(scenarios):
+        try:
+            check_initial_state(case.model(), *case.drives(), **_initial_kwargs(case, t_start))
+        except ValueError as exc:
+            raise _case_failure(lo + i, params[i], exc, source) from exc
+
+
+def _lazy_chunk(table, lo, hi, passthrough, t_start, backend, source):
+    """A CaseTable's cases lo..hi-1, validated and checked as the eager cases are at the start."""
+    params, cases = table.chunk(lo, hi)
+    _check_initial(lo, params, cases, t_start, source)
+    if backend == "batch":
+        why = _batch_obstacle(cases, passthrough)
+        if why is not None:
+            raise ScenarioError("sweep", f"cases {lo}..{hi - 1} cannot run in the batch of the first cases: {why} "
+                                         f"(run_sweep(..., batch=False) runs them one by one)", source)
+    return params, cases
+
+
+def _table_output_step(table, t_start: float) -> float:
+    """:func:`_shared_output_step` of a CaseTable (its largest t_end from the column, not the cases)."""
+    kw = table.base.simulate_kwargs()
+    if kw.get("output_step") is not None and "simulation.output_step" not in table.keys:
+        return kw["output_step"]
+    return (table.max_t_end() - t_start) / DEFAULTS["output_points"]
+
+
+def _concat_rows(parts: list, columns) -> dict:
+    names = ["case", *columns]
+    if not parts:
+        return {name: np.empty(0, dtype=object if name == "message" else float) for name in names}
+    return {name: np.concatenate([p[name] for p in parts]) for name in names}
+
+
+#: the memory a chunk may take for its output rows [bytes] (the batch's arrays and the results)
+CHUNK_BYTES = 64 * 2 ** 20
+
+
+def default_chunk_size(n: int, workers: int = 1, case=None, t_start: float = 0.0, step=None) -> int:
+    """Cases per chunk: about 8 chunks per worker (Ctrl-C is seen between chunks and loses at most
+    the current one; the workers stay busy to the end), at least 16 cases (the cores stay busy),
+    and at most what keeps a chunk's output rows within :data:`CHUNK_BYTES` (estimated from
+    ``case``: its output rows x 2 (state, rates, work, loads) x 8 bytes, twice)."""
+    size = max(16, math.ceil(n / (8 * max(1, workers))))
+    if case is not None:
+        kw = case.simulate_kwargs()
+        step = kw.get("output_step", step)
+        if step:
+            rows = (kw["t_end"] - t_start) / step + 2
+            per_case = rows * (2 * (case.model().n_modes + 2) + 4) * 8 * 2
+            size = min(size, max(1, int(CHUNK_BYTES // per_case)))
+    return max(1, min(size, n))
+
+
+def run_chunk(lo, params, cases, passthrough, t_start, step, backend, keep, source, metrics, layout):
+    """Run one chunk of cases (``lo`` the index of its first) and take its table rows: one
+    :func:`flexarm.simulate_batch` call (``backend == "batch"``) or :meth:`Scenario.run` case
+    after case (``"loop"``; Ctrl-C stops it and returns the cases finished: fewer rows than cases
+    tell the caller), then :func:`evaluate_chunk`. Returns ``(rows, results)``: ``rows`` maps
+    ``case``, ``status``, ``message``, every metric and ``nfev`` to a 1-D array; ``results``
+    the SimulationResults (None unless ``keep``). Module level: a Dask task pickles it by
+    reference, and runs it -- the integration and the metrics -- on a worker. ``cases`` may be
+    the rows of a :class:`~flexarm.scenario.casetable.CaseTable` (``params`` None): built and
+    checked here first."""
+    if not isinstance(cases, list):  # a CaseTable's rows
+        params, cases = _lazy_chunk(cases, lo, lo + len(cases), passthrough, t_start, backend, source)
+    if backend == "batch":
+        results = _run_batch(cases, passthrough, t_start, step)
+    else:
+        results = []
+        try:
+            for i, case in enumerate(cases):
+                res = _run_case(lo + i, params[i], case, passthrough, source)
+                results.append(res)
+                if res.status == 2:
+                    break
+        except KeyboardInterrupt:  # between two cases: the chunk so far (shorter: the sweep stops)
+            pass
+    k = len(results)
+    rows = {"case": np.arange(lo, lo + k, dtype=np.int64),
+            "status": np.array([r.status for r in results], dtype=np.int64),
+            "message": np.array([str(r.message) for r in results], dtype=object),
+            "nfev": np.array([r.nfev for r in results], dtype=np.int64)}
+    values = (evaluate_chunk(cases[:k], results, metrics, layout) if k else
+              {m.name: np.empty(0) for m in _metrics.resolve(metrics)})
+    rows.update({name: np.asarray(col, dtype=float) for name, col in values.items()})
+    return rows, (results if keep else None)
 
 
 # ----------------------------------------------------------------------------- the batch
@@ -616,13 +817,6 @@ def _batch_obstacle(cases: list, passthrough: dict) -> str | None:
     return None
 
 
-def _chunk_size(n: int) -> int:
-    """Cases per :func:`flexarm.simulate_batch` call: about 8 chunks (Ctrl-C is seen between
-    them and loses at most the current one), at least 16 cases (the cores stay busy), at most
-    500 (a chunk's time series are held until its metrics are taken)."""
-    return min(max(16, math.ceil(n / 8)), 500)
-
-
 def _shared_output_step(cases: list, t_start: float) -> float:
     """The output step every chunk of the batch shares: simulate_batch's own default over all
     cases ((max t_end - t_start)/output_points) unless the scenarios give one."""
@@ -661,16 +855,17 @@ def _run_batch(cases: list, passthrough: dict, t_start: float, step=None) -> lis
 
 
 # ----------------------------------------------------------------------------- the loop
-def _run_case(i, params, case, passthrough, sweep) -> SimulationResult:
+def _run_case(i, params, case, passthrough, source) -> SimulationResult:
     try:
         return case.run(**passthrough)
     except ScenarioError:
         raise
     except ValueError as exc:
-        raise _case_failure(i, params, exc, sweep) from exc
+        raise _case_failure(i, params, exc, source) from exc
 
 
-def _case_failure(i, params, exc: ValueError, sweep) -> ScenarioError:
-    """A case that :func:`flexarm.simulate` rejects, as a ScenarioError naming the case."""
+def _case_failure(i, params, exc: ValueError, source) -> ScenarioError:
+    """A case that :func:`flexarm.simulate` rejects, as a ScenarioError naming the case (and
+    the file, ``source``)."""
     where = ", ".join(f"{k} = {format_value(v)}" for k, v in params.items())
-    return ScenarioError("sweep", f"case {i} ({where}): {exc}", str(sweep.source) if sweep.source else None)
+    return ScenarioError("sweep", f"case {i} ({where}): {exc}", source)
