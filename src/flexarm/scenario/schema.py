@@ -23,7 +23,8 @@ __all__ = [
     "ScenarioError", "FlexarmWarning", "LIMITS", "DEG_SUFFIX", "angle_unit", "reference_markdown", "Field", "TABLES", "TOP_SCALARS", "REQUIRED_TABLES", "JOINTS", "PROFILES", "JOINT_INFO",
     "DRIVE_CLASSES", "MODEL_KEYS", "RUN_ALIASES", "field_unit", "key_unit", "comments", "scenario_keys",
     "join_key", "covers", "is_real", "describe", "CONTROL", "SENSOR_FIELDS", "SENSOR_UNITS", "CONTROLLERS",
-    "CONTROL_UNITS", "is_scenario_key", "SWEEP_SETTING_DOCS",
+    "CONTROL_UNITS", "is_scenario_key", "SWEEP_SETTING_DOCS", "PLAN", "PLAN_LIMITS",
+    "PLAN_UNCERTAIN_DOC", "PLAN_UNCERTAIN_KEYS", "uncertain_parameter",
 ]
 
 
@@ -284,6 +285,46 @@ CONTROLLERS: dict[str, dict[str, Field]] = {
         "inertia": _F("weights", "", "feed-forward inertia per tracked joint {angle = kg m^2, length = kg}"),
     },
 }
+# ----------------------------------------------------------------------------- [plan]
+#: the scalar keys of the optional ``[plan]`` table: the settings of ``flexarm plan`` (motion
+#: planning, :func:`flexarm.planning.plan_motion`), each named as plan_motion's keyword. No
+#: defaults here: an absent key is not passed, plan_motion's own default holds (one place).
+#: ``flexarm run`` does not read the table; ``flexarm plan`` writes it into the planned file.
+PLAN: dict[str, Field] = {
+    "duration": _F("number", "s", "duration T of the planned move (absent: the longest duration of the scenario's "
+                                  "moving joints); with min_time the first duration tried", check="positive",
+                   lo=_L["min_duration"], hi=_L["max_t_end"]),
+    "min_time": _F("boolean", "", "minimum-time mode: the shortest duration whose residual tip amplitude is at most "
+                                  "plan.residual under plan.limits (needs plan.residual)"),
+    "residual": _F("number", "m", "bound on the residual tip amplitude (sum_j |u_j| a_j, half peak-to-peak of the "
+                                  "free vibration after the move): required with min_time; with a fixed duration "
+                                  "the plan succeeds only if it is met", check="positive"),
+    "objective": _F("choice", "", "what is minimized: \"energy\" the elastic vibration energy left at T, \"tip\" "
+                                  "the squared modal tip amplitudes", choices=("energy", "tip")),
+    "robust": _F("choice", "", "over plan.uncertain: minimize the \"worst\" case or the \"mean\"",
+                 choices=("worst", "mean")),
+    "n_coefficients": _F("integer", "-", "free spline control points per moving joint", lo=1, hi=40),
+    "method": _F("choice", "", "optimizer: \"gauss-newton\" (Levenberg-Marquardt on the final-state residual) or "
+                               "\"slsqp\" (SciPy SLSQP on the objective)", choices=("gauss-newton", "slsqp")),
+    "max_iter": _F("integer", "-", "optimizer iterations per duration", lo=1, hi=10000),
+}
+#: the keys of ``[plan.limits]`` (plan_motion's ``limits``): bounds on the joint rates and
+#: accelerations (checked on a time grid) and on the drive force and torque (on the output grid)
+PLAN_LIMITS: dict[str, Field] = {
+    "length_rate": _F("number", "m/s", "bound on the deployment rate |L'|", check="positive"),
+    "angle_rate": _F("number", "rad/s", "bound on the hub rate |theta'|", check="positive"),
+    "length_acceleration": _F("number", "m/s^2", "bound on |L''|", check="positive"),
+    "angle_acceleration": _F("number", "rad/s^2", "bound on |theta''|", check="positive"),
+    "force": _F("number", "N", "bound on the drive force |F| (every uncertain case)", check="positive"),
+    "torque": _F("number", "N m", "bound on the drive torque |T| (every uncertain case)", check="positive"),
+}
+#: ``[plan.uncertain]``: quoted dotted scenario keys of Model parameters (:data:`MODEL_KEYS`,
+#: e.g. ``"tip.mass" = [0.5, 1.0, 1.5]``), each with a non-empty array of values; robust
+#: planning runs the Cartesian product of the values
+PLAN_UNCERTAIN_DOC = ("robust planning: `\"<dotted key>\" = [values]` for numeric Model parameters "
+                      "(`\"tip.mass\"`, `\"beam.flexural_rigidity\"`, `\"hub.inertia\"`, ...), each value "
+                      "checked as that key; the set is the Cartesian product of the arrays")
+
 #: the units of a controller key's "load", "pos", ... for each joint
 CONTROL_UNITS = {
     "length": {"load": "N", "load/pos": "N/m", "load/rate": "N s/m", "inertia": "kg"},
@@ -313,6 +354,20 @@ MODEL_KEYS = {
     "stiffness_damping": "model.stiffness_damping",
     **{name: f"model.{name}" for name in EFFECTS},
 }
+
+#: the numeric Model parameters an uncertain set of ``[plan.uncertain]`` may vary, by dotted key
+PLAN_UNCERTAIN_KEYS = {key: name for name, key in MODEL_KEYS.items()
+                       if key.split(".")[0] in TABLES and TABLES[key.split(".")[0]].get(key.split(".")[1],
+                                                                                  Field("")).kind == "number"}
+
+
+def uncertain_parameter(key: str) -> str:
+    """The Model keyword of a ``[plan.uncertain]`` dotted key (``"tip.mass"`` -> ``"tip_mass"``);
+    ValueError naming the admissible keys otherwise."""
+    if key not in PLAN_UNCERTAIN_KEYS:
+        raise ValueError(f"not a numeric Model parameter (one of {', '.join(PLAN_UNCERTAIN_KEYS)})")
+    return PLAN_UNCERTAIN_KEYS[key]
+
 
 # run(**overrides): plain keywords that are scenario keys
 RUN_ALIASES = {name: f"simulation.{name}" for name in TABLES["simulation"]}
@@ -437,6 +492,15 @@ def comments(data: dict) -> dict[str, str]:
                 prefix = f"control.controller.{name}.reference" + ("" if ctl.get("type") == "pd" else f".{joint}")
                 for key, field in PROFILES.get(ref.get("profile"), {}).items():
                     out[f"{prefix}.{key}"] = note(field, field_unit(field, joint if joint in JOINTS else None))
+    plan = data.get("plan")
+    if isinstance(plan, dict):
+        for name, field in PLAN.items():
+            out[f"plan.{name}"] = note(field, field.unit)
+        for name, field in PLAN_LIMITS.items():
+            out[f"plan.limits.{name}"] = note(field, field.unit)
+        for key in plan.get("uncertain", {}):
+            unit = key_unit(key, data)
+            out[f"plan.uncertain.{key}"] = f"[{unit}] uncertain values" if unit else "uncertain values"
     sweep = data.get("sweep")
     if isinstance(sweep, dict):
         out.update({f"sweep.{k}": v for k, v in SWEEP_SETTING_DOCS.items()})

@@ -24,6 +24,10 @@ from ..dynamics import tip_deflection
 from ..integrate.problem import DEFAULTS
 from .schema import (
     CONTROL,
+    PLAN,
+    PLAN_LIMITS,
+    PLAN_UNCERTAIN_KEYS,
+    uncertain_parameter,
     CONTROLLERS,
     SENSOR_FIELDS,
     DEG_SUFFIX,
@@ -209,7 +213,7 @@ class Validator:
     # ---- the scenario
     def run(self, raw) -> tuple[dict, Model, tuple]:
         raw = self.table("scenario", raw)
-        self.unknown("", raw, [*TOP_SCALARS, *TABLES, "control", "sweep"])  # (Scenario takes [sweep] off first)
+        self.unknown("", raw, [*TOP_SCALARS, *TABLES, "control", "plan", "sweep"])  # (Scenario takes [sweep] off first)
         data: dict = {}
         for name, field in TOP_SCALARS.items():
             if name in raw:
@@ -292,6 +296,8 @@ class Validator:
         self.output_rows(sim)
         if "control" in raw:
             data["control"] = self.control(raw["control"], data, model)
+        if "plan" in raw:
+            data["plan"] = self.plan(raw["plan"], data)
         drives = tuple(self.drive(j, data["motion"][j]) for j in JOINTS)
         lmin = sim.get("min_length", min_ratio * Lt)
         self.length_range(drives[0], lmin, Lt, sim["t_end"], "min_length" in sim)
@@ -459,6 +465,43 @@ class Validator:
         return {"sample_time": out["sample_time"], "active": out["active"], "seed": out["seed"],
                 **({"section_height": out["section_height"]} if "section_height" in out else {}),
                 "sensors": out["sensors"], "controller": controllers}
+
+    # ---- [plan]
+    def plan(self, raw, data) -> dict:
+        """The ``[plan]`` table (schema :data:`PLAN`, :data:`PLAN_LIMITS`, ``[plan.uncertain]``)
+        normalized: only the keys given (no defaults: plan_motion's hold); every uncertain value
+        checked as the scenario key it varies."""
+        table = self.table("plan", raw)
+        self.unknown("plan", table, [*PLAN, "limits", "uncertain"])
+        out = self.fields("plan", {k: v for k, v in table.items() if k in PLAN}, PLAN)
+        if out.get("min_time") and "residual" not in out:
+            raise self.error("plan.residual", "missing: plan.min_time = true needs the bound on the residual tip "
+                                              "amplitude [m]")
+        if "limits" in table:
+            limits = self.table("plan.limits", table["limits"])
+            self.unknown("plan.limits", limits, PLAN_LIMITS)
+            out["limits"] = self.fields("plan.limits", limits, PLAN_LIMITS)
+        if "uncertain" in table:
+            raw_u = self.table("plan.uncertain", table["uncertain"])
+            if not raw_u:
+                raise self.error("plan.uncertain", "is empty: give \"<dotted key>\" = [values] (e.g. "
+                                                   "\"tip.mass\" = [0.5, 1.0, 1.5]) or remove the table")
+            uncertain = {}
+            for key, values in raw_u.items():
+                where = f"plan.uncertain.{key}"
+                try:
+                    uncertain_parameter(key)
+                except ValueError as exc:
+                    close = difflib.get_close_matches(key, list(PLAN_UNCERTAIN_KEYS), n=1)
+                    hint = f"; did you mean {close[0]!r}?" if close else ""
+                    raise self.error(where, f"{exc}{hint}") from None
+                if not isinstance(values, (list, tuple)) or len(values) == 0:
+                    raise self.error(where, f"expected a non-empty array of values, got {describe(values)}")
+                table_name, name = key.split(".")
+                field = TABLES[table_name][name]
+                uncertain[key] = [self.value(f"{where}[{i}]", field, v) for i, v in enumerate(values)]
+            out["uncertain"] = uncertain
+        return out
 
     @staticmethod
     def sensors_of(c: dict, k: int) -> list:
