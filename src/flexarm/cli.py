@@ -214,6 +214,9 @@ def cmd_run(args) -> int:
         if sc.sweep is not None and not args.quiet:
             print(f"flexarm: note: {clean(args.scenario)} has a [sweep] table ({len(sc.cases())} cases); this runs "
                   f"its base case only (`flexarm sweep {clean(args.scenario)}` runs the cases)", file=sys.stderr)
+        if sc.plan is not None:
+            _note(args, f"{args.scenario} has a [plan] table: flexarm run ignores it (`flexarm plan "
+                        f"{args.scenario}` reads it)")
         out = _outdir(args)
         csv, png = out.target(f"{stem}.csv"), out.target(f"{stem}.{args.format}")
         res = _simulate(args, sc, stem)  # (Ctrl-C / SIGTERM: the run returns status 2 with its rows)
@@ -378,11 +381,70 @@ def _cli_number(text, what, positive=False):
         raise _UserError(f"{what}: {exc}") from None
 
 
+#: the command-line options of ``flexarm plan`` that override a ``[plan]`` key, by key
+PLAN_OPTIONS = {"duration": "--duration", "min_time": "--min-time", "residual": "--residual",
+                "objective": "--objective", "robust": "--robust", "n_coefficients": "--coefficients",
+                "method": "--method", "max_iter": "--max-iter"}
+
+
+def plan_settings(table: dict, args) -> dict:
+    """The planning settings of ``flexarm plan``: the scenario's ``[plan]`` table (``table``,
+    normalized) with the command line's options over it: a scalar option replaces its key
+    (``--duration`` also turns ``min_time`` off, ``--min-time`` on), each ``--limit KEY=VALUE``
+    and ``--uncertain KEY=V1,V2`` replaces that one limit or uncertain parameter. Only the keys
+    given anywhere are returned: :func:`flexarm.planning.plan_motion`'s defaults hold for the rest."""
+    from .planning.optimize import LIMIT_KEYS
+    from .scenario.schema import MODEL_KEYS, PLAN_UNCERTAIN_KEYS
+
+    out = {k: v for k, v in table.items() if k not in ("limits", "uncertain")}
+    limits, uncertain = dict(table.get("limits", {})), dict(table.get("uncertain", {}))
+    for key, option in PLAN_OPTIONS.items():
+        value = getattr(args, option[2:].replace("-", "_"), None)
+        if value is None or value is False:
+            continue
+        out[key] = value
+    if args.duration is not None:
+        out.pop("min_time", None)
+    for text in args.limit or []:
+        key, value = _key_value(text, "--limit")
+        if key not in LIMIT_KEYS:
+            raise _UserError(f"--limit: unknown key {key!r} (one of {', '.join(LIMIT_KEYS)})")
+        limits[key] = _cli_number(value, f"--limit {key}", positive=True)
+    for text in args.uncertain or []:
+        key, value = _key_value(text, "--uncertain")
+        values = [_cli_number(v, f"--uncertain {key}") for v in value.split(",") if v.strip()]
+        if not values:
+            raise _UserError(f"--uncertain {key}: give at least one value")
+        # a Model keyword (tip_mass) is written as its scenario key (tip.mass), as in [plan.uncertain]
+        uncertain_key = key if "." in key else MODEL_KEYS.get(key, key)
+        if uncertain_key not in PLAN_UNCERTAIN_KEYS:
+            raise _UserError(f"--uncertain: {key!r} is not a numeric Model parameter (one of "
+                             f"{', '.join(PLAN_UNCERTAIN_KEYS.values())}, or its scenario key: "
+                             f"{', '.join(PLAN_UNCERTAIN_KEYS)})")
+        uncertain[uncertain_key] = values
+    if limits:
+        out["limits"] = limits
+    if uncertain:
+        out["uncertain"] = uncertain
+    return out
+
+
+def _plan_defaults() -> dict:
+    """plan_motion's keyword defaults (the one place they are set), for the help texts."""
+    import inspect
+
+    from .planning.optimize import plan_motion
+
+    return {name: p.default for name, p in inspect.signature(plan_motion).parameters.items()
+            if p.default is not inspect.Parameter.empty}
+
+
 def cmd_plan(args) -> int:
     from . import drives as dr
     from .planning import compare as cmp
-    from .planning.optimize import LIMIT_KEYS, plan_motion
+    from .planning.optimize import plan_motion
     from .plots import plot_plan
+    from .scenario.schema import uncertain_parameter
 
     sc = _load(args.scenario).base()
     stem = Path(args.scenario).stem
@@ -400,31 +462,28 @@ def cmd_plan(args) -> int:
         else:
             raise _UserError(f"{name}: flexarm plan needs a rest-to-rest profile (smooth, spline) or constant, "
                              f"got {type(d).__name__}")
-    limits = {}
-    for text in args.limit or []:
-        key, value = _key_value(text, "--limit")
-        if key not in LIMIT_KEYS:
-            raise _UserError(f"--limit: unknown key {key!r} (one of {', '.join(LIMIT_KEYS)})")
-        limits[key] = _cli_number(value, f"--limit {key}", positive=True)
-    uncertain = {}
-    for text in args.uncertain or []:
-        key, value = _key_value(text, "--uncertain")
-        uncertain[key] = [_cli_number(v, f"--uncertain {key}") for v in value.split(",") if v.strip()]
-    if args.min_time and args.residual is None:
-        raise _UserError("--min-time needs --residual R (the bound on the residual tip amplitude [m])")
-    T = args.duration if args.duration is not None else (max(durations) if durations else None)
-    if T is None and not args.min_time:
-        raise _UserError("no duration: give --duration T (the scenario's joints do not move)")
+    settings = plan_settings(sc.plan or {}, args)
+    sc = sc.replace(plan=settings)  # the command line's values checked as [plan] keys (errors name them)
+    kwargs = {k: v for k, v in settings.items() if k not in ("limits", "uncertain")}
+    kwargs["limits"] = settings.get("limits", {})
+    uncertain = {uncertain_parameter(key): values for key, values in settings.get("uncertain", {}).items()}
+    if kwargs.get("min_time") and kwargs.get("residual") is None:
+        raise _UserError("--min-time (or plan.min_time) needs --residual R (or plan.residual: the bound on the "
+                         "residual tip amplitude [m])")
+    if kwargs.get("duration") is None:
+        kwargs["duration"] = max(durations) if durations else None
+    if kwargs["duration"] is None and not kwargs.get("min_time"):
+        raise _UserError("no duration: give --duration T or plan.duration (the scenario's joints do not move)")
     start = init.get("start", "auto")
     try:
-        plan = plan_motion(sc.model(), ends[0], ends[1], T, limits=limits, objective=args.objective,
-                           uncertain=uncertain or None, robust=args.robust, n_coefficients=args.coefficients,
-                           min_time=args.min_time, residual=args.residual, start=start, max_iter=args.max_iter)
+        plan = plan_motion(sc.model(), ends[0], ends[1], uncertain=uncertain or None, start=start, **kwargs)
     except ValueError as exc:
         raise _UserError(str(exc)) from None
     out = _outdir(args)
     toml_path = out.target(f"{stem}_planned.toml")
     csv_path, png_path = out.target(f"{stem}_plan.csv"), out.target(f"{stem}_plan.{args.format}")
+    # the planned file keeps the [plan] table, with the command line's overrides, so that
+    # `flexarm plan <name>_planned.toml` plans the same problem again
     planned = plan.to_scenario(base=sc, t_end=plan.duration + args.window)
     with out.atomic(toml_path.name) as tmp:
         Path(tmp).write_text(planned.to_toml())
@@ -756,30 +815,45 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--json", help="also write the table as JSON to this file")
     r.set_defaults(func=cmd_bench)
 
+    plan_defaults = _plan_defaults()
     r = sub.add_parser("plan", parents=[quiet], help="plan a rest-to-rest motion with no residual vibration",
                        description="Plan a rest-to-rest move of the scenario's joints (their initial and final "
                                    "positions) that leaves (nearly) no vibration: optimized on the nonlinear "
-                                   "model (flexarm.planning.plan_motion). Writes <name>_planned.toml (runnable "
-                                   "with flexarm run), <name>_plan.csv and <name>_plan.png (smooth vs "
-                                   "ZV/ZVD/EI-shaped vs optimized) and prints the table.")
+                                   "model (flexarm.planning.plan_motion). The settings come from the scenario's "
+                                   "[plan] table (docs/scenarios.md); the options below override it, each "
+                                   "--limit / --uncertain only its own key (--duration also turns plan.min_time "
+                                   "off). Writes <name>_planned.toml (runnable with flexarm run; it keeps the "
+                                   "[plan] table with the overrides, so planning it again plans the same "
+                                   "problem), <name>_plan.csv and <name>_plan.png (smooth vs ZV/ZVD/EI-shaped vs "
+                                   "optimized) and prints the table.")
     r.add_argument("scenario", help="scenario TOML file (smooth, spline or constant joint profiles)")
     r.add_argument("--out", default="flexarm-out", help="output directory (default ./flexarm-out)")
     g = r.add_mutually_exclusive_group()
-    g.add_argument("--duration", type=_positive, help="duration T of the move [s] (default: the scenario's)")
-    g.add_argument("--min-time", action="store_true", help="the shortest duration with residual <= --residual")
-    r.add_argument("--residual", type=_positive, help="bound on the residual tip amplitude [m]")
+    g.add_argument("--duration", type=_positive, help="duration T of the move [s] (overrides plan.duration; "
+                                                      "default: the scenario's motion duration)")
+    g.add_argument("--min-time", action="store_true", help="the shortest duration with residual <= --residual "
+                                                          "(overrides plan.min_time)")
+    r.add_argument("--residual", type=_positive, help="bound on the residual tip amplitude [m] (overrides "
+                                                      "plan.residual)")
     r.add_argument("--limit", action="append", metavar="KEY=VALUE",
-                   help="a limit, repeatable: length_rate [m/s], angle_rate [rad/s], length_acceleration "
-                        "[m/s^2], angle_acceleration [rad/s^2], force [N], torque [N m]")
+                   help="a limit, repeatable, over plan.limits.KEY: length_rate [m/s], angle_rate [rad/s], "
+                        "length_acceleration [m/s^2], angle_acceleration [rad/s^2], force [N], torque [N m]")
     r.add_argument("--uncertain", action="append", metavar="KEY=V1,V2,...",
-                   help="robust planning over Model parameter values, repeatable (e.g. tip_mass=0.5,1,1.5)")
-    r.add_argument("--robust", choices=("worst", "mean"), default="worst", help="robust objective (default worst)")
-    r.add_argument("--objective", choices=("energy", "tip"), default="energy",
-                   help="vibration energy or squared modal tip amplitudes left at T (default energy)")
-    r.add_argument("--coefficients", type=_ranged(1, 40, integer=True), default=6,
-                   help="free spline control points per moving joint (default 6)")
-    r.add_argument("--max-iter", type=_ranged(1, 10000, integer=True), default=60,
-                   help="optimizer iterations per duration (default 60)")
+                   help="robust planning over Model parameter values, repeatable, over plan.uncertain (e.g. "
+                        "tip_mass=0.5,1,1.5 or tip.mass=0.5,1,1.5)")
+    r.add_argument("--robust", choices=("worst", "mean"),
+                   help=f"robust objective (overrides plan.robust; default {plan_defaults['robust']})")
+    r.add_argument("--objective", choices=("energy", "tip"),
+                   help="vibration energy or squared modal tip amplitudes left at T (overrides plan.objective; "
+                        f"default {plan_defaults['objective']})")
+    r.add_argument("--coefficients", type=_ranged(1, 40, integer=True),
+                   help="free spline control points per moving joint (overrides plan.n_coefficients; default "
+                        f"{plan_defaults['n_coefficients']})")
+    r.add_argument("--method", choices=("gauss-newton", "slsqp"),
+                   help=f"optimizer (overrides plan.method; default {plan_defaults['method']})")
+    r.add_argument("--max-iter", type=_ranged(1, 10000, integer=True),
+                   help=f"optimizer iterations per duration (overrides plan.max_iter; default "
+                        f"{plan_defaults['max_iter']})")
     r.add_argument("--window", type=_positive, default=5.0,
                    help="simulated time after the motion for the residual [s] (default 5)")
     _figure_options(r, "figure")

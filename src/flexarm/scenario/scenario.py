@@ -141,6 +141,14 @@ class Scenario:
         control = self._data.get("control")
         return _plain_copy(control) if control is not None else None
 
+    @property
+    def plan(self) -> dict | None:
+        """The normalized ``[plan]`` table (a copy: the settings of ``flexarm plan``, only the keys
+        given, ``limits`` and ``uncertain`` {dotted key: values} sub-tables), or None. :meth:`run`
+        does not read it."""
+        plan = self._data.get("plan")
+        return _plain_copy(plan) if plan is not None else None
+
     def base(self) -> "Scenario":
         """The base case: this scenario without its ``[sweep]`` table (itself if it has none)."""
         return self._base
