@@ -816,6 +816,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_bench)
 
     plan_defaults = _plan_defaults()
+    from .scenario.schema import PLAN
+
+    plan_choices = {k: f.choices for k, f in PLAN.items() if f.choices}  # the [plan] keys' choices and ranges
     r = sub.add_parser("plan", parents=[quiet], help="plan a rest-to-rest motion with no residual vibration",
                        description="Plan a rest-to-rest move of the scenario's joints (their initial and final "
                                    "positions) that leaves (nearly) no vibration: optimized on the nonlinear "
@@ -841,17 +844,18 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--uncertain", action="append", metavar="KEY=V1,V2,...",
                    help="robust planning over Model parameter values, repeatable, over plan.uncertain (e.g. "
                         "tip_mass=0.5,1,1.5 or tip.mass=0.5,1,1.5)")
-    r.add_argument("--robust", choices=("worst", "mean"),
+    r.add_argument("--robust", choices=plan_choices["robust"],
                    help=f"robust objective (overrides plan.robust; default {plan_defaults['robust']})")
-    r.add_argument("--objective", choices=("energy", "tip"),
+    r.add_argument("--objective", choices=plan_choices["objective"],
                    help="vibration energy or squared modal tip amplitudes left at T (overrides plan.objective; "
                         f"default {plan_defaults['objective']})")
-    r.add_argument("--coefficients", type=_ranged(1, 40, integer=True),
+    nc = PLAN["n_coefficients"]
+    r.add_argument("--coefficients", type=_ranged(nc.lo, nc.hi, integer=True),
                    help="free spline control points per moving joint (overrides plan.n_coefficients; default "
                         f"{plan_defaults['n_coefficients']})")
-    r.add_argument("--method", choices=("gauss-newton", "slsqp"),
+    r.add_argument("--method", choices=plan_choices["method"],
                    help=f"optimizer (overrides plan.method; default {plan_defaults['method']})")
-    r.add_argument("--max-iter", type=_ranged(1, 10000, integer=True),
+    r.add_argument("--max-iter", type=_ranged(PLAN["max_iter"].lo, PLAN["max_iter"].hi, integer=True),
                    help=f"optimizer iterations per duration (overrides plan.max_iter; default "
                         f"{plan_defaults['max_iter']})")
     r.add_argument("--window", type=_positive, default=5.0,

@@ -44,13 +44,14 @@ from ..model import Model
 from ..model.checks import check_real
 from .modal import FinalStateResidual
 
-__all__ = ["plan_motion", "PlanResult", "LIMIT_KEYS", "OBJECTIVES", "kinematic_min_duration"]
+__all__ = ["plan_motion", "PlanResult", "LIMIT_KEYS", "OBJECTIVES", "ROBUST", "METHODS", "kinematic_min_duration"]
 
 #: the limits plan_motion takes (SI): rates [m/s, rad/s], accelerations [m/s^2, rad/s^2],
 #: drive force [N] and torque [N m]
 LIMIT_KEYS = ("length_rate", "angle_rate", "length_acceleration", "angle_acceleration", "force", "torque")
 OBJECTIVES = ("energy", "tip")
 ROBUST = ("worst", "mean")
+METHODS = ("gauss-newton", "slsqp")
 #: times of the kinematic-limit grid over [0, T], and the margin the constraints keep below a
 #: limit (relative) so that the peaks between the grid's times stay within it
 KIN_GRID = 801
@@ -597,8 +598,8 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
     from scipy.optimize import minimize
 
     wall0 = time.perf_counter()
-    if method not in ("gauss-newton", "slsqp"):
-        raise ValueError(f"method must be 'gauss-newton' or 'slsqp', got {method!r}")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {list(METHODS)}, got {method!r}")
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {list(OBJECTIVES)}, got {objective!r}")
     if robust not in ROBUST:

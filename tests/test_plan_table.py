@@ -1,0 +1,229 @@
+"""The ``[plan]`` table of scenario files (issue 12): validation naming the key, the TOML round
+trip, the schema mirroring plan_motion's keywords (no second set of defaults), and ``flexarm
+plan FILE``: limits from the file give the same plan as the same limits on the command line, the
+command line overrides the file key by key, the planned file keeps the table (re-planning it
+gives the same plan) and its limit holds in an independent run of the written scenario.
+
+Tiny case: one mode, locked length, a 0.05 rad slew over 2.5 periods of the first mode (as in
+tests/test_planning.py), with an angle-acceleration limit below the unconstrained plan's peak.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+
+import numpy as np
+import pytest
+
+import flexarm
+from flexarm.cli import main
+from flexarm.planning import design_mode
+from flexarm.planning.optimize import LIMIT_KEYS, METHODS, OBJECTIVES, ROBUST, plan_motion
+from flexarm.scenario import ScenarioError
+from flexarm.scenario.schema import PLAN, PLAN_LIMITS, PLAN_UNCERTAIN_KEYS
+from flexarm.scenario.scenario import Scenario, load_scenario
+
+BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)
+L, TH = 2.5, 0.05
+
+
+@pytest.fixture(scope="module")
+def period():
+    w, _ = design_mode(flexarm.Model(**BEAM, n_modes=1), L, TH)
+    return 2 * math.pi / w
+
+
+def scenario_text(T, plan=""):
+    return f"""title = "slew"
+[beam]
+total_length = 3.657
+mass_per_length = 4.015
+flexural_rigidity = 756.65
+[model]
+n_modes = 1
+[motion.length]
+profile = "constant"
+initial = {L}
+[motion.angle]
+profile = "smooth"
+initial = 0.0
+final = {TH}
+duration = {T!r}
+[simulation]
+t_end = {2 * T!r}
+{plan}"""
+
+
+BASE = scenario_text(2.0)
+
+
+# ----------------------------------------------------------------------------- the schema
+def test_plan_keys_mirror_plan_motion_and_keep_no_defaults():
+    params = inspect.signature(plan_motion).parameters
+    for name, field in PLAN.items():
+        assert name in params and params[name].kind is inspect.Parameter.KEYWORD_ONLY or name == "duration"
+        assert field.default is None, f"plan.{name}: the default is plan_motion's, not the schema's"
+    assert tuple(PLAN_LIMITS) == LIMIT_KEYS
+    assert PLAN["objective"].choices == OBJECTIVES
+    assert PLAN["robust"].choices == ROBUST
+    assert PLAN["method"].choices == METHODS
+    assert PLAN_UNCERTAIN_KEYS["tip.mass"] == "tip_mass"
+    for name in PLAN_UNCERTAIN_KEYS.values():
+        assert name in inspect.signature(flexarm.Model).parameters
+
+
+@pytest.mark.parametrize("table, key, reason", [
+    ("[plan.limits]\nangle_acceleration = -1.0", "plan.limits.angle_acceleration", "must be > 0"),
+    ("[plan.limits]\nangle_acceleraton = 1.0", "plan.limits.angle_acceleraton", "did you mean 'angle_acceleration'"),
+    ("[plan]\nobjective = \"vibration\"", "plan.objective", "expected one of 'energy', 'tip'"),
+    ("[plan]\nrobust = \"best\"", "plan.robust", "expected one of"),
+    ("[plan]\nmethod = \"newton\"", "plan.method", "'gauss-newton'"),
+    ("[plan]\nn_coefficients = 0", "plan.n_coefficients", "must be >= 1"),
+    ("[plan]\nn_coefficients = 2.5", "plan.n_coefficients", "expected an integer"),
+    ("[plan]\nduration = 0.0", "plan.duration", "must be > 0"),
+    ("[plan]\nmin_time = true", "plan.residual", "missing"),
+    ("[plan]\nmin_time = 1", "plan.min_time", "expected true or false"),
+    ("[plan]\nspeed = 1", "plan.speed", "unknown key"),
+    ("[plan.uncertain]\n\"tip.mas\" = [1.0]", "plan.uncertain.tip.mas", "did you mean 'tip.mass'"),
+    ("[plan.uncertain]\n\"model.n_modes\" = [1, 2]", "plan.uncertain.model.n_modes", "numeric Model parameter"),
+    ("[plan.uncertain]\n\"tip.mass\" = [0.5, -1.0]", "plan.uncertain.tip.mass[1]", "must be >= 0"),
+    ("[plan.uncertain]\n\"tip.mass\" = []", "plan.uncertain.tip.mass", "non-empty array"),
+    ("[plan.uncertain]\n\"tip.mass\" = 1.0", "plan.uncertain.tip.mass", "non-empty array"),
+    ("[plan.uncertain]\n", "plan.uncertain", "is empty"),
+    ("plan = 3", "plan", "expected a table"),
+])
+def test_validation_errors_name_the_key(table, key, reason):
+    with pytest.raises(ScenarioError) as info:
+        text = table + "\n" + BASE if table.startswith("plan =") else BASE + table + "\n"  # (top level)
+        Scenario.from_toml(text)
+    assert info.value.key == key
+    assert reason in info.value.reason
+
+
+FULL = """[plan]
+duration = 1.5
+min_time = true
+residual = 1e-4
+objective = "tip"
+robust = "mean"
+n_coefficients = 4
+method = "slsqp"
+max_iter = 7
+[plan.limits]
+length_rate = 1.0
+angle_rate = 1.5
+length_acceleration = 2.0
+angle_acceleration = 3.0
+force = 40.0
+torque = 25.0
+[plan.uncertain]
+"tip.mass" = [0.5, 1.0, 1.5]
+"beam.flexural_rigidity" = [700, 756.65]
+"""
+
+
+def test_round_trip_and_run_ignores_the_table():
+    sc = Scenario.from_toml(BASE + FULL)
+    plan = sc.plan
+    assert plan["limits"]["angle_acceleration"] == 3.0 and plan["uncertain"]["tip.mass"] == [0.5, 1.0, 1.5]
+    assert plan["uncertain"]["beam.flexural_rigidity"] == [700.0, 756.65]
+    text = sc.to_toml()
+    assert "# [rad/s^2] bound on |theta''|" in text and "# [kg] uncertain values" in text
+    again = Scenario.from_toml(text)
+    assert again.data == sc.data and again.to_toml() == text
+    # the table changes nothing of a run: the same rows as the scenario without it
+    plain = Scenario.from_toml(BASE)
+    assert plain.plan is None
+    a, b = sc.run(output_step=0.05), plain.run(output_step=0.05)
+    assert np.array_equal(a.s, b.s) and np.array_equal(a.t, b.t)
+    # replace() reaches into the table and validates it
+    assert sc.replace({"plan.limits.force": 10.0}).plan["limits"]["force"] == 10.0
+    with pytest.raises(ScenarioError, match="plan.limits.force: must be > 0"):
+        sc.replace({"plan.limits.force": -1.0})
+
+
+def test_cli_run_notes_the_ignored_table(tmp_path, capsys):
+    src = tmp_path / "p.toml"
+    src.write_text(BASE.replace("t_end = 4.0", "t_end = 0.2") + FULL)
+    assert main(["run", str(src), "--out", str(tmp_path / "o")]) == 0
+    assert "[plan] table: flexarm run ignores it" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- flexarm plan FILE
+def planned(out, stem="slew"):
+    return load_scenario(out / f"{stem}_planned.toml")
+
+
+def coefficients(sc):
+    return np.array(sc.data["motion"]["angle"]["coefficients"])
+
+
+def peak_acceleration(res):
+    """|theta''| of a run by second central differences of its angle on a fine output grid."""
+    th, dt = np.asarray(res.angle), res.t[1] - res.t[0]
+    return float(np.max(np.abs(th[2:] - 2 * th[1:-1] + th[:-2])) / dt**2)
+
+
+def test_file_limits_equal_cli_limits_and_cli_overrides(period, tmp_path):
+    T = 2.5 * period
+    free = plan_motion(flexarm.Model(**BEAM, n_modes=1), L, (0, TH), T, n_coefficients=3, max_iter=20)
+    cap = 0.8 * free.peaks["angle_acceleration"]  # a limit that binds
+    opts = ["--window", str(period), "-q"]
+
+    # limits (and n_coefficients, max_iter) from the file
+    f = tmp_path / "slew.toml"
+    f.write_text(scenario_text(T, f"[plan]\nn_coefficients = 3\nmax_iter = 20\n[plan.limits]\n"
+                                  f"angle_acceleration = {cap!r}\n"))
+    assert main(["plan", str(f), "--out", str(tmp_path / "file"), *opts]) == 0
+    by_file = planned(tmp_path / "file")
+    # the same settings on the command line, from a file without [plan]
+    c = tmp_path / "cli" / "slew.toml"
+    c.parent.mkdir()
+    c.write_text(scenario_text(T))
+    assert main(["plan", str(c), "--coefficients", "3", "--max-iter", "20", "--limit",
+                 f"angle_acceleration={cap!r}", "--out", str(tmp_path / "cli" / "out"), *opts]) == 0
+    by_cli = planned(tmp_path / "cli" / "out")
+    assert coefficients(by_file).size == 3
+    np.testing.assert_array_equal(coefficients(by_file), coefficients(by_cli))
+    assert by_file.plan == by_cli.plan == {"n_coefficients": 3, "max_iter": 20, "limits": {"angle_acceleration": cap}}
+    # ... and the same as plan_motion called directly (the file passes nothing else)
+    direct = plan_motion(flexarm.Model(**BEAM, n_modes=1), L, (0, TH), T, n_coefficients=3, max_iter=20,
+                         limits={"angle_acceleration": cap})
+    np.testing.assert_allclose(coefficients(by_file), direct.angle.coefficients, rtol=0, atol=1e-12)
+
+    # independent check of the written file: its run keeps the limit (finite differences of the
+    # angle, not the planner's spline) while the unconstrained plan exceeds it
+    res = by_file.run(output_step=T / 4000)
+    assert peak_acceleration(res) <= cap * 1.01
+    assert peak_acceleration(free.simulate(T + 0.1, output_step=T / 4000)) > 1.2 * cap
+
+    # the command line overrides the file key by key: --coefficients replaces plan.n_coefficients,
+    # --limit angle_acceleration replaces that limit, plan.max_iter stays
+    looser = 1.1 * cap
+    assert main(["plan", str(f), "--coefficients", "2", "--limit", f"angle_acceleration={looser!r}",
+                 "--out", str(tmp_path / "over"), *opts]) == 0
+    over = planned(tmp_path / "over")
+    assert coefficients(over).size == 2
+    assert over.plan == {"n_coefficients": 2, "max_iter": 20, "limits": {"angle_acceleration": looser}}
+
+    # re-planning the planned file (it kept [plan]) plans the same problem: the same plan
+    assert main(["plan", str(tmp_path / "file" / "slew_planned.toml"), "--out", str(tmp_path / "again"),
+                 *opts]) == 0
+    again = planned(tmp_path / "again", "slew_planned")
+    np.testing.assert_allclose(coefficients(again), coefficients(by_file), rtol=0, atol=1e-12)
+
+
+def test_cli_values_are_checked_as_plan_keys(period, tmp_path, capsys):
+    f = tmp_path / "slew.toml"
+    f.write_text(scenario_text(2.5 * period, "[plan]\nmin_time = true\nresidual = 1e-4\n"))
+    out = str(tmp_path / "o")
+    assert main(["plan", str(f), "--limit", "torque=-2", "--out", out, "-q"]) == 2
+    assert "--limit torque" in capsys.readouterr().err
+    assert main(["plan", str(f), "--uncertain", "tip_mass=0.5,-1", "--out", out, "-q"]) == 2
+    assert "plan.uncertain.tip.mass[1]: must be >= 0" in capsys.readouterr().err
+    assert main(["plan", str(f), "--uncertain", "n_modes=1,2", "--out", out, "-q"]) == 2
+    assert "not a numeric Model parameter" in capsys.readouterr().err
+    f.write_text(scenario_text(2.5 * period, "[plan.limits]\nangle_acceleration = 0\n"))
+    assert main(["plan", str(f), "--out", out, "-q"]) == 2
+    assert "plan.limits.angle_acceleration: must be > 0" in capsys.readouterr().err
