@@ -296,7 +296,7 @@ PLAN: dict[str, Field] = {
                    lo=_L["min_duration"], hi=_L["max_t_end"]),
     "min_time": _F("boolean", "", "minimum-time mode: the shortest duration whose residual tip amplitude is at most "
                                   "plan.residual under plan.limits (needs plan.residual)"),
-    "residual": _F("number", "m", "bound on the residual tip amplitude (sum_j |u_j| a_j, half peak-to-peak of the "
+    "residual": _F("number", "m", "bound on the residual tip amplitude (sum_j abs(u_j) a_j, half peak-to-peak of the "
                                   "free vibration after the move): required with min_time; with a fixed duration "
                                   "the plan succeeds only if it is met", check="positive"),
     "objective": _F("choice", "", "what is minimized: \"energy\" the elastic vibration energy left at T, \"tip\" "
@@ -311,19 +311,20 @@ PLAN: dict[str, Field] = {
 #: the keys of ``[plan.limits]`` (plan_motion's ``limits``): bounds on the joint rates and
 #: accelerations (checked on a time grid) and on the drive force and torque (on the output grid)
 PLAN_LIMITS: dict[str, Field] = {
-    "length_rate": _F("number", "m/s", "bound on the deployment rate |L'|", check="positive"),
-    "angle_rate": _F("number", "rad/s", "bound on the hub rate |theta'|", check="positive"),
-    "length_acceleration": _F("number", "m/s^2", "bound on |L''|", check="positive"),
-    "angle_acceleration": _F("number", "rad/s^2", "bound on |theta''|", check="positive"),
-    "force": _F("number", "N", "bound on the drive force |F| (every uncertain case)", check="positive"),
-    "torque": _F("number", "N m", "bound on the drive torque |T| (every uncertain case)", check="positive"),
+    "length_rate": _F("number", "m/s", "bound on the deployment rate abs(L')", check="positive"),
+    "angle_rate": _F("number", "rad/s", "bound on the hub rate abs(theta')", check="positive"),
+    "length_acceleration": _F("number", "m/s^2", "bound on abs(L'')", check="positive"),
+    "angle_acceleration": _F("number", "rad/s^2", "bound on abs(theta'')", check="positive"),
+    "force": _F("number", "N", "bound on the drive force abs(F) (every uncertain case)", check="positive"),
+    "torque": _F("number", "N m", "bound on the drive torque abs(T) (every uncertain case)", check="positive"),
 }
 #: ``[plan.uncertain]``: quoted dotted scenario keys of Model parameters (:data:`MODEL_KEYS`,
 #: e.g. ``"tip.mass" = [0.5, 1.0, 1.5]``), each with a non-empty array of values; robust
 #: planning runs the Cartesian product of the values
-PLAN_UNCERTAIN_DOC = ("robust planning: `\"<dotted key>\" = [values]` for numeric Model parameters "
-                      "(`\"tip.mass\"`, `\"beam.flexural_rigidity\"`, `\"hub.inertia\"`, ...), each value "
-                      "checked as that key; the set is the Cartesian product of the arrays")
+PLAN_UNCERTAIN_DOC = ("plan_motion's `uncertain` (robust planning): quoted dotted keys of numeric Model "
+                      "parameters with a non-empty array of values each, `\"<dotted key>\" = [values]`, each "
+                      "value checked as that key; the uncertain set is the Cartesian product of the arrays "
+                      "(`--uncertain` also takes the Model keyword, `tip_mass=0.5,1,1.5`)")
 
 #: the units of a controller key's "load", "pos", ... for each joint
 CONTROL_UNITS = {
@@ -596,6 +597,7 @@ _DEFAULT_NOTES = {
     "control.controller.<name>.cutoff": "(absent: unfiltered)",
     "control.controller.<name>.length": "required unless lengths", "control.controller.<name>.lengths": "(absent: one design at length)",
     "control.controller.<name>.strain_cutoff": "(required with strain_gain)", "control.controller.<name>.inertia": "0",
+    "plan.duration": "the motion's (its longest joint duration)",
 }
 
 _KIND_NAMES = {"number": "number", "integer": "integer", "string": "string", "choice": "string (choice)",
@@ -635,6 +637,10 @@ def _default_text(key: str, field: Field) -> str:
         return "required"
     if key in _DEFAULT_NOTES:
         return _DEFAULT_NOTES[key].format(**DEFAULTS)
+    if key.startswith("plan.limits."):
+        return "no limit"
+    if key.startswith("plan."):  # (the one place of these defaults: plan_motion's signature)
+        return "plan_motion's"
     if field.default is None:
         return "(absent)"
     if isinstance(field.default, str):
@@ -773,6 +779,24 @@ def reference_markdown() -> str:
                 out.append(_row(f"motion.{joint}.{name}", f, field_unit(f, joint)))
         out.append("")
     out += _control_reference(head)
+    out += ["## `[plan]` (optional): the settings of `flexarm plan`", "",
+            "Motion planning (docs/planning.md): `flexarm plan FILE.toml` plans a rest-to-rest move of the "
+            "joints from their initial to their final positions in `[motion]` (profiles smooth, spline or "
+            "constant) with `flexarm.planning.plan_motion`; each key below is the plan_motion keyword of the "
+            "same name. An absent key is not passed: plan_motion's default holds (`flexarm plan --help` shows "
+            "them). Command-line options override the table (`--duration`, `--min-time`, `--residual`, "
+            "`--objective`, `--robust`, `--coefficients`, `--method`, `--max-iter`; each `--limit KEY=VALUE` "
+            "and `--uncertain KEY=V1,V2` replaces only its own key; `--duration` also turns `min_time` off). "
+            "`flexarm run` ignores the table (and says so); the planned file `flexarm plan` writes keeps it, "
+            "with the command line's overrides, so planning that file again plans the same problem.", "", head]
+    out += [_row(f"plan.{name}", f, f.unit) for name, f in PLAN.items()]
+    out += ["", "### `[plan.limits]` (optional)", "", "plan_motion's `limits`: bounds on the joint rates and "
+            "accelerations (checked on a time grid of the move) and on the drive force and torque (on the "
+            "output grid of the planning runs, every uncertain case).", "", head]
+    out += [_row(f"plan.limits.{name}", f, f.unit) for name, f in PLAN_LIMITS.items()]
+    out += ["", "### `[plan.uncertain]` (optional)", "", PLAN_UNCERTAIN_DOC + "; the keys: " +
+            ", ".join(f"`\"{k}\"`" for k in PLAN_UNCERTAIN_KEYS) + ". Example: `[plan.uncertain]` "
+            "`\"tip.mass\" = [0.5, 1.0, 1.5]` (with `plan.robust`: the worst case or the mean over them).", ""]
     out += ["## `[sweep]` (optional)", "",
             "`mode = \"grid\"` (every combination, the last axis fastest; default), `\"zip\"` (element-wise) or "
             "`\"sample\"` (a design of experiments). In grid and zip every key that is not a setting below is a "

@@ -479,7 +479,8 @@ class Validator:
                                               "amplitude [m]")
         if "limits" in table:
             limits = self.table("plan.limits", table["limits"])
-            self.unknown("plan.limits", limits, PLAN_LIMITS)
+            self.unknown("plan.limits", limits, [*PLAN_LIMITS, *(n + DEG_SUFFIX for n, f in PLAN_LIMITS.items()
+                                                                 if angle_unit(f.unit))])
             out["limits"] = self.fields("plan.limits", limits, PLAN_LIMITS)
         if "uncertain" in table:
             raw_u = self.table("plan.uncertain", table["uncertain"])
