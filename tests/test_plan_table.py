@@ -129,7 +129,7 @@ def test_round_trip_and_run_ignores_the_table():
     assert plan["limits"]["angle_acceleration"] == 3.0 and plan["uncertain"]["tip.mass"] == [0.5, 1.0, 1.5]
     assert plan["uncertain"]["beam.flexural_rigidity"] == [700.0, 756.65]
     text = sc.to_toml()
-    assert "# [rad/s^2] bound on |theta''|" in text and "# [kg] uncertain values" in text
+    assert "# [rad/s^2] bound on abs(theta'')" in text and "# [kg] uncertain values" in text
     again = Scenario.from_toml(text)
     assert again.data == sc.data and again.to_toml() == text
     # the table changes nothing of a run: the same rows as the scenario without it
@@ -141,6 +141,17 @@ def test_round_trip_and_run_ignores_the_table():
     assert sc.replace({"plan.limits.force": 10.0}).plan["limits"]["force"] == 10.0
     with pytest.raises(ScenarioError, match="plan.limits.force: must be > 0"):
         sc.replace({"plan.limits.force": -1.0})
+
+
+def test_the_example_of_docs_planning_is_a_valid_table():
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "planning.md").read_text()
+    block = text.split("```toml\n", 1)[1].split("```", 1)[0]
+    assert block.startswith("[plan]")
+    plan = Scenario.from_toml(BASE + block).plan
+    assert set(plan) == {*PLAN, "limits", "uncertain"} - {"min_time", "residual"}
+    assert set(plan["limits"]) == set(LIMIT_KEYS)
 
 
 def test_cli_run_notes_the_ignored_table(tmp_path, capsys):
