@@ -463,7 +463,7 @@ def cmd_plan(args) -> int:
             raise _UserError(f"{name}: flexarm plan needs a rest-to-rest profile (smooth, spline) or constant, "
                              f"got {type(d).__name__}")
     settings = plan_settings(sc.plan or {}, args)
-    sc = sc.replace(plan=settings)  # the command line's values checked as [plan] keys (errors name them)
+    sc = sc.replace(plan=settings or None)  # the command line's values checked as [plan] keys (errors name them)
     kwargs = {k: v for k, v in settings.items() if k not in ("limits", "uncertain")}
     kwargs["limits"] = settings.get("limits", {})
     uncertain = {uncertain_parameter(key): values for key, values in settings.get("uncertain", {}).items()}
