@@ -19,10 +19,16 @@ import pytest
 import flexarm
 from flexarm.cli import main
 from flexarm.planning import design_mode
-from flexarm.planning.optimize import LIMIT_KEYS, METHODS, OBJECTIVES, ROBUST, plan_motion
+from flexarm.planning.optimize import (
+    LIMIT_KEYS,
+    METHODS,
+    OBJECTIVES,
+    ROBUST,
+    plan_motion,
+)
 from flexarm.scenario import ScenarioError
-from flexarm.scenario.schema import PLAN, PLAN_LIMITS, PLAN_UNCERTAIN_KEYS
 from flexarm.scenario.scenario import Scenario, load_scenario
+from flexarm.scenario.schema import PLAN, PLAN_LIMITS, PLAN_UNCERTAIN_KEYS
 
 BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)
 L, TH = 2.5, 0.05
