@@ -4,6 +4,7 @@ import copy
 import math
 import pickle
 import tomllib
+import warnings
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ from scipy.optimize import brentq
 
 import flexarm
 from flexarm import drives
-from flexarm.scenario import Scenario, ScenarioError, default_scenario, load_scenario, run_scenario
+from flexarm.scenario import FlexarmWarning, Scenario, ScenarioError, default_scenario, load_scenario, run_scenario
 
 LT, RHO, EI = 3.657, 4.015, 756.65  # the paper's beam (AK96 section 3)
 
@@ -474,7 +475,9 @@ def test_scenario_data_copies_equal_deepcopy_and_share_nothing():
     seen = 0
     for path in files:
         try:
-            sc = load_scenario(path)
+            with warnings.catch_warnings():  # the spin-up case warns about its hub rate, as it should
+                warnings.simplefilter("ignore", FlexarmWarning)
+                sc = load_scenario(path)
         except (ScenarioError, ValueError):
             continue
         seen += 1
