@@ -23,7 +23,8 @@ __all__ = [
     "ScenarioError", "FlexarmWarning", "LIMITS", "DEG_SUFFIX", "angle_unit", "reference_markdown", "Field", "TABLES", "TOP_SCALARS", "REQUIRED_TABLES", "JOINTS", "PROFILES", "JOINT_INFO",
     "DRIVE_CLASSES", "MODEL_KEYS", "RUN_ALIASES", "field_unit", "key_unit", "comments", "scenario_keys",
     "join_key", "covers", "is_real", "describe", "CONTROL", "SENSOR_FIELDS", "SENSOR_UNITS", "CONTROLLERS",
-    "CONTROL_UNITS", "is_scenario_key", "SWEEP_SETTING_DOCS",
+    "CONTROL_UNITS", "is_scenario_key", "SWEEP_SETTING_DOCS", "PLAN", "PLAN_LIMITS",
+    "PLAN_UNCERTAIN_DOC", "PLAN_UNCERTAIN_KEYS", "uncertain_parameter",
 ]
 
 
@@ -284,6 +285,47 @@ CONTROLLERS: dict[str, dict[str, Field]] = {
         "inertia": _F("weights", "", "feed-forward inertia per tracked joint {angle = kg m^2, length = kg}"),
     },
 }
+# ----------------------------------------------------------------------------- [plan]
+#: the scalar keys of the optional ``[plan]`` table: the settings of ``flexarm plan`` (motion
+#: planning, :func:`flexarm.planning.plan_motion`), each named as plan_motion's keyword. No
+#: defaults here: an absent key is not passed, plan_motion's own default holds (one place).
+#: ``flexarm run`` does not read the table; ``flexarm plan`` writes it into the planned file.
+PLAN: dict[str, Field] = {
+    "duration": _F("number", "s", "duration T of the planned move (absent: the longest duration of the scenario's "
+                                  "moving joints); with min_time the first duration tried", check="positive",
+                   lo=_L["min_duration"], hi=_L["max_t_end"]),
+    "min_time": _F("boolean", "", "minimum-time mode: the shortest duration whose residual tip amplitude is at most "
+                                  "plan.residual under plan.limits (needs plan.residual)"),
+    "residual": _F("number", "m", "bound on the residual tip amplitude (sum_j abs(u_j) a_j, half peak-to-peak of the "
+                                  "free vibration after the move): required with min_time; with a fixed duration "
+                                  "the plan succeeds only if it is met", check="positive"),
+    "objective": _F("choice", "", "what is minimized: \"energy\" the elastic vibration energy left at T, \"tip\" "
+                                  "the squared modal tip amplitudes", choices=("energy", "tip")),
+    "robust": _F("choice", "", "over plan.uncertain: minimize the \"worst\" case or the \"mean\"",
+                 choices=("worst", "mean")),
+    "n_coefficients": _F("integer", "-", "free spline control points per moving joint", lo=1, hi=40),
+    "method": _F("choice", "", "optimizer: \"gauss-newton\" (Levenberg-Marquardt on the final-state residual) or "
+                               "\"slsqp\" (SciPy SLSQP on the objective)", choices=("gauss-newton", "slsqp")),
+    "max_iter": _F("integer", "-", "optimizer iterations per duration", lo=1, hi=10000),
+}
+#: the keys of ``[plan.limits]`` (plan_motion's ``limits``): bounds on the joint rates and
+#: accelerations (checked on a time grid) and on the drive force and torque (on the output grid)
+PLAN_LIMITS: dict[str, Field] = {
+    "length_rate": _F("number", "m/s", "bound on the deployment rate abs(L')", check="positive"),
+    "angle_rate": _F("number", "rad/s", "bound on the hub rate abs(theta')", check="positive"),
+    "length_acceleration": _F("number", "m/s^2", "bound on abs(L'')", check="positive"),
+    "angle_acceleration": _F("number", "rad/s^2", "bound on abs(theta'')", check="positive"),
+    "force": _F("number", "N", "bound on the drive force abs(F) (every uncertain case)", check="positive"),
+    "torque": _F("number", "N m", "bound on the drive torque abs(T) (every uncertain case)", check="positive"),
+}
+#: ``[plan.uncertain]``: quoted dotted scenario keys of Model parameters (:data:`MODEL_KEYS`,
+#: e.g. ``"tip.mass" = [0.5, 1.0, 1.5]``), each with a non-empty array of values; robust
+#: planning runs the Cartesian product of the values
+PLAN_UNCERTAIN_DOC = ("plan_motion's `uncertain` (robust planning): quoted dotted keys of numeric Model "
+                      "parameters with a non-empty array of values each, `\"<dotted key>\" = [values]`, each "
+                      "value checked as that key; the uncertain set is the Cartesian product of the arrays "
+                      "(`--uncertain` also takes the Model keyword, `tip_mass=0.5,1,1.5`)")
+
 #: the units of a controller key's "load", "pos", ... for each joint
 CONTROL_UNITS = {
     "length": {"load": "N", "load/pos": "N/m", "load/rate": "N s/m", "inertia": "kg"},
@@ -313,6 +355,20 @@ MODEL_KEYS = {
     "stiffness_damping": "model.stiffness_damping",
     **{name: f"model.{name}" for name in EFFECTS},
 }
+
+#: the numeric Model parameters an uncertain set of ``[plan.uncertain]`` may vary, by dotted key
+PLAN_UNCERTAIN_KEYS = {key: name for name, key in MODEL_KEYS.items()
+                       if key.split(".")[0] in TABLES and TABLES[key.split(".")[0]].get(key.split(".")[1],
+                                                                                  Field("")).kind == "number"}
+
+
+def uncertain_parameter(key: str) -> str:
+    """The Model keyword of a ``[plan.uncertain]`` dotted key (``"tip.mass"`` -> ``"tip_mass"``);
+    ValueError naming the admissible keys otherwise."""
+    if key not in PLAN_UNCERTAIN_KEYS:
+        raise ValueError(f"not a numeric Model parameter (one of {', '.join(PLAN_UNCERTAIN_KEYS)})")
+    return PLAN_UNCERTAIN_KEYS[key]
+
 
 # run(**overrides): plain keywords that are scenario keys
 RUN_ALIASES = {name: f"simulation.{name}" for name in TABLES["simulation"]}
@@ -437,6 +493,15 @@ def comments(data: dict) -> dict[str, str]:
                 prefix = f"control.controller.{name}.reference" + ("" if ctl.get("type") == "pd" else f".{joint}")
                 for key, field in PROFILES.get(ref.get("profile"), {}).items():
                     out[f"{prefix}.{key}"] = note(field, field_unit(field, joint if joint in JOINTS else None))
+    plan = data.get("plan")
+    if isinstance(plan, dict):
+        for name, field in PLAN.items():
+            out[f"plan.{name}"] = note(field, field.unit)
+        for name, field in PLAN_LIMITS.items():
+            out[f"plan.limits.{name}"] = note(field, field.unit)
+        for key in plan.get("uncertain", {}):
+            unit = key_unit(key, data)
+            out[f"plan.uncertain.{key}"] = f"[{unit}] uncertain values" if unit else "uncertain values"
     sweep = data.get("sweep")
     if isinstance(sweep, dict):
         out.update({f"sweep.{k}": v for k, v in SWEEP_SETTING_DOCS.items()})
@@ -532,6 +597,7 @@ _DEFAULT_NOTES = {
     "control.controller.<name>.cutoff": "(absent: unfiltered)",
     "control.controller.<name>.length": "required unless lengths", "control.controller.<name>.lengths": "(absent: one design at length)",
     "control.controller.<name>.strain_cutoff": "(required with strain_gain)", "control.controller.<name>.inertia": "0",
+    "plan.duration": "the motion's (its longest joint duration)",
 }
 
 _KIND_NAMES = {"number": "number", "integer": "integer", "string": "string", "choice": "string (choice)",
@@ -571,6 +637,10 @@ def _default_text(key: str, field: Field) -> str:
         return "required"
     if key in _DEFAULT_NOTES:
         return _DEFAULT_NOTES[key].format(**DEFAULTS)
+    if key.startswith("plan.limits."):
+        return "no limit"
+    if key.startswith("plan."):  # (the one place of these defaults: plan_motion's signature)
+        return "plan_motion's"
     if field.default is None:
         return "(absent)"
     if isinstance(field.default, str):
@@ -709,6 +779,24 @@ def reference_markdown() -> str:
                 out.append(_row(f"motion.{joint}.{name}", f, field_unit(f, joint)))
         out.append("")
     out += _control_reference(head)
+    out += ["## `[plan]` (optional): the settings of `flexarm plan`", "",
+            "Motion planning (docs/planning.md): `flexarm plan FILE.toml` plans a rest-to-rest move of the "
+            "joints from their initial to their final positions in `[motion]` (profiles smooth, spline or "
+            "constant) with `flexarm.planning.plan_motion`; each key below is the plan_motion keyword of the "
+            "same name. An absent key is not passed: plan_motion's default holds (`flexarm plan --help` shows "
+            "them). Command-line options override the table (`--duration`, `--min-time`, `--residual`, "
+            "`--objective`, `--robust`, `--coefficients`, `--method`, `--max-iter`; each `--limit KEY=VALUE` "
+            "and `--uncertain KEY=V1,V2` replaces only its own key; `--duration` also turns `min_time` off). "
+            "`flexarm run` ignores the table (and says so); the planned file `flexarm plan` writes keeps it, "
+            "with the command line's overrides, so planning that file again plans the same problem.", "", head]
+    out += [_row(f"plan.{name}", f, f.unit) for name, f in PLAN.items()]
+    out += ["", "### `[plan.limits]` (optional)", "", "plan_motion's `limits`: bounds on the joint rates and "
+            "accelerations (checked on a time grid of the move) and on the drive force and torque (on the "
+            "output grid of the planning runs, every uncertain case).", "", head]
+    out += [_row(f"plan.limits.{name}", f, f.unit) for name, f in PLAN_LIMITS.items()]
+    out += ["", "### `[plan.uncertain]` (optional)", "", PLAN_UNCERTAIN_DOC + "; the keys: " +
+            ", ".join(f"`\"{k}\"`" for k in PLAN_UNCERTAIN_KEYS) + ". Example: `[plan.uncertain]` "
+            "`\"tip.mass\" = [0.5, 1.0, 1.5]` (with `plan.robust`: the worst case or the mean over them).", ""]
     out += ["## `[sweep]` (optional)", "",
             "`mode = \"grid\"` (every combination, the last axis fastest; default), `\"zip\"` (element-wise) or "
             "`\"sample\"` (a design of experiments). In grid and zip every key that is not a setting below is a "
