@@ -792,21 +792,26 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
         if T_hi is None:
             raise ValueError("min_time needs limits or a duration to start from")
         T_max = float(max_duration) if max_duration is not None else 4.0 * T_hi
-        best = None
+        def attempt(T, z_start):
+            """Plan at duration T from z_start: (feasible, (T, z, sol, a, b, resid, peaks)), recorded in history."""
+            t0 = time.perf_counter()
+            e0 = counters["evaluations"]
+            prob, z, sol, _ = solve(T, z_start)
+            a, b, resid, peaks = measure(prob, z)
+            feas = bool(within(peaks)) and resid.max() <= residual
+            history.append(dict(T=T, residual=float(resid.max()), feasible=bool(feas),
+                                evaluations=counters["evaluations"] - e0, wall_time=time.perf_counter() - t0))
+            return feas, (T, z, sol, a, b, resid, peaks)
+
+        best = last = None
         zs = z0
         # find a feasible upper duration
         while True:
-            t0 = time.perf_counter()
-            e0 = counters["evaluations"]
-            prob, z, sol, viol = solve(T_hi, zs)
-            a, b, resid, peaks = measure(prob, z)
-            feas = within(peaks) and resid.max() <= residual
-            history.append(dict(T=T_hi, residual=float(resid.max()), feasible=bool(feas),
-                                evaluations=counters["evaluations"] - e0, wall_time=time.perf_counter() - t0))
+            feas, last = attempt(T_hi, zs)
             if feas:
-                best = (T_hi, z, sol, a, b, resid, peaks)
+                best = last
                 break
-            zs = z
+            zs = last[1]
             T_lo = T_hi
             T_hi *= MIN_TIME_GROWTH
             if T_hi > T_max:
@@ -815,23 +820,18 @@ def plan_motion(model: Model, length, angle, duration=None, *, limits=None, obje
             zs = best[1]
             while T_hi - T_lo > time_tolerance * T_hi:
                 T_mid = 0.5 * (T_lo + T_hi)
-                t0 = time.perf_counter()
-                e0 = counters["evaluations"]
-                prob, z, sol, viol = solve(T_mid, zs)
-                a, b, resid, peaks = measure(prob, z)
-                feas = within(peaks) and resid.max() <= residual
-                history.append(dict(T=T_mid, residual=float(resid.max()), feasible=bool(feas),
-                                    evaluations=counters["evaluations"] - e0, wall_time=time.perf_counter() - t0))
+                feas, trial = attempt(T_mid, zs)
                 if feas:
-                    best = (T_mid, z, sol, a, b, resid, peaks)
-                    T_hi, zs = T_mid, z
+                    best = trial
+                    T_hi, zs = T_mid, trial[1]
                 else:
                     T_lo = T_mid
             T_best, z_best, sol_best, a, b, resid, peaks = best
             ok = True
             msg = f"shortest feasible duration within {time_tolerance:.0%} (bisection)"
         else:
-            T_best, z_best, sol_best = T_hi, z, sol
+            # the last duration tried (its plan and measures), not the next one beyond max_duration
+            T_best, z_best, sol_best, a, b, resid, peaks = last
             ok = False
             msg = f"no duration up to {T_max:.4g} s met the residual bound under the limits"
     P_obj = float(sol_best.fun)
