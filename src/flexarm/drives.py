@@ -134,6 +134,16 @@ def profile(kind, p, o, t):
     return 0.0, 0.0, 0.0
 
 
+def _check_move(move):
+    """Validate and normalize the fields of a rest-to-rest move (``initial``, ``final`` [m or rad],
+    ``duration``, ``start`` [s]) in place: the one check of :class:`Smooth` and :class:`RestToRest`."""
+    object.__setattr__(move, "initial", _real("initial", move.initial))
+    object.__setattr__(move, "final", _real("final", move.final))
+    object.__setattr__(move, "duration", _real("duration", move.duration, lower=_LIMITS["min_duration"],
+                                              upper=_LIMITS["max_t_end"]))
+    object.__setattr__(move, "start", _real("start", move.start, nonnegative=True, upper=_LIMITS["max_t_end"]))
+
+
 class Drive:
     """Base class of the two drive kinds."""
 
@@ -212,11 +222,7 @@ class Smooth(Prescribed):
     start: float = 0.0
 
     def __post_init__(self):
-        object.__setattr__(self, "initial", _real("initial", self.initial))
-        object.__setattr__(self, "final", _real("final", self.final))
-        object.__setattr__(self, "duration", _real("duration", self.duration, lower=_LIMITS["min_duration"],
-                                                  upper=_LIMITS["max_t_end"]))
-        object.__setattr__(self, "start", _real("start", self.start, nonnegative=True))
+        _check_move(self)
 
     def code(self):
         return SMOOTH, (self.initial, self.final, self.duration, self.start, 0.0)
@@ -592,11 +598,7 @@ class RestToRest(_Piecewise):
     start: float = 0.0
 
     def __post_init__(self):
-        object.__setattr__(self, "initial", _real("initial", self.initial))
-        object.__setattr__(self, "final", _real("final", self.final))
-        object.__setattr__(self, "duration", _real("duration", self.duration, lower=_LIMITS["min_duration"],
-                                                  upper=_LIMITS["max_t_end"]))
-        object.__setattr__(self, "start", _real("start", self.start, nonnegative=True, upper=_LIMITS["max_t_end"]))
+        _check_move(self)
         c = _float_array("coefficients", self.coefficients, 1) if np.size(self.coefficients) else np.zeros(0)
         if c.size > _LIMITS["max_profile_points"]:
             raise ValueError(f"coefficients has {c.size} entries, more than the limit of "
