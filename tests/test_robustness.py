@@ -140,9 +140,10 @@ def test_ctrl_c_stops_a_long_compiled_run_within_a_second():
         os.kill(os.getpid(), signal.SIGINT)
 
     threading.Thread(target=fire, daemon=True).start()
-    r = flexarm.simulate(model, 1.0, SpinUp(6.0, 15.0), 1e5, output_step=1.0)
+    # max_wall_time: should the signal ever be missed, the test fails after a minute instead of hanging
+    r = flexarm.simulate(model, 1.0, SpinUp(6.0, 15.0), 1e5, output_step=1.0, max_wall_time=60.0)
     late = time.perf_counter() - fired["t"]
-    assert r.status == 2 and "interrupted" in r.message and r.backend == "fast"
+    assert r.status == 2 and "interrupted" in r.message and r.backend == "fast", r.message
     assert late < 1.0 and len(r.t) > 1 and np.all(np.isfinite(r.q))
 
 
