@@ -139,9 +139,15 @@ def test_ctrl_c_stops_a_long_compiled_run_within_a_second():
         fired["t"] = time.perf_counter()
         os.kill(os.getpid(), signal.SIGINT)
 
+    # a shell's background job without job control starts Python with SIGINT ignored (POSIX), so
+    # Ctrl-C never reaches it; the test restores Python's own handler for its duration
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     threading.Thread(target=fire, daemon=True).start()
     # max_wall_time: should the signal ever be missed, the test fails after a minute instead of hanging
-    r = flexarm.simulate(model, 1.0, SpinUp(6.0, 15.0), 1e5, output_step=1.0, max_wall_time=60.0)
+    try:
+        r = flexarm.simulate(model, 1.0, SpinUp(6.0, 15.0), 1e5, output_step=1.0, max_wall_time=60.0)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     late = time.perf_counter() - fired["t"]
     assert r.status == 2 and "interrupted" in r.message and r.backend == "fast", r.message
     assert late < 1.0 and len(r.t) > 1 and np.all(np.isfinite(r.q))
@@ -173,7 +179,10 @@ def test_cli_sigint_on_a_long_compiled_run_exits_1_with_the_rows(tmp_path):
     flexarm.run_scenario(scenario, t_end=0.1)
     env = dict(os.environ, FLEXARM_PLOT_WORKER="0")
     proc = subprocess.Popen([sys.executable, "-m", "flexarm", "run", str(scenario), "--out", str(tmp_path / "out"),
-                             "-q"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                             "-q"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            # a child inherits an ignored SIGINT (a background job without job
+                            # control): give it the default disposition, as a terminal would
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(4.0)  # start-up and cache load, then integration
     sent = time.perf_counter()
     proc.send_signal(signal.SIGINT)
