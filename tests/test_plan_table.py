@@ -30,35 +30,14 @@ from flexarm.scenario import ScenarioError
 from flexarm.scenario.scenario import Scenario, load_scenario
 from flexarm.scenario.schema import PLAN, PLAN_LIMITS, PLAN_UNCERTAIN_KEYS
 
-BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)
-L, TH = 2.5, 0.05
+# the tiny case of tests/test_planning.py (one source for its beam and scenario file)
+from test_planning import BEAM, TH, L, scenario_text  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def period():
     w, _ = design_mode(flexarm.Model(**BEAM, n_modes=1), L, TH)
     return 2 * math.pi / w
-
-
-def scenario_text(T, plan=""):
-    return f"""title = "slew"
-[beam]
-total_length = 3.657
-mass_per_length = 4.015
-flexural_rigidity = 756.65
-[model]
-n_modes = 1
-[motion.length]
-profile = "constant"
-initial = {L}
-[motion.angle]
-profile = "smooth"
-initial = 0.0
-final = {TH}
-duration = {T!r}
-[simulation]
-t_end = {2 * T!r}
-{plan}"""
 
 
 BASE = scenario_text(2.0)

@@ -26,6 +26,29 @@ BEAM = dict(total_length=3.657, mass_per_length=4.015, flexural_rigidity=756.65)
 L, TH = 2.5, 0.05
 
 
+def scenario_text(T, plan=""):
+    """The tiny case as a scenario file: a slew of TH rad over T s with the length locked at L
+    (one mode), until 2T; ``plan`` is appended (a [plan] table). Also used by test_plan_table."""
+    return f"""title = "slew"
+[beam]
+total_length = 3.657
+mass_per_length = 4.015
+flexural_rigidity = 756.65
+[model]
+n_modes = 1
+[motion.length]
+profile = "constant"
+initial = {L}
+[motion.angle]
+profile = "smooth"
+initial = 0.0
+final = {TH}
+duration = {T!r}
+[simulation]
+t_end = {2 * T!r}
+{plan}"""
+
+
 @pytest.fixture(scope="module")
 def one_mode():
     m = flexarm.Model(**BEAM, n_modes=1)
@@ -153,24 +176,8 @@ def test_cli_plan_writes_a_runnable_scenario(one_mode, tmp_path):
 
     m, P = one_mode
     src = tmp_path / "slew.toml"
-    src.write_text(f"""title = "slew"
-[beam]
-total_length = 3.657
-mass_per_length = 4.015
-flexural_rigidity = 756.65
-[model]
-n_modes = 1
-[motion.length]
-profile = "constant"
-initial = {L}
-[motion.angle]
-profile = "smooth"
-initial = 0.0
-final = {TH}
-duration = {2.5 * P}
-[simulation]
-t_end = {5 * P}
-""")
+    src.write_text(scenario_text(2.5 * P))
+
     out = tmp_path / "out"
     assert main(["plan", str(src), "--coefficients", "3", "--window", str(3 * P), "--out", str(out), "-q"]) == 0
     planned = out / "slew_planned.toml"

@@ -150,6 +150,14 @@ REQUIRED_TABLES = ("beam", "motion", "simulation")
 JOINTS = ("length", "angle")
 
 # Units of the profile keys: "pos" and "rate" stand for m, m/s (length) or rad, rad/s (angle).
+# the keys of a rest-to-rest move (smooth and spline: flexarm.drives._check_move is their one check)
+_REST_TO_REST = {
+    "initial": _F("number", "pos", "start position (at rest)", required=True),
+    "final": _F("number", "pos", "end position (at rest)", required=True),
+    "duration": _F("number", "s", "duration of the move", required=True, check="positive",
+                   lo=_L["min_duration"], hi=_L["max_t_end"]),
+    "start": _F("number", "s", "start time of the move", default=0.0, check="nonnegative", hi=_L["max_t_end"]),
+}
 PROFILES: dict[str, dict[str, Field]] = {
     "constant": {
         "initial": _F("number", "pos", "locked position", required=True),
@@ -158,13 +166,7 @@ PROFILES: dict[str, dict[str, Field]] = {
         "initial": _F("number", "pos", "position at t = 0", required=True),
         "rate": _F("number", "rate", "constant rate", required=True),
     },
-    "smooth": {
-        "initial": _F("number", "pos", "start position", required=True),
-        "final": _F("number", "pos", "end position", required=True),
-        "duration": _F("number", "s", "duration of the move", required=True, check="positive",
-                       lo=_L["min_duration"], hi=_L["max_t_end"]),
-        "start": _F("number", "s", "start time of the move", default=0.0, check="nonnegative", hi=_L["max_t_end"]),
-    },
+    "smooth": dict(_REST_TO_REST),
     "sinusoid": {
         "initial": _F("number", "pos", "position at t = 0", required=True),
         "amplitude": _F("number", "pos", "amplitude", required=True),
@@ -186,11 +188,7 @@ PROFILES: dict[str, dict[str, Field]] = {
                             choices=_drives.TABLE_INTERPOLATIONS),
     },
     "spline": {
-        "initial": _F("number", "pos", "start position (at rest)", required=True),
-        "final": _F("number", "pos", "end position (at rest)", required=True),
-        "duration": _F("number", "s", "duration of the move", required=True, check="positive",
-                       lo=_L["min_duration"], hi=_L["max_t_end"]),
-        "start": _F("number", "s", "start time of the move", default=0.0, check="nonnegative", hi=_L["max_t_end"]),
+        **_REST_TO_REST,
         "coefficients": _F("vector", "pos", "free interior control points of the clamped uniform quintic B-spline "
                            "(none: the quintic 10t^3 - 15t^4 + 6t^5; flexarm.drives.RestToRest)", default=()),
     },
